@@ -1,0 +1,202 @@
+//! Kuramoto network: ẋ_i = ω_i + ρ Σ_j a_ij sin(x_j − x_i) (SPEC §2.1).
+
+use netobs_topology::Graph;
+use rand_distr::{Distribution, Normal};
+
+use crate::network::Adjacency;
+use crate::stream::{Purpose, stream};
+use crate::{DynamicsError, Scalar, VectorField};
+
+/// The study's natural frequencies, used for N ≤ 15 unless another choice is made.
+pub const REFERENCE_OMEGA: [f64; 15] = [
+    1.01552909768905,
+    0.964845255242351,
+    1.02175765727282,
+    1.04759202408593,
+    1.03145553401186,
+    1.00232118227177,
+    0.991525174499286,
+    1.02151864750354,
+    0.962676618094108,
+    0.974474944611283,
+    0.960118509058552,
+    1.00209740946814,
+    1.03754952446796,
+    1.04965678624317,
+    1.01596094244534,
+];
+
+/// How the natural frequencies ω are chosen.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum Frequencies {
+    /// The reference draw for N ≤ 15, otherwise ω_i ~ N(1, 0.03²) from the seed.
+    #[default]
+    Reference,
+    /// The default frequencies sorted ascending along the node order.
+    Sorted,
+    /// The default frequencies arranged unimodally: ascending to the largest in the
+    /// middle node, then descending.
+    Unimodal,
+    /// ω_i ~ N(1, 0.03²) from the seed, whatever N.
+    Random,
+    /// Given explicitly, one per node.
+    Explicit(Vec<f64>),
+}
+
+/// Unchecked Kuramoto settings; [`KuramotoParams::check`] turns them into a model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KuramotoParams {
+    /// Coupling strength ρ.
+    pub coupling: f64,
+    pub frequencies: Frequencies,
+}
+
+impl Default for KuramotoParams {
+    fn default() -> Self {
+        KuramotoParams {
+            coupling: 0.1,
+            frequencies: Frequencies::Reference,
+        }
+    }
+}
+
+impl KuramotoParams {
+    /// Validates the settings on `graph`; random frequencies come from `seed`.
+    pub fn check(&self, graph: &Graph, seed: u64) -> Result<Kuramoto, DynamicsError> {
+        let n = graph.node_count();
+        if !self.coupling.is_finite() {
+            return Err(DynamicsError::parameter(
+                "coupling",
+                self.coupling,
+                "must be finite",
+            ));
+        }
+        let omega = match &self.frequencies {
+            Frequencies::Reference => default_omega(n, seed),
+            Frequencies::Sorted => sorted(default_omega(n, seed)),
+            Frequencies::Unimodal => unimodal(default_omega(n, seed)),
+            Frequencies::Random => random_omega(n, seed),
+            Frequencies::Explicit(w) => {
+                if w.len() != n {
+                    return Err(DynamicsError::parameter(
+                        "omega",
+                        format!("{} values", w.len()),
+                        format!("the graph has {n} nodes, give one frequency per node"),
+                    ));
+                }
+                if let Some(bad) = w.iter().find(|v| !v.is_finite()) {
+                    return Err(DynamicsError::parameter(
+                        "omega",
+                        bad,
+                        "frequencies must be finite",
+                    ));
+                }
+                w.clone()
+            }
+        };
+        Ok(Kuramoto {
+            omega,
+            coupling: self.coupling,
+            adjacency: Adjacency::from_graph(graph),
+        })
+    }
+}
+
+fn default_omega(n: usize, seed: u64) -> Vec<f64> {
+    if n <= REFERENCE_OMEGA.len() {
+        REFERENCE_OMEGA[..n].to_vec()
+    } else {
+        random_omega(n, seed)
+    }
+}
+
+fn random_omega(n: usize, seed: u64) -> Vec<f64> {
+    let mut rng = stream(seed, Purpose::Frequencies, &[n as u64]);
+    let normal = Normal::new(1.0, 0.03).expect("valid normal");
+    (0..n).map(|_| normal.sample(&mut rng)).collect()
+}
+
+fn sorted(mut w: Vec<f64>) -> Vec<f64> {
+    w.sort_by(f64::total_cmp);
+    w
+}
+
+/// Every other sorted value goes up the left half, the rest come down the right.
+fn unimodal(w: Vec<f64>) -> Vec<f64> {
+    let s = sorted(w);
+    let up = s.iter().step_by(2).copied();
+    let down: Vec<f64> = s.iter().skip(1).step_by(2).copied().collect();
+    up.chain(down.into_iter().rev()).collect()
+}
+
+/// A checked Kuramoto network.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Kuramoto {
+    omega: Vec<f64>,
+    coupling: f64,
+    adjacency: Adjacency,
+}
+
+impl Kuramoto {
+    /// Natural frequencies ω_i.
+    pub fn omega(&self) -> &[f64] {
+        &self.omega
+    }
+    pub fn coupling(&self) -> f64 {
+        self.coupling
+    }
+}
+
+impl VectorField for Kuramoto {
+    fn dim(&self) -> usize {
+        self.omega.len()
+    }
+
+    #[inline]
+    fn eval<S: Scalar>(&self, x: &[S], dx: &mut [S]) {
+        for i in 0..self.omega.len() {
+            let mut pull = S::constant(0.0);
+            for &j in self.adjacency.neighbors(i) {
+                pull += (x[j] - x[i]).sin();
+            }
+            dx[i] = S::constant(self.omega[i]) + pull.scale(self.coupling);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unimodal_peaks_in_the_middle() {
+        let w = unimodal(vec![5.0, 1.0, 4.0, 2.0, 3.0]);
+        assert_eq!(w, vec![1.0, 3.0, 5.0, 4.0, 2.0]);
+        let w = unimodal(vec![1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(w, vec![1.0, 3.0, 4.0, 2.0]);
+    }
+
+    #[test]
+    fn reference_frequencies_for_small_networks_random_for_large() {
+        let g = Graph::from_spec_str("chain4").unwrap();
+        let k = KuramotoParams::default().check(&g, 1).unwrap();
+        assert_eq!(k.omega(), &REFERENCE_OMEGA[..4]);
+        let g = Graph::from_spec_str("chain40").unwrap();
+        let a = KuramotoParams::default().check(&g, 1).unwrap();
+        let b = KuramotoParams::default().check(&g, 2).unwrap();
+        assert_ne!(a.omega(), b.omega());
+        let mean = a.omega().iter().sum::<f64>() / 40.0;
+        assert!((mean - 1.0).abs() < 0.03, "mean {mean}");
+    }
+
+    #[test]
+    fn explicit_frequencies_must_match_node_count() {
+        let g = Graph::from_spec_str("chain3").unwrap();
+        let p = KuramotoParams {
+            frequencies: Frequencies::Explicit(vec![1.0, 2.0]),
+            ..KuramotoParams::default()
+        };
+        let err = p.check(&g, 0).unwrap_err().to_string();
+        assert!(err.contains("omega") && err.contains("3 nodes"), "{err}");
+    }
+}

@@ -1,0 +1,146 @@
+//! One experiment: a model, its truth trajectory, and filter runs on sensor sets
+//! with common random numbers (SPEC §4, §9).
+
+use netobs_dynamics::stream::{Purpose, stream};
+use netobs_dynamics::{
+    Measurement, SensorSet, StateLayout, TimeGrid, Trajectory, VectorField, simulate,
+};
+use rand_distr::{Distribution, StandardNormal};
+
+use crate::{FilterConfig, FilterError, ParticleFilter, StepOutcome};
+
+/// The squared estimation errors of one filter run, summed over k = 1..K.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunOutcome {
+    /// Σ_k (x_{v,k} − x̂_{v,k})² per state variable.
+    pub squared_error: Vec<f64>,
+    /// Steps completed (K unless diverged).
+    pub steps: usize,
+    /// Every particle lost its weight at some step.
+    pub diverged: bool,
+    /// Number of resampling steps.
+    pub resamples: usize,
+}
+
+/// A model with its truth and filter settings; every run's noise is keyed by the
+/// seed so any run of any set can be recomputed alone.
+///
+/// Streams: the truth's initial state from (seed, Truth); the measurement noise of
+/// run r from (seed, Measurement, r), drawn for *every* state variable at every
+/// step so all sensor sets see the same noise on a shared variable; process noise
+/// and resampling of run r on set S from (seed, Filter, key(S), r).
+#[derive(Debug, Clone)]
+pub struct Experiment<F> {
+    model: F,
+    layout: StateLayout,
+    truth: Trajectory,
+    filter: FilterConfig,
+    seed: u64,
+}
+
+impl<F: VectorField> Experiment<F> {
+    /// Simulates the truth from `x0` over `grid`.
+    pub fn new(
+        model: F,
+        layout: StateLayout,
+        x0: &[f64],
+        grid: TimeGrid,
+        filter: FilterConfig,
+        seed: u64,
+    ) -> Result<Self, FilterError> {
+        if layout.dim() != model.dim() || x0.len() != model.dim() {
+            return Err(FilterError::parameter(
+                "initial state",
+                format!("{} values", x0.len()),
+                format!("the model has {} states", model.dim()),
+            ));
+        }
+        let truth = simulate(&model, x0, grid);
+        if let Some(bad) = truth
+            .states()
+            .position(|s| s.iter().any(|v| !v.is_finite()))
+        {
+            return Err(FilterError::parameter(
+                "truth",
+                format!("step {bad}"),
+                "the simulated truth is not finite; reduce dt or the horizon",
+            ));
+        }
+        Ok(Experiment {
+            model,
+            layout,
+            truth,
+            filter,
+            seed,
+        })
+    }
+
+    pub fn model(&self) -> &F {
+        &self.model
+    }
+    pub fn layout(&self) -> &StateLayout {
+        &self.layout
+    }
+    pub fn truth(&self) -> &Trajectory {
+        &self.truth
+    }
+    pub fn filter(&self) -> &FilterConfig {
+        &self.filter
+    }
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// Filter run `run` on `set`, against the truth.
+    pub fn run(&self, set: &SensorSet, run: u64) -> RunOutcome {
+        let measurement = Measurement::new(set, &self.layout, self.filter.sigma_v())
+            .expect("sigma_v is checked by FilterConfig");
+        let dim = self.model.dim();
+        let dt = self.truth.grid().dt();
+        let mut noise_rng = stream(self.seed, Purpose::Measurement, &[run]);
+        let mut filter_rng = stream(self.seed, Purpose::Filter, &[set.key(), run]);
+        let mut filter = ParticleFilter::new(
+            &self.model,
+            self.filter,
+            dt,
+            self.truth.state(0),
+            measurement.rows(),
+        );
+        let mut all_noise = vec![0.0; dim];
+        let mut noise = vec![0.0; measurement.outputs()];
+        let mut y = vec![0.0; measurement.outputs()];
+        let mut squared_error = vec![0.0; dim];
+        let mut resamples = 0;
+        let steps = self.truth.len() - 1;
+        for k in 1..=steps {
+            let x = self.truth.state(k);
+            for slot in &mut all_noise {
+                *slot = StandardNormal.sample(&mut noise_rng);
+            }
+            for (n, &row) in noise.iter_mut().zip(measurement.rows()) {
+                *n = all_noise[row];
+            }
+            measurement.observe(x, &noise, &mut y);
+            match filter.step(&y, &mut filter_rng) {
+                StepOutcome::Diverged => {
+                    return RunOutcome {
+                        squared_error,
+                        steps: k - 1,
+                        diverged: true,
+                        resamples,
+                    };
+                }
+                StepOutcome::Updated { resampled, .. } => resamples += usize::from(resampled),
+            }
+            for ((se, &xv), &ev) in squared_error.iter_mut().zip(x).zip(filter.estimate()) {
+                *se += (xv - ev) * (xv - ev);
+            }
+        }
+        RunOutcome {
+            squared_error,
+            steps,
+            diverged: false,
+            resamples,
+        }
+    }
+}

@@ -1,0 +1,142 @@
+//! The bootstrap (SIR) particle filter, one measurement at a time (SPEC §4).
+
+use netobs_dynamics::VectorField;
+use rand::Rng;
+
+use crate::{FilterConfig, Particles};
+
+/// What one filter step did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StepOutcome {
+    /// Weights were updated; `ess` is N_eff before any resampling.
+    Updated { ess: f64, resampled: bool },
+    /// Every particle lost its weight (non-finite state or zero likelihood).
+    Diverged,
+}
+
+/// A bootstrap filter with its buffers; nothing is allocated per step.
+///
+/// Per step k: propagate through the Euler model with process noise, add the
+/// Gaussian log-likelihood −|y − C x|²/(2σ_v²), normalise with log-sum-exp,
+/// N_eff = 1/Σ W̄², estimate x̂ = Σ W̄_p x_p (before resampling), and resample
+/// when N_eff < threshold · N_p. Particles whose state turns non-finite get zero
+/// weight (their state is reset to 0 so it cannot poison the weighted sums).
+#[derive(Debug)]
+pub struct ParticleFilter<'m, F> {
+    model: &'m F,
+    config: FilterConfig,
+    dt: f64,
+    rows: Vec<usize>,
+    particles: Particles,
+    log_weights: Vec<f64>,
+    weights: Vec<f64>,
+    sums: Vec<f64>,
+    ancestors: Vec<usize>,
+    scratch: Vec<f64>,
+    estimate: Vec<f64>,
+}
+
+impl<'m, F: VectorField> ParticleFilter<'m, F> {
+    /// All particles start at `x0`; `rows` are the measured state indices (C).
+    pub fn new(model: &'m F, config: FilterConfig, dt: f64, x0: &[f64], rows: &[usize]) -> Self {
+        let n = config.particles();
+        ParticleFilter {
+            model,
+            config,
+            dt,
+            rows: rows.to_vec(),
+            particles: Particles::new(n, x0),
+            log_weights: vec![0.0; n],
+            weights: vec![1.0 / n as f64; n],
+            sums: vec![0.0; n],
+            ancestors: vec![0; n],
+            scratch: vec![0.0; 2 * n],
+            estimate: x0.to_vec(),
+        }
+    }
+
+    /// x̂ of the last step (x0 before the first).
+    pub fn estimate(&self) -> &[f64] {
+        &self.estimate
+    }
+
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+
+    /// Normalised weights W̄ after the last step's update (before resampling).
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+
+    /// Processes measurement `y` (one value per measured row).
+    pub fn step<R: Rng>(&mut self, y: &[f64], rng: &mut R) -> StepOutcome {
+        let cfg = self.config;
+        let n = cfg.particles();
+        self.particles
+            .propagate(self.model, self.dt, cfg.sigma_w(), rng);
+
+        let inv_two_var = 0.5 / (cfg.sigma_v() * cfg.sigma_v());
+        for (&row, &yj) in self.rows.iter().zip(y) {
+            for (lw, &x) in self
+                .log_weights
+                .iter_mut()
+                .zip(self.particles.variable(row))
+            {
+                let r = yj - x;
+                *lw -= inv_two_var * r * r;
+            }
+        }
+        self.particles.state_sums(&mut self.sums);
+        for p in 0..n {
+            if !self.sums[p].is_finite() {
+                self.log_weights[p] = f64::NEG_INFINITY;
+                self.particles.reset_particle(p, 0.0);
+            }
+        }
+
+        let max = self
+            .log_weights
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        if max == f64::NEG_INFINITY {
+            return StepOutcome::Diverged;
+        }
+        let mut total = 0.0;
+        for (w, &lw) in self.weights.iter_mut().zip(&self.log_weights) {
+            *w = (lw - max).exp();
+            total += *w;
+        }
+        let inv_total = 1.0 / total;
+        let mut sum_sq = 0.0;
+        for w in &mut self.weights {
+            *w *= inv_total;
+            sum_sq += *w * *w;
+        }
+        let ess = 1.0 / sum_sq;
+
+        for (v, est) in self.estimate.iter_mut().enumerate() {
+            *est = self
+                .weights
+                .iter()
+                .zip(self.particles.variable(v))
+                .map(|(w, x)| w * x)
+                .sum();
+        }
+
+        let resampled = ess < cfg.threshold() * n as f64;
+        if resampled {
+            cfg.resampler()
+                .resample(&self.weights, &mut self.ancestors, &mut self.scratch, rng);
+            self.particles.select(&self.ancestors);
+            self.log_weights.fill(0.0);
+        } else {
+            let shift = max + total.ln();
+            for lw in &mut self.log_weights {
+                *lw -= shift;
+            }
+        }
+        StepOutcome::Updated { ess, resampled }
+    }
+}

@@ -1,0 +1,194 @@
+//! [`Lanes`]: a batch of particles as one [`Scalar`], so the model's generic `f`
+//! evaluates `LANES` particles at once and the compiler vectorises every operation.
+//!
+//! sin and cos use Cody–Waite reduction by π/2 and the Cephes minimax polynomials
+//! on [−π/4, π/4], written branch-free (quadrant selection by bit masks) so the
+//! lane loops vectorise; accuracy is within a few ulp of libm (tested).
+
+use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
+
+use netobs_dynamics::Scalar;
+
+/// Particles per batch.
+pub const LANES: usize = 8;
+
+/// `LANES` values of one state variable, one per particle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lanes(pub [f64; LANES]);
+
+macro_rules! lanewise {
+    ($tr:ident, $f:ident, $tra:ident, $fa:ident, $opa:tt) => {
+        impl $tr for Lanes {
+            type Output = Lanes;
+            #[inline(always)]
+            fn $f(mut self, o: Lanes) -> Lanes {
+                self $opa o;
+                self
+            }
+        }
+        impl $tra for Lanes {
+            #[inline(always)]
+            fn $fa(&mut self, o: Lanes) {
+                for i in 0..LANES {
+                    self.0[i] $opa o.0[i];
+                }
+            }
+        }
+    };
+}
+
+lanewise!(Add, add, AddAssign, add_assign, +=);
+lanewise!(Sub, sub, SubAssign, sub_assign, -=);
+lanewise!(Mul, mul, MulAssign, mul_assign, *=);
+
+impl Div for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn div(self, o: Lanes) -> Lanes {
+        let mut r = self.0;
+        for i in 0..LANES {
+            r[i] /= o.0[i];
+        }
+        Lanes(r)
+    }
+}
+
+impl Neg for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn neg(self) -> Lanes {
+        self.map(|v| -v)
+    }
+}
+
+impl Lanes {
+    #[inline(always)]
+    fn map(self, f: impl Fn(f64) -> f64) -> Lanes {
+        let mut r = self.0;
+        for v in &mut r {
+            *v = f(*v);
+        }
+        Lanes(r)
+    }
+}
+
+impl Scalar for Lanes {
+    #[inline(always)]
+    fn constant(c: f64) -> Self {
+        Lanes([c; LANES])
+    }
+    #[inline(always)]
+    fn sin(self) -> Self {
+        self.map(|v| sin_cos(v).0)
+    }
+    #[inline(always)]
+    fn cos(self) -> Self {
+        self.map(|v| sin_cos(v).1)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        self.map(f64::abs)
+    }
+    #[inline(always)]
+    fn scale(self, c: f64) -> Self {
+        self.map(|v| c * v)
+    }
+}
+
+const FRAC_2_PI: f64 = std::f64::consts::FRAC_2_PI;
+/// π/2 split into three parts whose first two have 33 significant bits (fdlibm).
+const PIO2_1: f64 = 1.570_796_326_734_125_6;
+const PIO2_2: f64 = 6.077_100_506_303_966e-11;
+const PIO2_3: f64 = 2.022_266_248_795_950_6e-21;
+/// Adding 1.5·2⁵² rounds to an integer and leaves it in the low mantissa bits.
+const ROUNDER: f64 = 6_755_399_441_055_744.0;
+
+const SIN: [f64; 6] = [
+    1.589_623_015_765_465_7e-10,
+    -2.505_074_776_285_780_7e-8,
+    2.755_731_362_138_572_4e-6,
+    -1.984_126_982_958_954e-4,
+    8.333_333_333_322_118e-3,
+    -1.666_666_666_666_663e-1,
+];
+const COS: [f64; 6] = [
+    -1.135_853_652_138_768_2e-11,
+    2.087_570_084_197_473e-9,
+    -2.755_731_417_929_674e-7,
+    2.480_158_728_885_170_5e-5,
+    -1.388_888_888_887_305_6e-3,
+    4.166_666_666_666_659_3e-2,
+];
+
+#[inline(always)]
+fn horner(z: f64, c: &[f64; 6]) -> f64 {
+    ((((c[0] * z + c[1]) * z + c[2]) * z + c[3]) * z + c[4]) * z + c[5]
+}
+
+/// (sin x, cos x) for |x| < 2⁵⁰, branch-free; non-finite x gives non-finite results.
+#[inline(always)]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    let shifted = x * FRAC_2_PI + ROUNDER;
+    let quadrant = shifted.to_bits();
+    let q = shifted - ROUNDER;
+    let r = ((x - q * PIO2_1) - q * PIO2_2) - q * PIO2_3;
+    let z = r * r;
+    let s = r + r * z * horner(z, &SIN);
+    let c = 1.0 - 0.5 * z + z * z * horner(z, &COS);
+    // Quadrant n: sin x = (s, c, −s, −c)[n], cos x = (c, −s, −c, s)[n].
+    let swap = 0u64.wrapping_sub(quadrant & 1);
+    let (sb, cb) = (s.to_bits(), c.to_bits());
+    let sin_bits = (sb & !swap) | (cb & swap);
+    let cos_bits = (cb & !swap) | (sb & swap);
+    let sin_sign = (quadrant & 2) << 62;
+    let cos_sign = ((quadrant.wrapping_add(1)) & 2) << 62;
+    (
+        f64::from_bits(sin_bits ^ sin_sign),
+        f64::from_bits(cos_bits ^ cos_sign),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ulps(a: f64, b: f64) -> f64 {
+        (a - b).abs() / (f64::EPSILON * b.abs().max(1e-300))
+    }
+
+    #[test]
+    fn sin_cos_match_libm() {
+        let mut worst_abs: f64 = 0.0;
+        let mut x = -700.0;
+        while x < 700.0 {
+            let (s, c) = sin_cos(x);
+            worst_abs = worst_abs.max((s - x.sin()).abs()).max((c - x.cos()).abs());
+            x += 0.000_917;
+        }
+        assert!(worst_abs < 4e-16, "worst absolute error {worst_abs:e}");
+        for x in [1e-300, 1e-8, 0.3, 1.0, 2.0, 3.0, 10.0, -7.5] {
+            let (s, _) = sin_cos(x);
+            assert!(ulps(s, x.sin()) < 4.0, "sin({x}) = {s}, libm {}", x.sin());
+        }
+        let (s, c) = sin_cos(0.0);
+        assert_eq!((s, c), (0.0, 1.0));
+    }
+
+    #[test]
+    fn non_finite_inputs_stay_non_finite() {
+        for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let (s, c) = sin_cos(x);
+            assert!(!s.is_finite() && !c.is_finite());
+        }
+    }
+
+    #[test]
+    fn lanes_are_elementwise() {
+        let a = Lanes(std::array::from_fn(|i| i as f64));
+        let b = Lanes::constant(2.0);
+        assert_eq!((a * b - a).0, a.0);
+        assert_eq!((a / b).0[4], 2.0);
+        assert_eq!((-a).abs(), a);
+        assert_eq!(a.sin().0[3], sin_cos(3.0).0);
+    }
+}

@@ -1,0 +1,264 @@
+//! The Monte Carlo score η (SPEC §4).
+//!
+//! Per run r and node i: NRMSE_{i,r} = sqrt(mean_k |x_{i,k} − x̂_{i,k}|²) / Δx_i, with
+//! |·| the Euclidean norm over the node's variables and Δx_i the range over k of
+//! x_{i,k} (one variable) or of |x_{i,k}| (several). η_i is the median over runs,
+//! reported with its quartiles; η is the mean of η_i over nodes. Diverged runs are
+//! excluded from the medians and counted.
+
+use netobs_dynamics::{StateLayout, Trajectory};
+
+use crate::{FilterError, RunOutcome};
+
+/// How errors are normalised.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Normalization {
+    /// By each node's own range Δx_i.
+    #[default]
+    PerNode,
+    /// By the largest Δx_i over all nodes (what the study's scripts do).
+    Global,
+}
+
+impl Normalization {
+    pub fn name(self) -> &'static str {
+        match self {
+            Normalization::PerNode => "per-node",
+            Normalization::Global => "global",
+        }
+    }
+}
+
+/// Quartiles (Q1, median, Q3) with linear interpolation between order statistics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Quartiles {
+    pub q1: f64,
+    pub median: f64,
+    pub q3: f64,
+}
+
+impl Quartiles {
+    /// Quartiles of `values` (sorted in place); `None` when empty.
+    pub fn of(values: &mut [f64]) -> Option<Quartiles> {
+        if values.is_empty() {
+            return None;
+        }
+        values.sort_by(f64::total_cmp);
+        Some(Quartiles {
+            q1: quantile_sorted(values, 0.25),
+            median: quantile_sorted(values, 0.5),
+            q3: quantile_sorted(values, 0.75),
+        })
+    }
+}
+
+/// The q-quantile of sorted data, interpolating at position q·(n − 1).
+pub fn quantile_sorted(sorted: &[f64], q: f64) -> f64 {
+    let pos = q * (sorted.len() - 1) as f64;
+    let lo = pos.floor() as usize;
+    let hi = pos.ceil() as usize;
+    sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64)
+}
+
+/// The normalising ranges of one truth trajectory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ranges {
+    /// Δx_i per node.
+    pub node: Vec<f64>,
+    /// Range of each state variable.
+    pub variable: Vec<f64>,
+}
+
+impl Ranges {
+    pub fn of(
+        truth: &Trajectory,
+        layout: &StateLayout,
+        normalization: Normalization,
+    ) -> Result<Self, FilterError> {
+        let vars = layout.vars_per_node();
+        let mut node_lo = vec![f64::INFINITY; layout.nodes()];
+        let mut node_hi = vec![f64::NEG_INFINITY; layout.nodes()];
+        let mut var_lo = vec![f64::INFINITY; layout.dim()];
+        let mut var_hi = vec![f64::NEG_INFINITY; layout.dim()];
+        for x in truth.states() {
+            for i in 0..layout.nodes() {
+                let part = &x[i * vars..(i + 1) * vars];
+                let value = if vars == 1 {
+                    part[0]
+                } else {
+                    part.iter().map(|v| v * v).sum::<f64>().sqrt()
+                };
+                node_lo[i] = node_lo[i].min(value);
+                node_hi[i] = node_hi[i].max(value);
+            }
+            for (v, &xv) in x.iter().enumerate() {
+                var_lo[v] = var_lo[v].min(xv);
+                var_hi[v] = var_hi[v].max(xv);
+            }
+        }
+        let mut node: Vec<f64> = node_hi.iter().zip(&node_lo).map(|(h, l)| h - l).collect();
+        let mut variable: Vec<f64> = var_hi.iter().zip(&var_lo).map(|(h, l)| h - l).collect();
+        match normalization {
+            Normalization::PerNode => {
+                if let Some(i) = node.iter().position(|&d| d <= 0.0) {
+                    return Err(FilterError::ConstantTruth { node: i + 1 });
+                }
+                // A constant variable of a moving node: fall back to its node's range.
+                for (v, d) in variable.iter_mut().enumerate() {
+                    if *d <= 0.0 {
+                        *d = node[v / vars];
+                    }
+                }
+            }
+            Normalization::Global => {
+                let max = node.iter().copied().fold(0.0, f64::max);
+                if max <= 0.0 {
+                    return Err(FilterError::ConstantTruth { node: 1 });
+                }
+                let max_var = variable.iter().copied().fold(0.0, f64::max);
+                node.fill(max);
+                variable.fill(max_var);
+            }
+        }
+        Ok(Ranges { node, variable })
+    }
+}
+
+/// η of one sensor set over its Monte Carlo runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EtaScore {
+    /// Mean of the node medians η_i; `None` when every run diverged.
+    pub eta: Option<f64>,
+    /// Mean over nodes of the per-node first and third quartiles.
+    pub eta_q1: Option<f64>,
+    pub eta_q3: Option<f64>,
+    /// (Q1, η_i, Q3) per node.
+    pub nodes: Vec<Quartiles>,
+    /// Per variable name (x, y, z): mean over nodes of the median per-variable NRMSE.
+    pub variables: Vec<(&'static str, f64)>,
+    /// Per finished run: mean over nodes of NRMSE_{i,r} (the run's own η).
+    pub run_eta: Vec<f64>,
+    /// Runs evaluated, diverged included.
+    pub runs: usize,
+    pub diverged: usize,
+}
+
+impl EtaScore {
+    pub fn from_runs(outcomes: &[RunOutcome], layout: &StateLayout, ranges: &Ranges) -> EtaScore {
+        let vars = layout.vars_per_node();
+        let nodes = layout.nodes();
+        let finished: Vec<&RunOutcome> = outcomes.iter().filter(|o| !o.diverged).collect();
+        let mut node_nrmse = vec![Vec::with_capacity(finished.len()); nodes];
+        let mut var_nrmse = vec![Vec::with_capacity(finished.len()); layout.dim()];
+        let mut run_eta = Vec::with_capacity(finished.len());
+        for o in &finished {
+            let k = o.steps.max(1) as f64;
+            let mut sum = 0.0;
+            for i in 0..nodes {
+                let se: f64 = o.squared_error[i * vars..(i + 1) * vars].iter().sum();
+                let e = (se / k).sqrt() / ranges.node[i];
+                node_nrmse[i].push(e);
+                sum += e;
+            }
+            for (v, list) in var_nrmse.iter_mut().enumerate() {
+                list.push((o.squared_error[v] / k).sqrt() / ranges.variable[v]);
+            }
+            run_eta.push(sum / nodes as f64);
+        }
+        let node_q: Vec<Quartiles> = node_nrmse
+            .iter_mut()
+            .filter_map(|v| Quartiles::of(v))
+            .collect();
+        let mean = |f: fn(&Quartiles) -> f64| {
+            (!node_q.is_empty()).then(|| node_q.iter().map(f).sum::<f64>() / node_q.len() as f64)
+        };
+        let variables = if finished.is_empty() {
+            Vec::new()
+        } else {
+            layout
+                .variables()
+                .iter()
+                .enumerate()
+                .map(|(v, name)| {
+                    let total: f64 = (0..nodes)
+                        .map(|i| {
+                            Quartiles::of(&mut var_nrmse[i * vars + v]).map_or(0.0, |q| q.median)
+                        })
+                        .sum();
+                    (*name, total / nodes as f64)
+                })
+                .collect()
+        };
+        EtaScore {
+            eta: mean(|q| q.median),
+            eta_q1: mean(|q| q.q1),
+            eta_q3: mean(|q| q.q3),
+            nodes: node_q,
+            variables,
+            run_eta,
+            runs: outcomes.len(),
+            diverged: outcomes.len() - finished.len(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quartiles_interpolate_linearly() {
+        let q = Quartiles::of(&mut [4.0, 1.0, 3.0, 2.0, 5.0]).unwrap();
+        assert_eq!((q.q1, q.median, q.q3), (2.0, 3.0, 4.0));
+        let q = Quartiles::of(&mut [1.0, 2.0, 3.0, 4.0]).unwrap();
+        assert_eq!((q.q1, q.median, q.q3), (1.75, 2.5, 3.25));
+        assert!(Quartiles::of(&mut []).is_none());
+    }
+
+    fn outcome(se: Vec<f64>, steps: usize, diverged: bool) -> RunOutcome {
+        RunOutcome {
+            squared_error: se,
+            steps,
+            diverged,
+            resamples: 0,
+        }
+    }
+
+    #[test]
+    fn eta_is_the_mean_of_node_medians_and_skips_diverged_runs() {
+        let layout = StateLayout::new(2, &["x"]);
+        let ranges = Ranges {
+            node: vec![1.0, 2.0],
+            variable: vec![1.0, 2.0],
+        };
+        // NRMSE node 1: sqrt(se/4); node 2: sqrt(se/4)/2.
+        let runs = vec![
+            outcome(vec![4.0, 16.0], 4, false),  // 1.0, 1.0
+            outcome(vec![16.0, 64.0], 4, false), // 2.0, 2.0
+            outcome(vec![36.0, 0.0], 4, false),  // 3.0, 0.0
+            outcome(vec![1e9, 1e9], 2, true),
+        ];
+        let s = EtaScore::from_runs(&runs, &layout, &ranges);
+        assert_eq!(s.runs, 4);
+        assert_eq!(s.diverged, 1);
+        assert_eq!(s.nodes[0].median, 2.0);
+        assert_eq!(s.nodes[1].median, 1.0);
+        assert_eq!(s.eta, Some(1.5));
+        assert_eq!(s.run_eta, vec![1.0, 2.0, 1.5]);
+        let all_diverged = EtaScore::from_runs(&runs[3..], &layout, &ranges);
+        assert_eq!(all_diverged.eta, None);
+        assert_eq!(all_diverged.diverged, 1);
+    }
+
+    #[test]
+    fn multi_variable_nodes_use_the_norm() {
+        let layout = StateLayout::new(1, &["x", "y", "z"]);
+        let ranges = Ranges {
+            node: vec![2.0],
+            variable: vec![1.0, 1.0, 1.0],
+        };
+        let s = EtaScore::from_runs(&[outcome(vec![1.0, 2.0, 1.0], 1, false)], &layout, &ranges);
+        assert_eq!(s.eta, Some(1.0));
+        assert_eq!(s.variables[1], ("y", 2f64.sqrt()));
+    }
+}

@@ -1,0 +1,14 @@
+//! Which sensor set is best: candidate enumeration, graph and dynamical
+//! heuristics, rank correlations with bootstrap intervals, and the η ranking.
+
+mod correlation;
+mod enumerate;
+mod error;
+mod heuristics;
+mod rank;
+
+pub use correlation::{RankCorrelation, kendall, rank_correlation, ranks, spearman};
+pub use enumerate::{Combinations, SizeRange, all_sets, binomial};
+pub use error::SearchError;
+pub use heuristics::{HeuristicScores, Heuristics};
+pub use rank::{MEASURES, RankSettings, RankedSet, Ranking, rank_scored, rank_sets};
