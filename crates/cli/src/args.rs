@@ -1,0 +1,190 @@
+//! The command line (clap derive). Flag names are a contract; see README.md.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+/// Rank sensor sets of a dynamical network by how well a bootstrap particle
+/// filter, fed only those sensors' noisy measurements, reconstructs the whole
+/// network state (the normalised Monte Carlo error η; lower is better).
+///
+/// Without a subcommand it ranks every set of size --k, e.g.
+///   sensor-search --graph chain15 --k 2
+/// ranks all 105 sensor pairs of a 15-node chain of Kuramoto oscillators with the
+/// study's settings and prints the table with path-length and dynamical-mismatch
+/// heuristics and their rank correlations with η.
+#[derive(Debug, Parser)]
+#[command(
+    name = "sensor-search",
+    version,
+    args_conflicts_with_subcommands = true,
+    args_override_self = true,
+    allow_negative_numbers = true
+)]
+#[command(
+    after_help = "Nodes are numbered 1..N in all input and output. Graph specs: chainN, ringN, starN, \
+completeN, gridRxC, er:N:p:seed, ba:N:m:seed, ws:N:k:beta:seed, or an edge-list file (`u v` per line, \
+1-based, # comments)."
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    #[command(flatten)]
+    pub rank: RankArgs,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Rank every sensor set of the given size(s) by η (the default command).
+    #[command(allow_negative_numbers = true)]
+    Rank(RankArgs),
+    /// Evaluate one sensor set: η_i per node with quartiles (a boxplot's data).
+    #[command(allow_negative_numbers = true)]
+    Eval(EvalArgs),
+    /// Simulate the truth trajectory and print it as CSV.
+    #[command(allow_negative_numbers = true)]
+    Simulate(SimulateArgs),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum DynamicsKind {
+    Kuramoto,
+    Rossler,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum NormalizeKind {
+    /// Each node's error by its own range Δx_i.
+    PerNode,
+    /// Every node's error by the largest Δx_i (the study's scripts).
+    Global,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ResampleKind {
+    Systematic,
+    Multinomial,
+    Stratified,
+    Residual,
+}
+
+/// The model and its truth.
+#[derive(Debug, Clone, Args)]
+pub struct ModelArgs {
+    /// Graph spec or edge-list file.
+    #[arg(long, value_name = "SPEC")]
+    pub graph: Option<String>,
+    /// Node dynamics.
+    #[arg(long, value_enum, default_value_t = DynamicsKind::Kuramoto)]
+    pub dynamics: DynamicsKind,
+    /// Coupling strength ρ.
+    #[arg(long, default_value_t = 0.1)]
+    pub coupling: f64,
+    /// Rössler: the variable that carries the coupling.
+    #[arg(long, value_name = "x|y|z", default_value = "y")]
+    pub couple: String,
+    /// Kuramoto natural frequencies: reference, sorted, unimodal, random, or v1,v2,…
+    #[arg(
+        long,
+        value_name = "CHOICE",
+        default_value = "reference",
+        allow_hyphen_values = true
+    )]
+    pub omega: String,
+    /// Simulated time in seconds.
+    #[arg(long, default_value_t = 500.0)]
+    pub horizon: f64,
+    /// Integration and sampling step (default: Kuramoto 0.1, Rössler 0.01).
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// The seed every random draw derives from.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+/// The particle filter and its Monte Carlo evaluation.
+#[derive(Debug, Clone, Args)]
+pub struct FilterArgs {
+    /// Variables measured at each sensor node, e.g. y, xz, xyz (default: Kuramoto x, Rössler y).
+    #[arg(long, value_name = "VARS")]
+    pub measure: Option<String>,
+    /// Particles N_p.
+    #[arg(long, default_value_t = 500)]
+    pub particles: usize,
+    /// Monte Carlo runs R per sensor set.
+    #[arg(long, default_value_t = 100)]
+    pub runs: u64,
+    /// Process-noise standard deviation σ_w (default: Kuramoto 0.1, Rössler 0.01).
+    #[arg(long)]
+    pub sigma_w: Option<f64>,
+    /// Measurement-noise standard deviation σ_v.
+    #[arg(long, default_value_t = 0.1)]
+    pub sigma_v: f64,
+    /// Resampling scheme.
+    #[arg(long, value_enum, default_value_t = ResampleKind::Systematic)]
+    pub resample: ResampleKind,
+    /// Resample when N_eff < threshold · N_p.
+    #[arg(long, default_value_t = 0.5)]
+    pub threshold: f64,
+    /// Error normalisation.
+    #[arg(long, value_enum, default_value_t = NormalizeKind::PerNode)]
+    pub normalize: NormalizeKind,
+}
+
+/// Where results go and how the run looks.
+#[derive(Debug, Clone, Args)]
+pub struct OutputArgs {
+    /// Worker threads (0 = every core); results do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Write the JSON result here (`-` = stdout, and no table).
+    #[arg(long, value_name = "PATH")]
+    pub json: Option<PathBuf>,
+    /// Write the CSV table here (`-` = stdout, and no table).
+    #[arg(long, value_name = "PATH")]
+    pub csv: Option<PathBuf>,
+    /// Write result.json and result.csv into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct RankArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    #[command(flatten)]
+    pub filter: FilterArgs,
+    /// Set size: K, a range A..B, or all.
+    #[arg(long, value_name = "K")]
+    pub k: Option<String>,
+    /// Bootstrap replicates for the correlation confidence intervals.
+    #[arg(long, default_value_t = 1000)]
+    pub bootstrap: usize,
+    #[command(flatten)]
+    pub output: OutputArgs,
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct EvalArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    #[command(flatten)]
+    pub filter: FilterArgs,
+    /// Sensor nodes, e.g. 1,15 (or with variables, 1:xz,15:y).
+    #[arg(long, value_name = "NODES")]
+    pub sensors: String,
+    #[command(flatten)]
+    pub output: OutputArgs,
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct SimulateArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Write the trajectory CSV here (`-` = stdout, the default).
+    #[arg(long, value_name = "PATH", default_value = "-")]
+    pub csv: PathBuf,
+}

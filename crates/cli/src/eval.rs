@@ -1,0 +1,163 @@
+//! `sensor-search eval`: one sensor set, η_i per node with quartiles.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::time::Instant;
+
+use anyhow::Result;
+use netobs_dynamics::SensorSet;
+use netobs_filter::{EtaScore, MonteCarlo, Ranges};
+use serde::Serialize;
+
+use crate::args::EvalArgs;
+use crate::output::{self, cell, csv_number};
+use crate::rank::{GraphRecord, Timing, sensors_and_variables};
+use crate::setup::{self, FilterRecord, ModelRecord};
+
+#[derive(Debug, Serialize)]
+struct EvalConfig<'a> {
+    #[serde(flatten)]
+    model: &'a ModelRecord,
+    #[serde(flatten)]
+    filter: &'a FilterRecord,
+}
+
+#[derive(Debug, Serialize)]
+struct EvalDocument<'a> {
+    sensors: Vec<usize>,
+    variables: Vec<String>,
+    eta: Option<f64>,
+    eta_q1: Option<f64>,
+    eta_q3: Option<f64>,
+    eta_nodes: Vec<f64>,
+    eta_nodes_q1: Vec<f64>,
+    eta_nodes_q3: Vec<f64>,
+    eta_variables: BTreeMap<&'static str, f64>,
+    runs: usize,
+    diverged: usize,
+    config: EvalConfig<'a>,
+    graph: GraphRecord,
+    version: &'static str,
+    timing: Timing,
+}
+
+pub fn run(args: &EvalArgs) -> Result<()> {
+    let started = Instant::now();
+    let model = setup::model_setup(&args.model)?;
+    let filter = setup::filter_setup(&args.filter, &model.model)?;
+    let layout = model.model.layout();
+    let set = SensorSet::parse(&args.sensors, filter.measure, &layout)?;
+    setup::report_graph(&model.graph);
+    let experiment = setup::experiment(&model, &filter)?;
+    let ranges = Ranges::of(experiment.truth(), &layout, filter.normalization)?;
+    let monte_carlo = MonteCarlo::new(args.output.threads)?;
+    let bar = output::progress_bar(filter.runs, args.output.quiet, "filter runs");
+    let outcomes = monte_carlo.evaluate(
+        &experiment,
+        std::slice::from_ref(&set),
+        0..filter.runs,
+        &|| bar.inc(1),
+    );
+    bar.finish_and_clear();
+    let score = EtaScore::from_runs(&outcomes[0], &layout, &ranges);
+    if score.diverged > 0 {
+        output::warn(&format!(
+            "{} of {} runs diverged and are left out of the medians",
+            score.diverged, score.runs
+        ));
+    }
+
+    let (sensors, variables) = sensors_and_variables(&set, &layout);
+    let document = EvalDocument {
+        sensors,
+        variables,
+        eta: score.eta,
+        eta_q1: score.eta_q1,
+        eta_q3: score.eta_q3,
+        eta_nodes: score.nodes.iter().map(|q| q.median).collect(),
+        eta_nodes_q1: score.nodes.iter().map(|q| q.q1).collect(),
+        eta_nodes_q3: score.nodes.iter().map(|q| q.q3).collect(),
+        eta_variables: score.variables.iter().copied().collect(),
+        runs: score.runs,
+        diverged: score.diverged,
+        config: EvalConfig {
+            model: &model.record,
+            filter: &filter.record,
+        },
+        graph: GraphRecord::of(&model.graph),
+        version: env!("CARGO_PKG_VERSION"),
+        timing: Timing {
+            wall_seconds: started.elapsed().as_secs_f64(),
+            threads: monte_carlo.threads(),
+        },
+    };
+    let parameter = model.model.node_parameter();
+    let measured = set.nodes();
+    let rows = (0..layout.nodes()).map(|i| {
+        let q = score.nodes.get(i);
+        vec![
+            (i + 1).to_string(),
+            csv_number(parameter.map(|p| p.values[i])),
+            csv_number(q.map(|q| q.median)),
+            csv_number(q.map(|q| q.q1)),
+            csv_number(q.map(|q| q.q3)),
+            measured.contains(&i).to_string(),
+        ]
+    });
+    let parameter_name = parameter.map_or("parameter", |p| p.name);
+    let csv = output::csv_bytes(
+        &["node", parameter_name, "eta", "q1", "q3", "measured"],
+        rows,
+    )?;
+    setup::write_results(&args.output, &output::json_bytes(&document)?, &csv)?;
+    if setup::stdout_taken(&args.output) {
+        return Ok(());
+    }
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "sensors {} on {} ({}) · measure {} · {} particles · {} runs · horizon {} s · seed {}\n",
+        set.label(&layout),
+        model.graph.name(),
+        model.model.name(),
+        filter.record.measure,
+        filter.record.particles,
+        filter.runs,
+        model.record.horizon,
+        model.record.seed
+    );
+    let _ = writeln!(
+        t,
+        "{:>5}  {:>9}  {:>9}  {:>9}  {:>9}",
+        "node", parameter_name, "eta_i", "q1", "q3"
+    );
+    for i in 0..layout.nodes() {
+        let q = score.nodes.get(i);
+        let mark = if measured.contains(&i) {
+            "  sensor"
+        } else {
+            ""
+        };
+        let _ = writeln!(
+            t,
+            "{:>5}  {:>9}  {:>9}  {:>9}  {:>9}{}",
+            i + 1,
+            cell(parameter.map(|p| p.values[i]), 5),
+            cell(q.map(|q| q.median), 5),
+            cell(q.map(|q| q.q1), 5),
+            cell(q.map(|q| q.q3), 5),
+            mark
+        );
+    }
+    let _ = writeln!(
+        t,
+        "\neta = {} (mean of node medians; IQR [{}, {}]) over {} runs, {} diverged · wall time {:.1} s",
+        cell(score.eta, 5),
+        cell(score.eta_q1, 5),
+        cell(score.eta_q3, 5),
+        score.runs,
+        score.diverged,
+        document.timing.wall_seconds
+    );
+    output::print(&t)
+}

@@ -1,0 +1,46 @@
+//! `sensor-search`: the netobs command line. The only crate that reads files,
+//! writes files, formats JSON/CSV and prints.
+
+mod args;
+mod eval;
+mod output;
+mod rank;
+mod setup;
+mod simulate;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+use args::{Cli, Command};
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Some(Command::Rank(args)) => rank::run(&args),
+        Some(Command::Eval(args)) => eval::run(&args),
+        Some(Command::Simulate(args)) => simulate::run(&args),
+        None => rank::run(&cli.rank),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            output::print_error(&e);
+            ExitCode::from(exit_code(&e))
+        }
+    }
+}
+
+/// 2 for input the user can fix, 1 for failures at run time.
+fn exit_code(e: &anyhow::Error) -> u8 {
+    let input = e.chain().any(|cause| {
+        cause.is::<setup::InputError>()
+            || cause.is::<netobs_topology::TopologyError>()
+            || cause.is::<netobs_dynamics::DynamicsError>()
+            || cause.is::<netobs_search::SearchError>()
+            || cause
+                .downcast_ref::<netobs_filter::FilterError>()
+                .is_some_and(|f| f.is_input_error())
+    });
+    if input { 2 } else { 1 }
+}

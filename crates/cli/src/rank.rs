@@ -1,0 +1,343 @@
+//! `sensor-search [rank]`: every set of the requested size(s), ranked by η.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::time::Instant;
+
+use anyhow::Result;
+use netobs_dynamics::{SensorSet, StateLayout};
+use netobs_filter::MonteCarlo;
+use netobs_search::{
+    Heuristics, RankCorrelation, RankSettings, RankedSet, Ranking, SizeRange, all_sets, rank_sets,
+};
+use netobs_topology::Graph;
+use serde::Serialize;
+
+use crate::args::RankArgs;
+use crate::output::{self, cell, csv_number};
+use crate::setup::{self, FilterRecord, ModelRecord, input_error};
+
+/// Refuse enumerations beyond this many sets.
+const MAX_SETS: u128 = 5_000_000;
+
+#[derive(Debug, Serialize)]
+struct RankConfig<'a> {
+    #[serde(flatten)]
+    model: &'a ModelRecord,
+    #[serde(flatten)]
+    filter: &'a FilterRecord,
+    k: String,
+    bootstrap: usize,
+}
+
+#[derive(Debug, Serialize)]
+pub struct GraphRecord {
+    pub spec: String,
+    pub nodes: usize,
+    pub edges: usize,
+    pub components: usize,
+}
+
+impl GraphRecord {
+    pub fn of(graph: &Graph) -> Self {
+        GraphRecord {
+            spec: graph.name().to_string(),
+            nodes: graph.node_count(),
+            edges: graph.edge_count(),
+            components: graph.components(),
+        }
+    }
+}
+
+#[derive(Debug, Serialize)]
+pub struct Timing {
+    pub wall_seconds: f64,
+    pub threads: usize,
+}
+
+#[derive(Debug, Serialize)]
+struct SetRecord {
+    rank: usize,
+    tie_group: usize,
+    sensors: Vec<usize>,
+    variables: Vec<String>,
+    eta: Option<f64>,
+    eta_q1: Option<f64>,
+    eta_q3: Option<f64>,
+    eta_nodes: Vec<f64>,
+    eta_nodes_q1: Vec<f64>,
+    eta_nodes_q3: Vec<f64>,
+    eta_variables: BTreeMap<&'static str, f64>,
+    runs: usize,
+    diverged: usize,
+    path_length: Option<f64>,
+    p_center: Option<f64>,
+    dynamical_mismatch: Option<f64>,
+    closeness: f64,
+    degree: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct CorrelationRecord {
+    n: usize,
+    spearman: f64,
+    spearman_ci: [f64; 2],
+    kendall: f64,
+    kendall_ci: [f64; 2],
+}
+
+impl From<&RankCorrelation> for CorrelationRecord {
+    fn from(c: &RankCorrelation) -> Self {
+        CorrelationRecord {
+            n: c.n,
+            spearman: c.spearman,
+            spearman_ci: [c.spearman_ci.0, c.spearman_ci.1],
+            kendall: c.kendall,
+            kendall_ci: [c.kendall_ci.0, c.kendall_ci.1],
+        }
+    }
+}
+
+#[derive(Debug, Serialize)]
+struct RankDocument<'a> {
+    config: RankConfig<'a>,
+    graph: GraphRecord,
+    sets: Vec<SetRecord>,
+    correlations: BTreeMap<&'static str, Option<CorrelationRecord>>,
+    version: &'static str,
+    timing: Timing,
+}
+
+/// Sensor node ids (1-based) and the variables each measures.
+pub fn sensors_and_variables(set: &SensorSet, layout: &StateLayout) -> (Vec<usize>, Vec<String>) {
+    set.sensors()
+        .iter()
+        .map(|s| (s.node + 1, s.vars.letters(layout)))
+        .unzip()
+}
+
+fn set_record(s: &RankedSet, layout: &StateLayout) -> SetRecord {
+    let (sensors, variables) = sensors_and_variables(&s.set, layout);
+    let h = &s.heuristics;
+    SetRecord {
+        rank: s.rank,
+        tie_group: s.tie_group,
+        sensors,
+        variables,
+        eta: s.eta.eta,
+        eta_q1: s.eta.eta_q1,
+        eta_q3: s.eta.eta_q3,
+        eta_nodes: s.eta.nodes.iter().map(|q| q.median).collect(),
+        eta_nodes_q1: s.eta.nodes.iter().map(|q| q.q1).collect(),
+        eta_nodes_q3: s.eta.nodes.iter().map(|q| q.q3).collect(),
+        eta_variables: s.eta.variables.iter().copied().collect(),
+        runs: s.eta.runs,
+        diverged: s.eta.diverged,
+        path_length: h.path_length,
+        p_center: h.p_center,
+        dynamical_mismatch: h.dynamical_mismatch,
+        closeness: h.closeness,
+        degree: h.degree,
+    }
+}
+
+pub fn run(args: &RankArgs) -> Result<()> {
+    let started = Instant::now();
+    let model = setup::model_setup(&args.model)?;
+    let filter = setup::filter_setup(&args.filter, &model.model)?;
+    let k_spec = args
+        .k
+        .as_deref()
+        .ok_or_else(|| input_error("--k is required: a set size K, a range A..B, or all"))?;
+    let n = model.graph.node_count();
+    let sizes = SizeRange::parse(k_spec, n)?;
+    let count = sizes.count(n);
+    if count > MAX_SETS {
+        return Err(input_error(format!(
+            "--k {k_spec}: {count} sensor sets on {n} nodes is too many to enumerate (limit {MAX_SETS})"
+        )));
+    }
+    setup::report_graph(&model.graph);
+    let layout = model.model.layout();
+    let sets: Vec<SensorSet> = all_sets(n, sizes)
+        .map(|nodes| SensorSet::new(&nodes, filter.measure, &layout))
+        .collect::<Result<_, _>>()?;
+    let experiment = setup::experiment(&model, &filter)?;
+    let monte_carlo = MonteCarlo::new(args.output.threads)?;
+    let heuristics = Heuristics::new(&model.graph, model.model.node_parameter().map(|p| p.values));
+    let bar = output::progress_bar(
+        sets.len() as u64 * filter.runs,
+        args.output.quiet,
+        "filter runs",
+    );
+    let settings = RankSettings {
+        runs: filter.runs,
+        normalization: filter.normalization,
+        bootstrap: args.bootstrap,
+    };
+    let ranking = rank_sets(
+        &experiment,
+        &monte_carlo,
+        &heuristics,
+        sets,
+        settings,
+        &|| bar.inc(1),
+    )?;
+    bar.finish_and_clear();
+
+    let document = RankDocument {
+        config: RankConfig {
+            model: &model.record,
+            filter: &filter.record,
+            k: k_spec.to_string(),
+            bootstrap: args.bootstrap,
+        },
+        graph: GraphRecord::of(&model.graph),
+        sets: ranking
+            .sets
+            .iter()
+            .map(|s| set_record(s, &layout))
+            .collect(),
+        correlations: ranking
+            .correlations
+            .iter()
+            .map(|(name, c)| (*name, c.as_ref().map(CorrelationRecord::from)))
+            .collect(),
+        version: env!("CARGO_PKG_VERSION"),
+        timing: Timing {
+            wall_seconds: started.elapsed().as_secs_f64(),
+            threads: monte_carlo.threads(),
+        },
+    };
+    let json = output::json_bytes(&document)?;
+    let csv = ranking_csv(&document.sets)?;
+    setup::write_results(&args.output, &json, &csv)?;
+    if !setup::stdout_taken(&args.output) {
+        output::print(&table(&ranking, &layout, &document))?;
+    }
+    Ok(())
+}
+
+fn ranking_csv(sets: &[SetRecord]) -> Result<Vec<u8>> {
+    let join = |v: &[usize]| v.iter().map(usize::to_string).collect::<Vec<_>>().join(" ");
+    output::csv_bytes(
+        &[
+            "rank",
+            "tie_group",
+            "sensors",
+            "variables",
+            "eta",
+            "eta_q1",
+            "eta_q3",
+            "runs",
+            "diverged",
+            "path_length",
+            "p_center",
+            "dynamical_mismatch",
+            "closeness",
+            "degree",
+        ],
+        sets.iter().map(|s| {
+            vec![
+                s.rank.to_string(),
+                s.tie_group.to_string(),
+                join(&s.sensors),
+                s.variables.join(" "),
+                csv_number(s.eta),
+                csv_number(s.eta_q1),
+                csv_number(s.eta_q3),
+                s.runs.to_string(),
+                s.diverged.to_string(),
+                csv_number(s.path_length),
+                csv_number(s.p_center),
+                csv_number(s.dynamical_mismatch),
+                csv_number(Some(s.closeness)),
+                csv_number(Some(s.degree)),
+            ]
+        }),
+    )
+}
+
+fn table(ranking: &Ranking, layout: &StateLayout, doc: &RankDocument<'_>) -> String {
+    let c = &doc.config;
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "{} sets of size {} on {} ({} nodes, {}) · measure {} · {} particles · {} runs · horizon {} s · dt {} · σw {} · σv {} · seed {}",
+        ranking.sets.len(),
+        c.k,
+        doc.graph.spec,
+        doc.graph.nodes,
+        c.model.dynamics,
+        c.filter.measure,
+        c.filter.particles,
+        c.filter.runs,
+        c.model.horizon,
+        c.model.dt,
+        c.filter.sigma_w,
+        c.filter.sigma_v,
+        c.model.seed
+    );
+    let _ = writeln!(
+        t,
+        "\n{:>5}  {:>4}  {:<16} {:>9}  {:<21} {:>11}  {:>8}",
+        "rank", "tie", "sensors", "eta", "IQR", "path_length", "mismatch"
+    );
+    for s in &ranking.sets {
+        let label = s.set.label(layout);
+        let iqr = match (s.eta.eta_q1, s.eta.eta_q3) {
+            (Some(a), Some(b)) => format!("[{a:.5}, {b:.5}]"),
+            _ => "-".into(),
+        };
+        let diverged = if s.eta.diverged > 0 {
+            format!("  ({} of {} runs diverged)", s.eta.diverged, s.eta.runs)
+        } else {
+            String::new()
+        };
+        let _ = writeln!(
+            t,
+            "{:>5}  {:>4}  {:<16} {:>9}  {:<21} {:>11}  {:>8}{}",
+            s.rank,
+            s.tie_group,
+            label,
+            cell(s.eta.eta, 5),
+            iqr,
+            cell(s.heuristics.path_length, 0),
+            cell(s.heuristics.dynamical_mismatch, 4),
+            diverged
+        );
+    }
+    let _ = writeln!(
+        t,
+        "\nrank correlation of eta with   Spearman rho [95% CI]      Kendall tau [95% CI]"
+    );
+    for (name, corr) in &ranking.correlations {
+        match corr {
+            Some(c) => {
+                let _ = writeln!(
+                    t,
+                    "{:<28} {:>6.3} [{:>6.3}, {:>6.3}]     {:>6.3} [{:>6.3}, {:>6.3}]",
+                    name,
+                    c.spearman,
+                    c.spearman_ci.0,
+                    c.spearman_ci.1,
+                    c.kendall,
+                    c.kendall_ci.0,
+                    c.kendall_ci.1
+                );
+            }
+            None => {
+                let _ = writeln!(
+                    t,
+                    "{name:<28} undefined (too few sets or a constant measure)"
+                );
+            }
+        }
+    }
+    let _ = writeln!(
+        t,
+        "\ntie = interquartile ranges overlap the group's best set · wall time {:.1} s on {} threads",
+        doc.timing.wall_seconds, doc.timing.threads
+    );
+    t
+}

@@ -1,0 +1,287 @@
+//! From command-line arguments to checked library objects, plus the record of
+//! every setting actually used (the `config` object of the JSON output).
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use netobs_dynamics::{
+    CouplingVariable, Frequencies, KuramotoParams, Model, RosslerParams, TimeGrid, VarMask,
+};
+use netobs_filter::{Experiment, FilterConfig, FilterParams, Normalization, Resampler};
+use netobs_topology::{Graph, GraphSpec};
+use serde::Serialize;
+
+use crate::args::{DynamicsKind, FilterArgs, ModelArgs, NormalizeKind, ResampleKind};
+
+/// A problem with the user's input that no library check covers (exit code 2).
+#[derive(Debug)]
+pub struct InputError(pub String);
+
+impl std::fmt::Display for InputError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for InputError {}
+
+pub fn input_error(msg: impl Into<String>) -> anyhow::Error {
+    InputError(msg.into()).into()
+}
+
+/// A generator spec, or else the path of an edge-list file.
+pub fn load_graph(spec: &str) -> Result<Graph> {
+    match GraphSpec::parse(spec) {
+        Ok(parsed) => Ok(parsed.build()),
+        Err(spec_error) => {
+            let path = Path::new(spec);
+            if path.is_file() {
+                let text = std::fs::read_to_string(path)
+                    .with_context(|| format!("cannot read edge list `{spec}`"))?;
+                Ok(Graph::from_edge_list(spec, &text)?)
+            } else {
+                Err(spec_error.into())
+            }
+        }
+    }
+}
+
+fn frequencies(choice: &str) -> Result<Frequencies> {
+    Ok(match choice {
+        "reference" => Frequencies::Reference,
+        "sorted" => Frequencies::Sorted,
+        "unimodal" => Frequencies::Unimodal,
+        "random" => Frequencies::Random,
+        list => Frequencies::Explicit(
+            list.split(',')
+                .map(|v| {
+                    v.trim().parse::<f64>().map_err(|_| {
+                        input_error(format!(
+                            "--omega `{choice}`: `{v}` is not a number (give reference, sorted, unimodal, random or v1,v2,…)"
+                        ))
+                    })
+                })
+                .collect::<Result<_>>()?,
+        ),
+    })
+}
+
+/// The model, its graph, its time grid and the truth's initial state.
+#[derive(Debug)]
+pub struct ModelSetup {
+    pub graph: Graph,
+    pub model: Model,
+    pub grid: TimeGrid,
+    pub x0: Vec<f64>,
+    pub record: ModelRecord,
+}
+
+/// Every model setting actually used.
+#[derive(Debug, Clone, Serialize)]
+pub struct ModelRecord {
+    pub graph: String,
+    pub dynamics: &'static str,
+    pub coupling: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub couple: Option<&'static str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub omega: Option<String>,
+    /// The node parameter's values (ω_i or a_i), node 1 first.
+    pub node_parameter: Option<NodeParameterRecord>,
+    pub horizon: f64,
+    pub dt: f64,
+    pub steps: usize,
+    pub seed: u64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct NodeParameterRecord {
+    pub name: &'static str,
+    pub values: Vec<f64>,
+}
+
+pub fn model_setup(args: &ModelArgs) -> Result<ModelSetup> {
+    let spec = args
+        .graph
+        .as_deref()
+        .ok_or_else(|| input_error("--graph is required (e.g. --graph chain15)"))?;
+    let graph = load_graph(spec)?;
+    let (model, default_dt, couple, omega) = match args.dynamics {
+        DynamicsKind::Kuramoto => {
+            let params = KuramotoParams {
+                coupling: args.coupling,
+                frequencies: frequencies(&args.omega)?,
+            };
+            (
+                Model::Kuramoto(params.check(&graph, args.seed)?),
+                0.1,
+                None,
+                Some(args.omega.clone()),
+            )
+        }
+        DynamicsKind::Rossler => {
+            let couple: CouplingVariable = args.couple.parse()?;
+            let params = RosslerParams {
+                coupling: args.coupling,
+                couple,
+                ..RosslerParams::default()
+            };
+            (
+                Model::Rossler(params.check(&graph)?),
+                0.01,
+                Some(couple.name()),
+                None,
+            )
+        }
+    };
+    let dt = args.dt.unwrap_or(default_dt);
+    let grid = TimeGrid::new(args.horizon, dt)?;
+    let x0 = model.initial_state(args.seed);
+    let record = ModelRecord {
+        graph: graph.name().to_string(),
+        dynamics: model.name(),
+        coupling: args.coupling,
+        couple,
+        omega,
+        node_parameter: model.node_parameter().map(|p| NodeParameterRecord {
+            name: p.name,
+            values: p.values.to_vec(),
+        }),
+        horizon: grid.horizon(),
+        dt,
+        steps: grid.steps(),
+        seed: args.seed,
+    };
+    Ok(ModelSetup {
+        graph,
+        model,
+        grid,
+        x0,
+        record,
+    })
+}
+
+/// Checked filter settings with what each sensor measures.
+#[derive(Debug)]
+pub struct FilterSetup {
+    pub config: FilterConfig,
+    pub measure: VarMask,
+    pub runs: u64,
+    pub normalization: Normalization,
+    pub record: FilterRecord,
+}
+
+/// Every filter setting actually used.
+#[derive(Debug, Clone, Serialize)]
+pub struct FilterRecord {
+    pub measure: String,
+    pub particles: usize,
+    pub runs: u64,
+    pub sigma_w: f64,
+    pub sigma_v: f64,
+    pub resample: &'static str,
+    pub threshold: f64,
+    pub normalize: &'static str,
+}
+
+pub fn filter_setup(args: &FilterArgs, model: &Model) -> Result<FilterSetup> {
+    let layout = model.layout();
+    let measure_spec = args.measure.clone().unwrap_or_else(|| match model {
+        Model::Kuramoto(_) => "x".into(),
+        _ => "y".into(),
+    });
+    let measure = VarMask::parse(&measure_spec, &layout)?;
+    if args.runs == 0 {
+        return Err(input_error("--runs = 0: need at least one Monte Carlo run"));
+    }
+    let resampler = match args.resample {
+        ResampleKind::Systematic => Resampler::Systematic,
+        ResampleKind::Multinomial => Resampler::Multinomial,
+        ResampleKind::Stratified => Resampler::Stratified,
+        ResampleKind::Residual => Resampler::Residual,
+    };
+    let normalization = match args.normalize {
+        NormalizeKind::PerNode => Normalization::PerNode,
+        NormalizeKind::Global => Normalization::Global,
+    };
+    let sigma_w = args.sigma_w.unwrap_or(match model {
+        Model::Kuramoto(_) => 0.1,
+        _ => 0.01,
+    });
+    let config = FilterParams {
+        particles: args.particles,
+        threshold: args.threshold,
+        resampler,
+        sigma_w,
+        sigma_v: args.sigma_v,
+    }
+    .check()?;
+    let record = FilterRecord {
+        measure: measure.letters(&layout),
+        particles: config.particles(),
+        runs: args.runs,
+        sigma_w,
+        sigma_v: config.sigma_v(),
+        resample: resampler.name(),
+        threshold: config.threshold(),
+        normalize: normalization.name(),
+    };
+    Ok(FilterSetup {
+        config,
+        measure,
+        runs: args.runs,
+        normalization,
+        record,
+    })
+}
+
+/// Simulates the truth and pairs it with the filter.
+pub fn experiment(model: &ModelSetup, filter: &FilterSetup) -> Result<Experiment<Model>> {
+    Ok(Experiment::new(
+        model.model.clone(),
+        model.model.layout(),
+        &model.x0,
+        model.grid,
+        filter.config,
+        model.record.seed,
+    )?)
+}
+
+/// Warnings about the graph on stderr (dropped edges, several components).
+pub fn report_graph(graph: &Graph) {
+    for w in graph.warnings() {
+        crate::output::warn(w);
+    }
+    if !graph.is_connected() {
+        crate::output::warn(&format!(
+            "graph `{}` is disconnected ({} components)",
+            graph.name(),
+            graph.components()
+        ));
+    }
+}
+
+/// Writes the JSON and CSV results where `--json`, `--csv` and `--out` ask.
+pub fn write_results(args: &crate::args::OutputArgs, json: &[u8], csv: &[u8]) -> Result<()> {
+    if let Some(dir) = &args.out {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create directory `{}`", dir.display()))?;
+        crate::output::write_to(&dir.join("result.json"), json)?;
+        crate::output::write_to(&dir.join("result.csv"), csv)?;
+    }
+    if let Some(path) = &args.json {
+        crate::output::write_to(path, json)?;
+    }
+    if let Some(path) = &args.csv {
+        crate::output::write_to(path, csv)?;
+    }
+    Ok(())
+}
+
+/// True when `--json -` or `--csv -` claims stdout for machine output.
+pub fn stdout_taken(args: &crate::args::OutputArgs) -> bool {
+    [&args.json, &args.csv]
+        .into_iter()
+        .flatten()
+        .any(|p| crate::output::is_stdout(p))
+}

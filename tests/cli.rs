@@ -1,0 +1,351 @@
+//! End-to-end tests of the `sensor-search` binary: output schemas, determinism
+//! across thread counts, and one-line errors with exit code 2 for bad input.
+
+use assert_cmd::Command;
+use serde_json::Value;
+
+fn sensor_search() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_sensor-search"))
+}
+
+/// A small, fast experiment: 5-node chain, short horizon, few particles and runs.
+const SMALL: [&str; 10] = [
+    "--graph",
+    "chain5",
+    "--horizon",
+    "20",
+    "--particles",
+    "64",
+    "--runs",
+    "3",
+    "--seed",
+    "7",
+];
+
+fn run_json(args: &[&str]) -> Value {
+    let out = sensor_search()
+        .args(args)
+        .args(["--json", "-", "--quiet"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("stdout is JSON")
+}
+
+fn without_timing(mut v: Value) -> Value {
+    v.as_object_mut().unwrap().remove("timing");
+    v
+}
+
+#[test]
+fn help_explains_the_tool_and_the_first_command() {
+    let out = sensor_search().arg("--help").output().unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(out.status.success());
+    assert!(text.contains("particle filter"));
+    assert!(text.contains("sensor-search --graph chain15 --k 2"));
+    for sub in ["rank", "eval", "simulate"] {
+        assert!(text.contains(sub), "help lacks {sub}");
+    }
+}
+
+#[test]
+fn simulate_prints_a_time_column_and_one_column_per_state() {
+    let out = sensor_search()
+        .args([
+            "simulate",
+            "--graph",
+            "chain15",
+            "--dynamics",
+            "kuramoto",
+            "--horizon",
+            "50",
+            "--csv",
+            "-",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let expected_header: Vec<String> = std::iter::once("t".to_string())
+        .chain((1..=15).map(|i| format!("x{i}")))
+        .collect();
+    assert_eq!(lines[0], expected_header.join(","));
+    assert_eq!(lines.len(), 1 + 501);
+    assert!(lines[1].starts_with("0.0,"));
+    assert!(lines[501].starts_with("50.0,"));
+
+    let out = sensor_search()
+        .args([
+            "simulate",
+            "--graph",
+            "chain2",
+            "--dynamics",
+            "rossler",
+            "--horizon",
+            "1",
+        ])
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(text.lines().next().unwrap(), "t,x1,y1,z1,x2,y2,z2");
+    assert_eq!(text.lines().count(), 1 + 101);
+}
+
+#[test]
+fn simulate_is_deterministic_in_the_seed() {
+    let sim = |seed: &str| {
+        sensor_search()
+            .args([
+                "simulate",
+                "--graph",
+                "ring6",
+                "--horizon",
+                "5",
+                "--seed",
+                seed,
+            ])
+            .output()
+            .unwrap()
+            .stdout
+    };
+    assert_eq!(sim("3"), sim("3"));
+    assert_ne!(sim("3"), sim("4"));
+}
+
+#[test]
+fn rank_json_has_the_contracted_schema_and_sorted_sets() {
+    let doc = run_json(&[&SMALL[..], &["--k", "2"]].concat());
+    for key in [
+        "config",
+        "graph",
+        "sets",
+        "correlations",
+        "version",
+        "timing",
+    ] {
+        assert!(doc.get(key).is_some(), "missing {key}");
+    }
+    let config = &doc["config"];
+    for key in [
+        "graph",
+        "dynamics",
+        "particles",
+        "runs",
+        "horizon",
+        "dt",
+        "sigma_w",
+        "sigma_v",
+        "seed",
+        "k",
+    ] {
+        assert!(config.get(key).is_some(), "config lacks {key}");
+    }
+    assert_eq!(config["seed"], 7);
+    assert_eq!(doc["graph"]["nodes"], 5);
+    assert_eq!(doc["graph"]["edges"], 4);
+    let sets = doc["sets"].as_array().unwrap();
+    assert_eq!(sets.len(), 10, "C(5, 2) sets");
+    let mut seen = std::collections::BTreeSet::new();
+    let mut last = f64::NEG_INFINITY;
+    for (i, s) in sets.iter().enumerate() {
+        for key in [
+            "rank",
+            "sensors",
+            "variables",
+            "eta",
+            "eta_q1",
+            "eta_q3",
+            "eta_nodes",
+            "runs",
+            "diverged",
+            "path_length",
+            "p_center",
+            "dynamical_mismatch",
+        ] {
+            assert!(s.get(key).is_some(), "set {i} lacks {key}");
+        }
+        let eta = s["eta"].as_f64().unwrap();
+        assert!(eta >= last, "sets are not sorted by eta");
+        last = eta;
+        assert!(s["rank"].as_u64().unwrap() <= i as u64 + 1);
+        assert_eq!(s["eta_nodes"].as_array().unwrap().len(), 5);
+        assert_eq!(s["runs"], 3);
+        let sensors: Vec<u64> = s["sensors"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_u64().unwrap())
+            .collect();
+        assert!(
+            sensors.iter().all(|&n| (1..=5).contains(&n)),
+            "sensors are 1-based"
+        );
+        assert!(seen.insert(sensors));
+    }
+    assert_eq!(sets[0]["rank"], 1);
+    let corr = &doc["correlations"]["path_length"];
+    for key in ["spearman", "spearman_ci", "kendall", "kendall_ci"] {
+        assert!(corr.get(key).is_some(), "correlation lacks {key}");
+    }
+}
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let args = [&SMALL[..], &["--k", "1..2"]].concat();
+    let one = run_json(&[&args[..], &["--threads", "1"]].concat());
+    let two = run_json(&[&args[..], &["--threads", "2"]].concat());
+    assert_eq!(one["sets"].as_array().unwrap().len(), 15);
+    assert_eq!(without_timing(one), without_timing(two));
+}
+
+#[test]
+fn eval_reports_per_node_quartiles_and_measured_nodes_do_best() {
+    let doc = run_json(&[&["eval"], &SMALL[..], &["--sensors", "1,5"]].concat());
+    for key in [
+        "sensors",
+        "variables",
+        "eta",
+        "eta_nodes",
+        "eta_nodes_q1",
+        "eta_nodes_q3",
+        "runs",
+        "diverged",
+        "config",
+        "timing",
+    ] {
+        assert!(doc.get(key).is_some(), "eval lacks {key}");
+    }
+    assert_eq!(doc["sensors"], serde_json::json!([1, 5]));
+    let eta: Vec<f64> = doc["eta_nodes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let q1: Vec<f64> = doc["eta_nodes_q1"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let q3: Vec<f64> = doc["eta_nodes_q3"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    for i in 0..5 {
+        assert!(q1[i] <= eta[i] && eta[i] <= q3[i]);
+    }
+    assert!(
+        eta[0] < eta[2] && eta[4] < eta[2],
+        "measured ends should beat the middle: {eta:?}"
+    );
+}
+
+#[test]
+fn rank_writes_json_and_csv_into_the_output_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    sensor_search()
+        .args(&SMALL)
+        .args(["--k", "1", "--quiet", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    let json: Value =
+        serde_json::from_slice(&std::fs::read(out.join("result.json")).unwrap()).unwrap();
+    assert_eq!(json["sets"].as_array().unwrap().len(), 5);
+    let csv = std::fs::read_to_string(out.join("result.csv")).unwrap();
+    assert!(csv.starts_with("rank,tie_group,sensors,variables,eta"));
+    assert_eq!(csv.lines().count(), 6);
+}
+
+#[test]
+fn edge_list_files_are_graphs_and_bad_lines_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = dir.path().join("triangle.txt");
+    std::fs::write(&good, "# a triangle\n1 2\n2 3\n3 1\n").unwrap();
+    let out = sensor_search()
+        .args(["simulate", "--horizon", "1", "--graph"])
+        .arg(&good)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    assert!(
+        String::from_utf8(out.stdout)
+            .unwrap()
+            .starts_with("t,x1,x2,x3\n")
+    );
+    let bad = dir.path().join("bad.txt");
+    std::fs::write(&bad, "1 2\n2 x\n").unwrap();
+    let out = sensor_search()
+        .args(["simulate", "--graph"])
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("line 2"), "{err}");
+}
+
+/// Bad input: one line on stderr naming the problem, exit code 2, never a panic.
+#[test]
+fn bad_input_gets_a_one_line_error_and_exit_code_2() {
+    let cases: &[(&[&str], &str)] = &[
+        (&["--k", "0"], "k"),
+        (&["--k", "6"], "exceeds"),
+        (&["--k", "2", "--particles", "0"], "particles"),
+        (&["--k", "2", "--runs", "0"], "runs"),
+        (&["--k", "2", "--sigma-v", "0"], "sigma_v"),
+        (&["--k", "2", "--sigma-w", "-1"], "sigma_w"),
+        (&["--k", "2", "--sigma-w", "NaN"], "sigma_w"),
+        (&["--k", "2", "--horizon", "0.05"], "horizon"),
+        (&["--k", "2", "--measure", "q"], "unknown variable"),
+        (&["--k", "2", "--threshold", "2"], "threshold"),
+        (&["--k", "2", "--omega", "1,2"], "omega"),
+        (&["eval", "--sensors", "1,9"], "out of range"),
+        (&["eval", "--sensors", "2,2"], "twice"),
+        (&["eval", "--sensors", "0"], "node id 0"),
+        (&["--k", "2", "--graph", "er:10:1.5:1"], "er:10:1.5:1"),
+    ];
+    for (extra, needle) in cases {
+        let (sub, rest): (&[&str], &[&str]) = if extra[0] == "eval" {
+            (&extra[..1], &extra[1..])
+        } else {
+            (&[], extra)
+        };
+        let out = sensor_search()
+            .args(sub)
+            .args([
+                "--horizon",
+                "1",
+                "--runs",
+                "1",
+                "--particles",
+                "8",
+                "--graph",
+                "chain5",
+            ])
+            .args(rest)
+            .output()
+            .unwrap();
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert_eq!(out.status.code(), Some(2), "{extra:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{extra:?}: not one line: {err}");
+        assert!(err.contains(needle), "{extra:?}: `{err}` lacks `{needle}`");
+        assert!(!err.contains("panicked"));
+    }
+    let out = sensor_search()
+        .args(["--graph", "chain0", "--k", "1"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8(out.stderr).unwrap().contains("chain0"));
+}
