@@ -28,11 +28,7 @@ fn run_json(args: &[&str]) -> Value {
         .args(["--json", "-", "--quiet"])
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
     serde_json::from_slice(&out.stdout).expect("stdout is JSON")
 }
 
@@ -101,15 +97,7 @@ fn simulate_prints_a_time_column_and_one_column_per_state() {
 fn simulate_is_deterministic_in_the_seed() {
     let sim = |seed: &str| {
         sensor_search()
-            .args([
-                "simulate",
-                "--graph",
-                "ring6",
-                "--horizon",
-                "5",
-                "--seed",
-                seed,
-            ])
+            .args(["simulate", "--graph", "ring6", "--horizon", "5", "--seed", seed])
             .output()
             .unwrap()
             .stdout
@@ -121,14 +109,7 @@ fn simulate_is_deterministic_in_the_seed() {
 #[test]
 fn rank_json_has_the_contracted_schema_and_sorted_sets() {
     let doc = run_json(&[&SMALL[..], &["--k", "2"]].concat());
-    for key in [
-        "config",
-        "graph",
-        "sets",
-        "correlations",
-        "version",
-        "timing",
-    ] {
+    for key in ["config", "graph", "sets", "correlations", "version", "timing"] {
         assert!(doc.get(key).is_some(), "missing {key}");
     }
     let config = &doc["config"];
@@ -182,10 +163,7 @@ fn rank_json_has_the_contracted_schema_and_sorted_sets() {
             .iter()
             .map(|v| v.as_u64().unwrap())
             .collect();
-        assert!(
-            sensors.iter().all(|&n| (1..=5).contains(&n)),
-            "sensors are 1-based"
-        );
+        assert!(sensors.iter().all(|&n| (1..=5).contains(&n)), "sensors are 1-based");
         assert!(seen.insert(sensors));
     }
     assert_eq!(sets[0]["rank"], 1);
@@ -254,13 +232,12 @@ fn rank_writes_json_and_csv_into_the_output_directory() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
     sensor_search()
-        .args(&SMALL)
+        .args(SMALL)
         .args(["--k", "1", "--quiet", "--out"])
         .arg(&out)
         .assert()
         .success();
-    let json: Value =
-        serde_json::from_slice(&std::fs::read(out.join("result.json")).unwrap()).unwrap();
+    let json: Value = serde_json::from_slice(&std::fs::read(out.join("result.json")).unwrap()).unwrap();
     assert_eq!(json["sets"].as_array().unwrap().len(), 5);
     let csv = std::fs::read_to_string(out.join("result.csv")).unwrap();
     assert!(csv.starts_with("rank,tie_group,sensors,variables,eta"));
@@ -278,11 +255,7 @@ fn edge_list_files_are_graphs_and_bad_lines_are_named() {
         .output()
         .unwrap();
     assert!(out.status.success());
-    assert!(
-        String::from_utf8(out.stdout)
-            .unwrap()
-            .starts_with("t,x1,x2,x3\n")
-    );
+    assert!(String::from_utf8(out.stdout).unwrap().starts_with("t,x1,x2,x3\n"));
     let bad = dir.path().join("bad.txt");
     std::fs::write(&bad, "1 2\n2 x\n").unwrap();
     let out = sensor_search()
@@ -323,16 +296,7 @@ fn bad_input_gets_a_one_line_error_and_exit_code_2() {
         };
         let out = sensor_search()
             .args(sub)
-            .args([
-                "--horizon",
-                "1",
-                "--runs",
-                "1",
-                "--particles",
-                "8",
-                "--graph",
-                "chain5",
-            ])
+            .args(["--horizon", "1", "--runs", "1", "--particles", "8", "--graph", "chain5"])
             .args(rest)
             .output()
             .unwrap();

@@ -84,12 +84,7 @@ pub struct ModelArgs {
     #[arg(long, value_name = "x|y|z", default_value = "y")]
     pub couple: String,
     /// Kuramoto natural frequencies: reference, sorted, unimodal, random, or v1,v2,…
-    #[arg(
-        long,
-        value_name = "CHOICE",
-        default_value = "reference",
-        allow_hyphen_values = true
-    )]
+    #[arg(long, value_name = "CHOICE", default_value = "reference", allow_hyphen_values = true)]
     pub omega: String,
     /// Simulated time in seconds.
     #[arg(long, default_value_t = 500.0)]

@@ -52,12 +52,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let ranges = Ranges::of(experiment.truth(), &layout, filter.normalization)?;
     let monte_carlo = MonteCarlo::new(args.output.threads)?;
     let bar = output::progress_bar(filter.runs, args.output.quiet, "filter runs");
-    let outcomes = monte_carlo.evaluate(
-        &experiment,
-        std::slice::from_ref(&set),
-        0..filter.runs,
-        &|| bar.inc(1),
-    );
+    let outcomes = monte_carlo.evaluate(&experiment, std::slice::from_ref(&set), 0..filter.runs, &|| bar.inc(1));
     bar.finish_and_clear();
     let score = EtaScore::from_runs(&outcomes[0], &layout, &ranges);
     if score.diverged > 0 {
@@ -105,10 +100,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         ]
     });
     let parameter_name = parameter.map_or("parameter", |p| p.name);
-    let csv = output::csv_bytes(
-        &["node", parameter_name, "eta", "q1", "q3", "measured"],
-        rows,
-    )?;
+    let csv = output::csv_bytes(&["node", parameter_name, "eta", "q1", "q3", "measured"], rows)?;
     setup::write_results(&args.output, &output::json_bytes(&document)?, &csv)?;
     if setup::stdout_taken(&args.output) {
         return Ok(());
@@ -133,11 +125,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     );
     for i in 0..layout.nodes() {
         let q = score.nodes.get(i);
-        let mark = if measured.contains(&i) {
-            "  sensor"
-        } else {
-            ""
-        };
+        let mark = if measured.contains(&i) { "  sensor" } else { "" };
         let _ = writeln!(
             t,
             "{:>5}  {:>9}  {:>9}  {:>9}  {:>9}{}",

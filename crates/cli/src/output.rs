@@ -34,8 +34,7 @@ pub fn write_to(path: &Path, bytes: &[u8]) -> Result<()> {
         return print(std::str::from_utf8(bytes).context("output is not UTF-8")?);
     }
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("cannot create directory `{}`", dir.display()))?;
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create directory `{}`", dir.display()))?;
     }
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");
@@ -67,10 +66,9 @@ pub fn progress_bar(total: u64, quiet: bool, message: &str) -> ProgressBar {
         return ProgressBar::hidden();
     }
     let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
-    let style =
-        ProgressStyle::with_template("{msg} [{wide_bar}] {pos}/{len} · {elapsed} · ETA {eta}")
-            .expect("valid template")
-            .progress_chars("=> ");
+    let style = ProgressStyle::with_template("{msg} [{wide_bar}] {pos}/{len} · {elapsed} · ETA {eta}")
+        .expect("valid template")
+        .progress_chars("=> ");
     bar.set_style(style);
     bar.set_message(message.to_string());
     bar

@@ -7,9 +7,7 @@ use std::time::Instant;
 use anyhow::Result;
 use netobs_dynamics::{SensorSet, StateLayout};
 use netobs_filter::MonteCarlo;
-use netobs_search::{
-    Heuristics, RankCorrelation, RankSettings, RankedSet, Ranking, SizeRange, all_sets, rank_sets,
-};
+use netobs_search::{Heuristics, RankCorrelation, RankSettings, RankedSet, Ranking, SizeRange, all_sets, rank_sets};
 use netobs_topology::Graph;
 use serde::Serialize;
 
@@ -165,24 +163,13 @@ pub fn run(args: &RankArgs) -> Result<()> {
     let experiment = setup::experiment(&model, &filter)?;
     let monte_carlo = MonteCarlo::new(args.output.threads)?;
     let heuristics = Heuristics::new(&model.graph, model.model.node_parameter().map(|p| p.values));
-    let bar = output::progress_bar(
-        sets.len() as u64 * filter.runs,
-        args.output.quiet,
-        "filter runs",
-    );
+    let bar = output::progress_bar(sets.len() as u64 * filter.runs, args.output.quiet, "filter runs");
     let settings = RankSettings {
         runs: filter.runs,
         normalization: filter.normalization,
         bootstrap: args.bootstrap,
     };
-    let ranking = rank_sets(
-        &experiment,
-        &monte_carlo,
-        &heuristics,
-        sets,
-        settings,
-        &|| bar.inc(1),
-    )?;
+    let ranking = rank_sets(&experiment, &monte_carlo, &heuristics, sets, settings, &|| bar.inc(1))?;
     bar.finish_and_clear();
 
     let document = RankDocument {
@@ -193,11 +180,7 @@ pub fn run(args: &RankArgs) -> Result<()> {
             bootstrap: args.bootstrap,
         },
         graph: GraphRecord::of(&model.graph),
-        sets: ranking
-            .sets
-            .iter()
-            .map(|s| set_record(s, &layout))
-            .collect(),
+        sets: ranking.sets.iter().map(|s| set_record(s, &layout)).collect(),
         correlations: ranking
             .correlations
             .iter()
@@ -317,20 +300,11 @@ fn table(ranking: &Ranking, layout: &StateLayout, doc: &RankDocument<'_>) -> Str
                 let _ = writeln!(
                     t,
                     "{:<28} {:>6.3} [{:>6.3}, {:>6.3}]     {:>6.3} [{:>6.3}, {:>6.3}]",
-                    name,
-                    c.spearman,
-                    c.spearman_ci.0,
-                    c.spearman_ci.1,
-                    c.kendall,
-                    c.kendall_ci.0,
-                    c.kendall_ci.1
+                    name, c.spearman, c.spearman_ci.0, c.spearman_ci.1, c.kendall, c.kendall_ci.0, c.kendall_ci.1
                 );
             }
             None => {
-                let _ = writeln!(
-                    t,
-                    "{name:<28} undefined (too few sets or a constant measure)"
-                );
+                let _ = writeln!(t, "{name:<28} undefined (too few sets or a constant measure)");
             }
         }
     }

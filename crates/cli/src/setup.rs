@@ -4,9 +4,7 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use netobs_dynamics::{
-    CouplingVariable, Frequencies, KuramotoParams, Model, RosslerParams, TimeGrid, VarMask,
-};
+use netobs_dynamics::{CouplingVariable, Frequencies, KuramotoParams, Model, RosslerParams, TimeGrid, VarMask};
 use netobs_filter::{Experiment, FilterConfig, FilterParams, Normalization, Resampler};
 use netobs_topology::{Graph, GraphSpec};
 use serde::Serialize;
@@ -36,8 +34,7 @@ pub fn load_graph(spec: &str) -> Result<Graph> {
         Err(spec_error) => {
             let path = Path::new(spec);
             if path.is_file() {
-                let text = std::fs::read_to_string(path)
-                    .with_context(|| format!("cannot read edge list `{spec}`"))?;
+                let text = std::fs::read_to_string(path).with_context(|| format!("cannot read edge list `{spec}`"))?;
                 Ok(Graph::from_edge_list(spec, &text)?)
             } else {
                 Err(spec_error.into())
@@ -126,12 +123,7 @@ pub fn model_setup(args: &ModelArgs) -> Result<ModelSetup> {
                 couple,
                 ..RosslerParams::default()
             };
-            (
-                Model::Rossler(params.check(&graph)?),
-                0.01,
-                Some(couple.name()),
-                None,
-            )
+            (Model::Rossler(params.check(&graph)?), 0.01, Some(couple.name()), None)
         }
     };
     let dt = args.dt.unwrap_or(default_dt);
@@ -264,8 +256,7 @@ pub fn report_graph(graph: &Graph) {
 /// Writes the JSON and CSV results where `--json`, `--csv` and `--out` ask.
 pub fn write_results(args: &crate::args::OutputArgs, json: &[u8], csv: &[u8]) -> Result<()> {
     if let Some(dir) = &args.out {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("cannot create directory `{}`", dir.display()))?;
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create directory `{}`", dir.display()))?;
         crate::output::write_to(&dir.join("result.json"), json)?;
         crate::output::write_to(&dir.join("result.csv"), csv)?;
     }

@@ -15,12 +15,7 @@ pub enum ChaoticSystem {
     Cord { a: f64, b: f64, f: f64, g: f64 },
     /// Double scroll: ẋ = α(y − x − g(x)), ẏ = x − y + z, ż = −β y,
     /// g(x) = m₁x + ½(m₀ − m₁)(|x + 1| − |x − 1|).
-    Chua {
-        alpha: f64,
-        beta: f64,
-        m0: f64,
-        m1: f64,
-    },
+    Chua { alpha: f64, beta: f64, m0: f64, m1: f64 },
 }
 
 impl ChaoticSystem {
@@ -92,7 +87,7 @@ impl VectorField for ChaoticSystem {
         3
     }
 
-    #[inline]
+    #[inline(always)]
     fn eval<S: Scalar>(&self, s: &[S], ds: &mut [S]) {
         let (x, y, z) = (s[0], s[1], s[2]);
         let k = S::constant;
@@ -117,12 +112,7 @@ impl VectorField for ChaoticSystem {
                 ds[1] = x * y - (x * z).scale(b) - y + k(g);
                 ds[2] = (x * y).scale(b) + x * z - z;
             }
-            ChaoticSystem::Chua {
-                alpha,
-                beta,
-                m0,
-                m1,
-            } => {
+            ChaoticSystem::Chua { alpha, beta, m0, m1 } => {
                 let one = k(1.0);
                 let g = x.scale(m1) + ((x + one).abs() - (x - one).abs()).scale(0.5 * (m0 - m1));
                 ds[0] = (y - x - g).scale(alpha);

@@ -21,11 +21,7 @@ pub enum DynamicsError {
 }
 
 impl DynamicsError {
-    pub(crate) fn parameter(
-        field: &'static str,
-        value: impl ToString,
-        reason: impl Into<String>,
-    ) -> Self {
+    pub(crate) fn parameter(field: &'static str, value: impl ToString, reason: impl Into<String>) -> Self {
         DynamicsError::Parameter {
             field,
             value: value.to_string(),

@@ -14,18 +14,10 @@ impl TimeGrid {
     /// `horizon / dt` steps, rounded to the nearest integer.
     pub fn new(horizon: f64, dt: f64) -> Result<Self, DynamicsError> {
         if !(dt.is_finite() && dt > 0.0) {
-            return Err(DynamicsError::parameter(
-                "dt",
-                dt,
-                "must be a positive finite number",
-            ));
+            return Err(DynamicsError::parameter("dt", dt, "must be a positive finite number"));
         }
         if !horizon.is_finite() {
-            return Err(DynamicsError::parameter(
-                "horizon",
-                horizon,
-                "must be finite",
-            ));
+            return Err(DynamicsError::parameter("horizon", horizon, "must be finite"));
         }
         if horizon < dt {
             return Err(DynamicsError::parameter(

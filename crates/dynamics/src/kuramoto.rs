@@ -3,7 +3,6 @@
 use netobs_topology::Graph;
 use rand_distr::{Distribution, Normal};
 
-use crate::network::Adjacency;
 use crate::stream::{Purpose, stream};
 use crate::{DynamicsError, Scalar, VectorField};
 
@@ -65,11 +64,7 @@ impl KuramotoParams {
     pub fn check(&self, graph: &Graph, seed: u64) -> Result<Kuramoto, DynamicsError> {
         let n = graph.node_count();
         if !self.coupling.is_finite() {
-            return Err(DynamicsError::parameter(
-                "coupling",
-                self.coupling,
-                "must be finite",
-            ));
+            return Err(DynamicsError::parameter("coupling", self.coupling, "must be finite"));
         }
         let omega = match &self.frequencies {
             Frequencies::Reference => default_omega(n, seed),
@@ -85,11 +80,7 @@ impl KuramotoParams {
                     ));
                 }
                 if let Some(bad) = w.iter().find(|v| !v.is_finite()) {
-                    return Err(DynamicsError::parameter(
-                        "omega",
-                        bad,
-                        "frequencies must be finite",
-                    ));
+                    return Err(DynamicsError::parameter("omega", bad, "frequencies must be finite"));
                 }
                 w.clone()
             }
@@ -97,7 +88,7 @@ impl KuramotoParams {
         Ok(Kuramoto {
             omega,
             coupling: self.coupling,
-            adjacency: Adjacency::from_graph(graph),
+            edges: graph.edges().to_vec(),
         })
     }
 }
@@ -134,7 +125,8 @@ fn unimodal(w: Vec<f64>) -> Vec<f64> {
 pub struct Kuramoto {
     omega: Vec<f64>,
     coupling: f64,
-    adjacency: Adjacency,
+    /// Undirected edges (i, j), i < j.
+    edges: Vec<(usize, usize)>,
 }
 
 impl Kuramoto {
@@ -152,14 +144,20 @@ impl VectorField for Kuramoto {
         self.omega.len()
     }
 
-    #[inline]
+    /// One sine per undirected edge: s = sin(x_j − x_i) pulls x_i by +s and x_j
+    /// by −s, since sin is odd.
+    #[inline(always)]
     fn eval<S: Scalar>(&self, x: &[S], dx: &mut [S]) {
-        for i in 0..self.omega.len() {
-            let mut pull = S::constant(0.0);
-            for &j in self.adjacency.neighbors(i) {
-                pull += (x[j] - x[i]).sin();
-            }
-            dx[i] = S::constant(self.omega[i]) + pull.scale(self.coupling);
+        for d in dx.iter_mut() {
+            *d = S::constant(0.0);
+        }
+        for &(i, j) in &self.edges {
+            let s = (x[j] - x[i]).sin();
+            dx[i] += s;
+            dx[j] -= s;
+        }
+        for (d, &w) in dx.iter_mut().zip(&self.omega) {
+            *d = S::constant(w) + d.scale(self.coupling);
         }
     }
 }

@@ -81,18 +81,10 @@ pub struct SensorSet {
 
 impl SensorSet {
     /// Sensors on `nodes` (0-based), each measuring `vars`.
-    pub fn new(
-        nodes: &[usize],
-        vars: VarMask,
-        layout: &StateLayout,
-    ) -> Result<Self, DynamicsError> {
+    pub fn new(nodes: &[usize], vars: VarMask, layout: &StateLayout) -> Result<Self, DynamicsError> {
         let sensors: Vec<Sensor> = nodes.iter().map(|&node| Sensor { node, vars }).collect();
         Self::from_sensors(sensors, layout, &|| {
-            nodes
-                .iter()
-                .map(|n| (n + 1).to_string())
-                .collect::<Vec<_>>()
-                .join(",")
+            nodes.iter().map(|n| (n + 1).to_string()).collect::<Vec<_>>().join(",")
         })
     }
 
@@ -101,10 +93,7 @@ impl SensorSet {
         layout: &StateLayout,
         spec: &dyn Fn() -> String,
     ) -> Result<Self, DynamicsError> {
-        let err = |reason: String| DynamicsError::Sensors {
-            spec: spec(),
-            reason,
-        };
+        let err = |reason: String| DynamicsError::Sensors { spec: spec(), reason };
         if sensors.is_empty() {
             return Err(err("no sensor given".into()));
         }
@@ -126,11 +115,7 @@ impl SensorSet {
 
     /// Parses `1,15` (1-based nodes, each measuring `default_vars`) or with per-node
     /// variables, `1:xz,15:y`.
-    pub fn parse(
-        spec: &str,
-        default_vars: VarMask,
-        layout: &StateLayout,
-    ) -> Result<Self, DynamicsError> {
+    pub fn parse(spec: &str, default_vars: VarMask, layout: &StateLayout) -> Result<Self, DynamicsError> {
         let err = |reason: String| DynamicsError::Sensors {
             spec: spec.to_string(),
             reason,
@@ -141,11 +126,9 @@ impl SensorSet {
                 Some((n, v)) => (n, VarMask::parse(v, layout)?),
                 None => (item, default_vars),
             };
-            let id: usize = node.parse().map_err(|_| {
-                err(format!(
-                    "`{node}` is not a node id (ids are 1-based integers)"
-                ))
-            })?;
+            let id: usize = node
+                .parse()
+                .map_err(|_| err(format!("`{node}` is not a node id (ids are 1-based integers)")))?;
             if id == 0 {
                 return Err(err("node id 0 (ids are 1-based)".into()));
             }
@@ -304,12 +287,7 @@ mod tests {
         assert!(msg("2,2").contains("node 2 is given twice"));
         assert!(msg("a").contains("`a` is not a node id"));
         assert!(msg("1:w").contains("unknown variable `w`"));
-        assert!(
-            VarMask::parse("yy", &l)
-                .unwrap_err()
-                .to_string()
-                .contains("twice")
-        );
+        assert!(VarMask::parse("yy", &l).unwrap_err().to_string().contains("twice"));
     }
 
     #[test]

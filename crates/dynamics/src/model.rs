@@ -58,13 +58,10 @@ impl Model {
         let mut rng = stream(seed, Purpose::Truth, &[0]);
         match self {
             Model::Kuramoto(k) => {
-                let u =
-                    Uniform::new(-std::f64::consts::PI, std::f64::consts::PI).expect("valid range");
+                let u = Uniform::new(-std::f64::consts::PI, std::f64::consts::PI).expect("valid range");
                 (0..k.dim()).map(|_| u.sample(&mut rng)).collect()
             }
-            _ => (0..self.dim())
-                .map(|_| StandardNormal.sample(&mut rng))
-                .collect(),
+            _ => (0..self.dim()).map(|_| StandardNormal.sample(&mut rng)).collect(),
         }
     }
 }
@@ -78,7 +75,7 @@ impl VectorField for Model {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn eval<S: Scalar>(&self, x: &[S], dx: &mut [S]) {
         match self {
             Model::Kuramoto(k) => k.eval(x, dx),

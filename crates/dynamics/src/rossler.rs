@@ -36,11 +36,7 @@ impl std::str::FromStr for CouplingVariable {
             "x" => Ok(CouplingVariable::X),
             "y" => Ok(CouplingVariable::Y),
             "z" => Ok(CouplingVariable::Z),
-            _ => Err(DynamicsError::parameter(
-                "couple",
-                s,
-                "expected one of x, y, z",
-            )),
+            _ => Err(DynamicsError::parameter("couple", s, "expected one of x, y, z")),
         }
     }
 }
@@ -130,7 +126,7 @@ impl VectorField for RosslerNetwork {
         3 * self.a.len()
     }
 
-    #[inline]
+    #[inline(always)]
     fn eval<S: Scalar>(&self, s: &[S], ds: &mut [S]) {
         let v = self.couple.index();
         for i in 0..self.a.len() {

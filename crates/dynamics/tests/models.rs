@@ -1,8 +1,7 @@
 //! Integrator orders and model identities with known answers.
 
 use netobs_dynamics::{
-    ChaoticSystem, Euler, KuramotoParams, Model, Rk4, RosslerParams, Scalar, TimeGrid, VectorField,
-    simulate,
+    ChaoticSystem, Euler, KuramotoParams, Model, Rk4, RosslerParams, Scalar, TimeGrid, VectorField, simulate,
 };
 use netobs_topology::Graph;
 
@@ -40,25 +39,16 @@ fn rk4_converges_at_fourth_order() {
     let errs: Vec<f64> = [0.1, 0.05, 0.025].iter().map(|&dt| rk4_error(dt)).collect();
     for w in errs.windows(2) {
         let order = (w[0] / w[1]).log2();
-        assert!(
-            (order - 4.0).abs() < 0.15,
-            "observed order {order}, errors {errs:?}"
-        );
+        assert!((order - 4.0).abs() < 0.15, "observed order {order}, errors {errs:?}");
     }
 }
 
 #[test]
 fn euler_converges_at_first_order() {
-    let errs: Vec<f64> = [0.01, 0.005, 0.0025]
-        .iter()
-        .map(|&dt| euler_error(dt))
-        .collect();
+    let errs: Vec<f64> = [0.01, 0.005, 0.0025].iter().map(|&dt| euler_error(dt)).collect();
     for w in errs.windows(2) {
         let order = (w[0] / w[1]).log2();
-        assert!(
-            (order - 1.0).abs() < 0.05,
-            "observed order {order}, errors {errs:?}"
-        );
+        assert!((order - 1.0).abs() < 0.05, "observed order {order}, errors {errs:?}");
     }
 }
 
@@ -99,11 +89,7 @@ fn coupling_pulls_kuramoto_phases_together() {
         }
         .check(&g, 1)
         .unwrap();
-        let traj = simulate(
-            &k,
-            &[0.0, 0.5, 1.0, 1.5],
-            TimeGrid::new(100.0, 0.1).unwrap(),
-        );
+        let traj = simulate(&k, &[0.0, 0.5, 1.0, 1.5], TimeGrid::new(100.0, 0.1).unwrap());
         let end = traj.state(traj.len() - 1);
         end.iter().cloned().fold(f64::MIN, f64::max) - end.iter().cloned().fold(f64::MAX, f64::min)
     };
@@ -181,14 +167,9 @@ fn chaotic_benchmarks_stay_bounded_and_move() {
         let grid = TimeGrid::new(20.0, sys.default_step()).unwrap();
         let traj = simulate(&sys, &[0.1, 0.2, 0.3], grid);
         let end = traj.state(traj.len() - 1);
+        assert!(end.iter().all(|v| v.is_finite() && v.abs() < 1e3), "{name}: {end:?}");
         assert!(
-            end.iter().all(|v| v.is_finite() && v.abs() < 1e3),
-            "{name}: {end:?}"
-        );
-        assert!(
-            end.iter()
-                .zip([0.1, 0.2, 0.3])
-                .any(|(a, b)| (a - b).abs() > 1e-3),
+            end.iter().zip([0.1, 0.2, 0.3]).any(|(a, b)| (a - b).abs() > 1e-3),
             "{name} did not move"
         );
     }
@@ -197,18 +178,8 @@ fn chaotic_benchmarks_stay_bounded_and_move() {
 
 #[test]
 fn time_grid_rejects_bad_steps() {
-    assert!(
-        TimeGrid::new(0.05, 0.1)
-            .unwrap_err()
-            .to_string()
-            .contains("horizon")
-    );
-    assert!(
-        TimeGrid::new(10.0, 0.0)
-            .unwrap_err()
-            .to_string()
-            .contains("dt")
-    );
+    assert!(TimeGrid::new(0.05, 0.1).unwrap_err().to_string().contains("horizon"));
+    assert!(TimeGrid::new(10.0, 0.0).unwrap_err().to_string().contains("dt"));
     assert!(TimeGrid::new(10.0, f64::NAN).is_err());
     assert_eq!(TimeGrid::new(500.0, 0.1).unwrap().steps(), 5000);
 }

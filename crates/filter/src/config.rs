@@ -32,22 +32,14 @@ fn positive(field: &'static str, v: f64) -> Result<f64, FilterError> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        Err(FilterError::parameter(
-            field,
-            v,
-            "must be a positive finite number",
-        ))
+        Err(FilterError::parameter(field, v, "must be a positive finite number"))
     }
 }
 
 impl FilterParams {
     pub fn check(&self) -> Result<FilterConfig, FilterError> {
         if self.particles == 0 {
-            return Err(FilterError::parameter(
-                "particles",
-                0,
-                "need at least one particle",
-            ));
+            return Err(FilterError::parameter("particles", 0, "need at least one particle"));
         }
         if !(0.0..=1.0).contains(&self.threshold) {
             return Err(FilterError::parameter(

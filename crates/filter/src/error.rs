@@ -21,11 +21,7 @@ pub enum FilterError {
 }
 
 impl FilterError {
-    pub(crate) fn parameter(
-        field: &'static str,
-        value: impl ToString,
-        reason: impl Into<String>,
-    ) -> Self {
+    pub(crate) fn parameter(field: &'static str, value: impl ToString, reason: impl Into<String>) -> Self {
         FilterError::Parameter {
             field,
             value: value.to_string(),

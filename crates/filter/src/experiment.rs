@@ -2,9 +2,7 @@
 //! with common random numbers (SPEC §4, §9).
 
 use netobs_dynamics::stream::{Purpose, stream};
-use netobs_dynamics::{
-    Measurement, SensorSet, StateLayout, TimeGrid, Trajectory, VectorField, simulate,
-};
+use netobs_dynamics::{Measurement, SensorSet, StateLayout, TimeGrid, Trajectory, VectorField, simulate};
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::{FilterConfig, FilterError, ParticleFilter, StepOutcome};
@@ -56,10 +54,7 @@ impl<F: VectorField> Experiment<F> {
             ));
         }
         let truth = simulate(&model, x0, grid);
-        if let Some(bad) = truth
-            .states()
-            .position(|s| s.iter().any(|v| !v.is_finite()))
-        {
+        if let Some(bad) = truth.states().position(|s| s.iter().any(|v| !v.is_finite())) {
             return Err(FilterError::parameter(
                 "truth",
                 format!("step {bad}"),
@@ -93,8 +88,8 @@ impl<F: VectorField> Experiment<F> {
 
     /// Filter run `run` on `set`, against the truth.
     pub fn run(&self, set: &SensorSet, run: u64) -> RunOutcome {
-        let measurement = Measurement::new(set, &self.layout, self.filter.sigma_v())
-            .expect("sigma_v is checked by FilterConfig");
+        let measurement =
+            Measurement::new(set, &self.layout, self.filter.sigma_v()).expect("sigma_v is checked by FilterConfig");
         let dim = self.model.dim();
         let dt = self.truth.grid().dt();
         let mut noise_rng = stream(self.seed, Purpose::Measurement, &[run]);
@@ -105,6 +100,7 @@ impl<F: VectorField> Experiment<F> {
             dt,
             self.truth.state(0),
             measurement.rows(),
+            &mut filter_rng,
         );
         let mut all_noise = vec![0.0; dim];
         let mut noise = vec![0.0; measurement.outputs()];

@@ -3,6 +3,7 @@
 use netobs_dynamics::VectorField;
 use rand::Rng;
 
+use crate::normal::NormalLanes;
 use crate::{FilterConfig, Particles};
 
 /// What one filter step did.
@@ -28,6 +29,7 @@ pub struct ParticleFilter<'m, F> {
     dt: f64,
     rows: Vec<usize>,
     particles: Particles,
+    normals: NormalLanes,
     log_weights: Vec<f64>,
     weights: Vec<f64>,
     sums: Vec<f64>,
@@ -38,7 +40,9 @@ pub struct ParticleFilter<'m, F> {
 
 impl<'m, F: VectorField> ParticleFilter<'m, F> {
     /// All particles start at `x0`; `rows` are the measured state indices (C).
-    pub fn new(model: &'m F, config: FilterConfig, dt: f64, x0: &[f64], rows: &[usize]) -> Self {
+    /// The process-noise generators are seeded from `rng`, which [`Self::step`]
+    /// then uses for resampling.
+    pub fn new<R: Rng>(model: &'m F, config: FilterConfig, dt: f64, x0: &[f64], rows: &[usize], rng: &mut R) -> Self {
         let n = config.particles();
         ParticleFilter {
             model,
@@ -46,6 +50,7 @@ impl<'m, F: VectorField> ParticleFilter<'m, F> {
             dt,
             rows: rows.to_vec(),
             particles: Particles::new(n, x0),
+            normals: NormalLanes::from_rng(rng),
             log_weights: vec![0.0; n],
             weights: vec![1.0 / n as f64; n],
             sums: vec![0.0; n],
@@ -71,18 +76,19 @@ impl<'m, F: VectorField> ParticleFilter<'m, F> {
 
     /// Processes measurement `y` (one value per measured row).
     pub fn step<R: Rng>(&mut self, y: &[f64], rng: &mut R) -> StepOutcome {
+        step_dispatch(self, y, rng)
+    }
+
+    #[inline(always)]
+    fn step_body<R: Rng>(&mut self, y: &[f64], rng: &mut R) -> StepOutcome {
         let cfg = self.config;
         let n = cfg.particles();
         self.particles
-            .propagate(self.model, self.dt, cfg.sigma_w(), rng);
+            .propagate(self.model, self.dt, cfg.sigma_w(), &mut self.normals);
 
         let inv_two_var = 0.5 / (cfg.sigma_v() * cfg.sigma_v());
         for (&row, &yj) in self.rows.iter().zip(y) {
-            for (lw, &x) in self
-                .log_weights
-                .iter_mut()
-                .zip(self.particles.variable(row))
-            {
+            for (lw, &x) in self.log_weights.iter_mut().zip(self.particles.variable(row)) {
                 let r = yj - x;
                 *lw -= inv_two_var * r * r;
             }
@@ -95,11 +101,7 @@ impl<'m, F: VectorField> ParticleFilter<'m, F> {
             }
         }
 
-        let max = self
-            .log_weights
-            .iter()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max);
+        let max = self.log_weights.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         if max == f64::NEG_INFINITY {
             return StepOutcome::Diverged;
         }
@@ -139,4 +141,16 @@ impl<'m, F: VectorField> ParticleFilter<'m, F> {
         }
         StepOutcome::Updated { ess, resampled }
     }
+}
+
+/// The step compiled for several x86-64 feature levels and chosen at run time
+/// (one binary, every machine). No `mul_add` is used and Rust never contracts
+/// a·b + c, so every level computes bit-identical results.
+#[multiversion::multiversion(targets(
+    "x86_64+avx512f+avx512bw+avx512cd+avx512dq+avx512vl",
+    "x86_64+avx2+fma",
+    "x86_64+sse4.1",
+))]
+fn step_dispatch<F: VectorField, R: Rng>(filter: &mut ParticleFilter<'_, F>, y: &[f64], rng: &mut R) -> StepOutcome {
+    filter.step_body(y, rng)
 }

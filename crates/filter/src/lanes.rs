@@ -142,10 +142,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     let cos_bits = (cb & !swap) | (sb & swap);
     let sin_sign = (quadrant & 2) << 62;
     let cos_sign = ((quadrant.wrapping_add(1)) & 2) << 62;
-    (
-        f64::from_bits(sin_bits ^ sin_sign),
-        f64::from_bits(cos_bits ^ cos_sign),
-    )
+    (f64::from_bits(sin_bits ^ sin_sign), f64::from_bits(cos_bits ^ cos_sign))
 }
 
 #[cfg(test)]

@@ -12,6 +12,7 @@ mod experiment;
 mod filter;
 pub mod lanes;
 mod montecarlo;
+pub mod normal;
 mod particles;
 mod resample;
 mod score;

@@ -2,10 +2,9 @@
 //! (structure of arrays), padded to whole [`Lanes`] batches.
 
 use netobs_dynamics::{Scalar, VectorField};
-use rand::Rng;
-use rand_distr::{Distribution, StandardNormal};
 
 use crate::lanes::{LANES, Lanes};
+use crate::normal::{BLOCK, NormalLanes};
 
 /// N_p particles of an n-dimensional state; variable v of particle p lives at
 /// `states[v * stride + p]`. Slots p ≥ N_p are padding and never carry weight.
@@ -18,6 +17,7 @@ pub struct Particles {
     spare: Vec<f64>,
     batch: Vec<Lanes>,
     batch_rate: Vec<Lanes>,
+    noise: Vec<f64>,
 }
 
 impl Particles {
@@ -37,6 +37,7 @@ impl Particles {
             states,
             batch: vec![Lanes::constant(0.0); dim],
             batch_rate: vec![Lanes::constant(0.0); dim],
+            noise: vec![0.0; (dim * LANES).div_ceil(BLOCK) * BLOCK],
         }
     }
 
@@ -60,6 +61,7 @@ impl Particles {
         }
     }
 
+    #[inline(always)]
     /// Per-particle Σ_v x_v into `out` (non-finite iff some variable is, barring overflow).
     pub fn state_sums(&self, out: &mut [f64]) {
         out[..self.count].fill(0.0);
@@ -71,36 +73,33 @@ impl Particles {
     }
 
     /// One Euler step of every particle: x ← x + Δt f(x) + σ_w ξ, ξ ~ N(0, I),
-    /// the draws taken batch by batch, variable by variable, lane by lane.
-    pub fn propagate<F: VectorField, R: Rng>(&mut self, f: &F, dt: f64, sigma_w: f64, rng: &mut R) {
+    /// the draws taken batch by batch, variable by variable, lane by lane
+    /// (padding lanes draw too, so the order never depends on N_p mod LANES).
+    #[inline(always)]
+    pub fn propagate<F: VectorField>(&mut self, f: &F, dt: f64, sigma_w: f64, normals: &mut NormalLanes) {
         let stride = self.stride;
         for start in (0..stride).step_by(LANES) {
             for v in 0..self.dim {
                 let at = v * stride + start;
-                self.batch[v] = Lanes(
-                    self.states[at..at + LANES]
-                        .try_into()
-                        .expect("LANES-sized slice"),
-                );
+                self.batch[v] = Lanes(self.states[at..at + LANES].try_into().expect("LANES-sized slice"));
             }
             f.eval(&self.batch, &mut self.batch_rate);
-            let live = LANES.min(self.count.saturating_sub(start));
+            for block in self.noise.chunks_exact_mut(BLOCK) {
+                normals.fill_block(block.try_into().expect("BLOCK-sized chunk"));
+            }
             for v in 0..self.dim {
                 let at = v * stride + start;
-                let mut noise = [0.0; LANES];
-                for slot in &mut noise[..live] {
-                    *slot = sigma_w
-                        * <StandardNormal as Distribution<f64>>::sample(&StandardNormal, rng);
-                }
+                let noise = &self.noise[v * LANES..(v + 1) * LANES];
                 let x = self.batch[v];
                 let rate = self.batch_rate[v];
                 for l in 0..LANES {
-                    self.states[at + l] = x.0[l] + dt * rate.0[l] + noise[l];
+                    self.states[at + l] = x.0[l] + dt * rate.0[l] + sigma_w * noise[l];
                 }
             }
         }
     }
 
+    #[inline(always)]
     /// Replaces particle p by a copy of particle `ancestors[p]`.
     pub fn select(&mut self, ancestors: &[usize]) {
         let stride = self.stride;

@@ -41,13 +41,7 @@ impl Resampler {
     /// Writes `ancestors.len()` indices drawn from the normalised `weights`
     /// (Σ = 1) in ascending order. `scratch` must hold `weights.len() +
     /// ancestors.len()` values; nothing is allocated.
-    pub fn resample<R: Rng>(
-        self,
-        weights: &[f64],
-        ancestors: &mut [usize],
-        scratch: &mut [f64],
-        rng: &mut R,
-    ) {
+    pub fn resample<R: Rng>(self, weights: &[f64], ancestors: &mut [usize], scratch: &mut [f64], rng: &mut R) {
         let n = ancestors.len();
         match self {
             Resampler::Systematic => {
@@ -170,10 +164,7 @@ mod tests {
             let c = counts(Resampler::Systematic, &w, 500, seed);
             for (p, &cp) in c.iter().enumerate() {
                 let expect = 500.0 * w[p];
-                assert!(
-                    (cp as f64 - expect).abs() < 1.0 + 1e-9,
-                    "p {p}: {cp} vs {expect}"
-                );
+                assert!((cp as f64 - expect).abs() < 1.0 + 1e-9, "p {p}: {cp} vs {expect}");
             }
         }
     }
@@ -197,10 +188,7 @@ mod tests {
         for scheme in Resampler::NAMES.map(|n| Resampler::by_name(n).unwrap()) {
             let mut sum = [0.0; 5];
             for rep in 0..reps {
-                for (s, c) in sum
-                    .iter_mut()
-                    .zip(counts(scheme, &w, n, rep as u64 * 7 + 1))
-                {
+                for (s, c) in sum.iter_mut().zip(counts(scheme, &w, n, rep as u64 * 7 + 1)) {
                     *s += c as f64;
                 }
             }

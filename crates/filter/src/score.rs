@@ -70,11 +70,7 @@ pub struct Ranges {
 }
 
 impl Ranges {
-    pub fn of(
-        truth: &Trajectory,
-        layout: &StateLayout,
-        normalization: Normalization,
-    ) -> Result<Self, FilterError> {
+    pub fn of(truth: &Trajectory, layout: &StateLayout, normalization: Normalization) -> Result<Self, FilterError> {
         let vars = layout.vars_per_node();
         let mut node_lo = vec![f64::INFINITY; layout.nodes()];
         let mut node_hi = vec![f64::NEG_INFINITY; layout.nodes()];
@@ -165,10 +161,7 @@ impl EtaScore {
             }
             run_eta.push(sum / nodes as f64);
         }
-        let node_q: Vec<Quartiles> = node_nrmse
-            .iter_mut()
-            .filter_map(|v| Quartiles::of(v))
-            .collect();
+        let node_q: Vec<Quartiles> = node_nrmse.iter_mut().filter_map(|v| Quartiles::of(v)).collect();
         let mean = |f: fn(&Quartiles) -> f64| {
             (!node_q.is_empty()).then(|| node_q.iter().map(f).sum::<f64>() / node_q.len() as f64)
         };
@@ -181,9 +174,7 @@ impl EtaScore {
                 .enumerate()
                 .map(|(v, name)| {
                     let total: f64 = (0..nodes)
-                        .map(|i| {
-                            Quartiles::of(&mut var_nrmse[i * vars + v]).map_or(0.0, |q| q.median)
-                        })
+                        .map(|i| Quartiles::of(&mut var_nrmse[i * vars + v]).map_or(0.0, |q| q.median))
                         .sum();
                     (*name, total / nodes as f64)
                 })

@@ -4,8 +4,7 @@
 use netobs_dynamics::stream::seeded;
 use netobs_dynamics::{KuramotoParams, Model, Scalar, SensorSet, TimeGrid, VarMask, VectorField};
 use netobs_filter::{
-    EtaScore, Experiment, FilterParams, MonteCarlo, Normalization, ParticleFilter, Ranges,
-    Resampler, StepOutcome,
+    EtaScore, Experiment, FilterParams, MonteCarlo, Normalization, ParticleFilter, Ranges, Resampler, StepOutcome,
 };
 use netobs_topology::Graph;
 use rand_distr::{Distribution, Normal};
@@ -40,8 +39,8 @@ fn pf_vs_kalman_rms(particles: usize, resampler: Resampler, seed: u64) -> (f64, 
     .check()
     .unwrap();
     let model = Linear(a);
-    let mut pf = ParticleFilter::new(&model, config, dt, &[1.0], &[0]);
     let mut pf_rng = seeded(seed + 1000);
+    let mut pf = ParticleFilter::new(&model, config, dt, &[1.0], &[0], &mut pf_rng);
     let (mut x, mut m, mut p) = (1.0, 1.0, 0.0);
     let mut sum_sq = 0.0;
     let mut sum_var = 0.0;
@@ -53,18 +52,12 @@ fn pf_vs_kalman_rms(particles: usize, resampler: Resampler, seed: u64) -> (f64, 
         let gain = p / (p + sv * sv);
         m += gain * (y - m);
         p *= 1.0 - gain;
-        assert!(matches!(
-            pf.step(&[y], &mut pf_rng),
-            StepOutcome::Updated { .. }
-        ));
+        assert!(matches!(pf.step(&[y], &mut pf_rng), StepOutcome::Updated { .. }));
         let d = pf.estimate()[0] - m;
         sum_sq += d * d;
         sum_var += p;
     }
-    (
-        (sum_sq / steps as f64).sqrt(),
-        (sum_var / steps as f64).sqrt(),
-    )
+    ((sum_sq / steps as f64).sqrt(), (sum_var / steps as f64).sqrt())
 }
 
 #[test]
@@ -75,10 +68,7 @@ fn particle_mean_matches_the_kalman_filter_and_converges_with_particles() {
         Resampler::Stratified,
         Resampler::Residual,
     ] {
-        let few: f64 = (0..4)
-            .map(|s| pf_vs_kalman_rms(50, resampler, s).0)
-            .sum::<f64>()
-            / 4.0;
+        let few: f64 = (0..4).map(|s| pf_vs_kalman_rms(50, resampler, s).0).sum::<f64>() / 4.0;
         let (many, kalman_sd) = (0..4)
             .map(|s| pf_vs_kalman_rms(2000, resampler, s))
             .fold((0.0, 0.0), |acc, r| (acc.0 + r.0 / 4.0, acc.1 + r.1 / 4.0));
@@ -87,10 +77,7 @@ fn particle_mean_matches_the_kalman_filter_and_converges_with_particles() {
             many < 0.1 * kalman_sd,
             "{resampler:?}: rms {many} vs posterior sd {kalman_sd}"
         );
-        assert!(
-            many < few / 3.0,
-            "{resampler:?}: error did not shrink: {few} -> {many}"
-        );
+        assert!(many < few / 3.0, "{resampler:?}: error did not shrink: {few} -> {many}");
     }
 }
 
@@ -115,8 +102,8 @@ fn a_filter_whose_particles_all_blow_up_reports_divergence_without_nan() {
     }
     .check()
     .unwrap();
-    let mut pf = ParticleFilter::new(&Blowup, config, 1.0, &[10.0], &[0]);
     let mut rng = seeded(1);
+    let mut pf = ParticleFilter::new(&Blowup, config, 1.0, &[10.0], &[0], &mut rng);
     let mut diverged_at = None;
     for k in 0..40 {
         match pf.step(&[10.0], &mut rng) {
@@ -130,17 +117,15 @@ fn a_filter_whose_particles_all_blow_up_reports_divergence_without_nan() {
             }
         }
     }
-    assert!(
-        diverged_at.is_some(),
-        "the filter never reported divergence"
-    );
+    assert!(diverged_at.is_some(), "the filter never reported divergence");
 }
 
 #[test]
 fn zero_likelihood_everywhere_is_divergence() {
     let config = FilterParams::default().check().unwrap();
-    let mut pf = ParticleFilter::new(&Linear(0.0), config, 0.1, &[0.0], &[0]);
-    assert_eq!(pf.step(&[1e300], &mut seeded(2)), StepOutcome::Diverged);
+    let mut rng = seeded(2);
+    let mut pf = ParticleFilter::new(&Linear(0.0), config, 0.1, &[0.0], &[0], &mut rng);
+    assert_eq!(pf.step(&[1e300], &mut rng), StepOutcome::Diverged);
 }
 
 fn chain_experiment(seed: u64) -> Experiment<Model> {
@@ -154,15 +139,7 @@ fn chain_experiment(seed: u64) -> Experiment<Model> {
     }
     .check()
     .unwrap();
-    Experiment::new(
-        model,
-        layout,
-        &x0,
-        TimeGrid::new(60.0, 0.1).unwrap(),
-        filter,
-        seed,
-    )
-    .unwrap()
+    Experiment::new(model, layout, &x0, TimeGrid::new(60.0, 0.1).unwrap(), filter, seed).unwrap()
 }
 
 #[test]
@@ -177,12 +154,7 @@ fn measured_nodes_are_estimated_far_better_than_distant_ones() {
     assert_eq!(score.diverged, 0);
     let eta = |i: usize| score.nodes[i - 1].median;
     assert!(eta(1) * 3.0 < eta(8), "eta_1 {} eta_8 {}", eta(1), eta(8));
-    assert!(
-        eta(15) * 3.0 < eta(8),
-        "eta_15 {} eta_8 {}",
-        eta(15),
-        eta(8)
-    );
+    assert!(eta(15) * 3.0 < eta(8), "eta_15 {} eta_8 {}", eta(15), eta(8));
 }
 
 #[test]
@@ -194,12 +166,8 @@ fn results_are_bit_identical_for_any_thread_count_and_common_noise_is_shared() {
         SensorSet::parse("1,15", all, &layout).unwrap(),
         SensorSet::parse("4,12", all, &layout).unwrap(),
     ];
-    let one = MonteCarlo::new(1)
-        .unwrap()
-        .evaluate(&exp, &sets, 0..4, &|| {});
-    let two = MonteCarlo::new(2)
-        .unwrap()
-        .evaluate(&exp, &sets, 0..4, &|| {});
+    let one = MonteCarlo::new(1).unwrap().evaluate(&exp, &sets, 0..4, &|| {});
+    let two = MonteCarlo::new(2).unwrap().evaluate(&exp, &sets, 0..4, &|| {});
     assert_eq!(one, two);
     // A run recomputed alone equals the same run inside the batch.
     assert_eq!(exp.run(&sets[1], 2), one[1][2]);

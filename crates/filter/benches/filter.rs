@@ -1,0 +1,84 @@
+//! Criterion benches of the filter's hot parts: `cargo bench -p netobs-filter`.
+//! Throughput is reported in node-steps (particles × nodes per propagation).
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use netobs_dynamics::stream::seeded;
+use netobs_dynamics::{KuramotoParams, Model, RosslerParams, Scalar, VectorField};
+use netobs_filter::normal::{BLOCK, NormalLanes};
+use netobs_filter::{FilterParams, Lanes, ParticleFilter, Particles, Resampler};
+use netobs_topology::Graph;
+use rand::RngExt;
+
+fn kuramoto15() -> Model {
+    let g = Graph::from_spec_str("chain15").unwrap();
+    Model::Kuramoto(KuramotoParams::default().check(&g, 0).unwrap())
+}
+
+fn rossler15() -> Model {
+    let g = Graph::from_spec_str("chain15").unwrap();
+    Model::Rossler(RosslerParams::default().check(&g).unwrap())
+}
+
+fn propagation(c: &mut Criterion) {
+    let mut group = c.benchmark_group("propagate");
+    for (name, model, dt, sigma) in [
+        ("kuramoto15", kuramoto15(), 0.1, 0.1),
+        ("rossler15", rossler15(), 0.01, 0.01),
+    ] {
+        let x0 = model.initial_state(1);
+        let mut particles = Particles::new(500, &x0);
+        let mut normals = NormalLanes::from_rng(&mut seeded(2));
+        group.throughput(Throughput::Elements((500 * model.dim()) as u64));
+        group.bench_function(BenchmarkId::new(name, 500), |b| {
+            b.iter(|| particles.propagate(&model, dt, sigma, &mut normals))
+        });
+    }
+    group.finish();
+}
+
+fn parts(c: &mut Criterion) {
+    let mut group = c.benchmark_group("parts");
+    let model = kuramoto15();
+    let x: Vec<Lanes> = (0..15).map(|i| Lanes::constant(i as f64 * 0.3)).collect();
+    let mut dx = x.clone();
+    group.throughput(Throughput::Elements(15 * 8));
+    group.bench_function("kuramoto15_eval_lanes", |b| b.iter(|| model.eval(&x, &mut dx)));
+    let mut normals = NormalLanes::from_rng(&mut seeded(3));
+    let mut block = [0.0; BLOCK];
+    group.throughput(Throughput::Elements(BLOCK as u64));
+    group.bench_function("normal_block", |b| b.iter(|| normals.fill_block(&mut block)));
+    group.finish();
+}
+
+fn filter_step(c: &mut Criterion) {
+    let mut group = c.benchmark_group("filter_step");
+    let model = kuramoto15();
+    let x0 = model.initial_state(1);
+    let config = FilterParams::default().check().unwrap();
+    let mut rng = seeded(4);
+    let mut pf = ParticleFilter::new(&model, config, 0.1, &x0, &[0, 14], &mut rng);
+    let y = [x0[0], x0[14]];
+    group.throughput(Throughput::Elements(500 * 15));
+    group.bench_function("kuramoto15_500", |b| b.iter(|| pf.step(&y, &mut rng)));
+    group.finish();
+}
+
+fn resamplers(c: &mut Criterion) {
+    let mut group = c.benchmark_group("resample");
+    let mut rng = seeded(5);
+    let raw: Vec<f64> = (0..500).map(|_| rng.random::<f64>()).collect();
+    let total: f64 = raw.iter().sum();
+    let weights: Vec<f64> = raw.iter().map(|w| w / total).collect();
+    let mut ancestors = vec![0; 500];
+    let mut scratch = vec![0.0; 1000];
+    group.throughput(Throughput::Elements(500));
+    for scheme in Resampler::NAMES.map(|n| Resampler::by_name(n).unwrap()) {
+        group.bench_function(scheme.name(), |b| {
+            b.iter(|| scheme.resample(&weights, &mut ancestors, &mut scratch, &mut rng))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, propagation, parts, filter_step, resamplers);
+criterion_main!(benches);
