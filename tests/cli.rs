@@ -313,3 +313,157 @@ fn bad_input_gets_a_one_line_error_and_exit_code_2() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8(out.stderr).unwrap().contains("chain0"));
 }
+
+/// `benchmarks` on a tiny config: schema, δ_o in [0, 1], ordered quartiles, rankings,
+/// the same result for any thread count; an unknown config key is a one-line error.
+#[test]
+fn benchmarks_report_delta_o_eta_quartiles_and_rankings() {
+    let dir = tempfile::tempdir().unwrap();
+    let settings = "particles = 32\nruns = 3\nhorizon = 20.0\ntransient = 5.0\nstride = 10\nseed = 0\n\
+                    threshold = 0.5\nresample = \"systematic\"\n";
+    let row = |v: &str| {
+        format!(
+            "\n[[row]]\nsystem = \"rossler\"\nvariable = \"{v}\"\nprocess_variance = 0.01\nmeasurement_variance = 0.5\n"
+        )
+    };
+    let config = dir.path().join("tiny.toml");
+    std::fs::write(&config, format!("{settings}{}{}", row("x"), row("y"))).unwrap();
+    let run = |threads: &str, extra: &[&std::ffi::OsStr]| -> Value {
+        let out = sensor_search()
+            .args(["benchmarks", "--quiet", "--json", "-", "--threads", threads, "--config"])
+            .arg(&config)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice(&out.stdout).expect("stdout is JSON")
+    };
+    let out_dir = dir.path().join("results");
+    let json = run("1", &[]);
+    let again = run("2", &["--out".as_ref(), out_dir.as_os_str()]);
+    assert_eq!(without_timing(json.clone()), without_timing(again));
+    assert_eq!(json["config"]["particles"], 32);
+    assert_eq!(json["config"]["runs"], 3);
+    assert!(json["version"].is_string() && json["timing"]["wall_seconds"].is_number());
+    let rows = json["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    for (r, v) in rows.iter().zip(["x", "y"]) {
+        assert_eq!(
+            (r["system"].as_str(), r["variable"].as_str()),
+            (Some("rossler"), Some(v))
+        );
+        for key in ["delta_o", "delta_o_svd"] {
+            let d = r[key].as_f64().unwrap();
+            assert!((0.0..=1.0).contains(&d), "{key} = {d}");
+        }
+        let q: Vec<f64> = ["eta_q1", "eta", "eta_q3"]
+            .iter()
+            .map(|k| r[k].as_f64().unwrap())
+            .collect();
+        assert!(q[0] <= q[1] && q[1] <= q[2], "quartiles {q:?}");
+        assert_eq!(r["runs"], 3);
+    }
+    for measure in ["delta_o", "eta"] {
+        let order = json["rankings"]["rossler"][measure].as_str().unwrap();
+        assert!(order.contains('x') && order.contains('y'), "{measure}: {order}");
+    }
+    let csv = std::fs::read_to_string(out_dir.join("benchmarks.csv")).unwrap();
+    assert!(csv.starts_with("system,variable,process_variance,measurement_variance,delta_o"));
+    assert_eq!(csv.lines().count(), 3);
+
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, format!("{settings}particls = 5\n{}", row("x"))).unwrap();
+    let out = sensor_search()
+        .args(["benchmarks", "--config"])
+        .arg(&bad)
+        .output()
+        .unwrap();
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.lines().count(), 1, "not one line: {err}");
+    assert!(err.contains("particls"), "{err}");
+}
+
+#[test]
+fn deltao_of_the_rossler_system_measured_through_y_is_resolvable_and_machine_readable() {
+    let out = sensor_search()
+        .args([
+            "deltao",
+            "--system",
+            "rossler",
+            "--measure",
+            "y",
+            "--horizon",
+            "20",
+            "--json",
+            "-",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let doc: Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in ["delta_o", "delta_o_svd", "resolvable", "samples", "config"] {
+        assert!(doc.get(key).is_some(), "deltao lacks {key}");
+    }
+    // O is constant for y measured: rows (0,1,0), (1,a,0), (a,a²−1,−1), a = 0.398.
+    let a: f64 = 0.398;
+    let o = [[0.0, 1.0, 0.0], [1.0, a, 0.0], [a, a * a - 1.0, -1.0]];
+    let mut oto = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            oto[i][j] = (0..3).map(|k| o[k][i] * o[k][j]).sum();
+        }
+    }
+    let (lo, hi) = symmetric3_extreme_eigenvalues(oto);
+    let exact = lo / hi;
+    let delta = doc["delta_o"].as_f64().unwrap();
+    assert!((delta - exact).abs() < 1e-9 * exact, "delta_o {delta} vs exact {exact}");
+    assert!((doc["delta_o_svd"].as_f64().unwrap() - exact).abs() < 1e-9 * exact);
+    assert_eq!(doc["resolvable"], true);
+}
+
+/// Smallest and largest eigenvalue of a symmetric 3×3 matrix (trigonometric method).
+fn symmetric3_extreme_eigenvalues(m: [[f64; 3]; 3]) -> (f64, f64) {
+    let q = (m[0][0] + m[1][1] + m[2][2]) / 3.0;
+    let p1 = m[0][1].powi(2) + m[0][2].powi(2) + m[1][2].powi(2);
+    let p2 = (0..3).map(|i| (m[i][i] - q).powi(2)).sum::<f64>() + 2.0 * p1;
+    let p = (p2 / 6.0).sqrt();
+    let b: Vec<Vec<f64>> = (0..3)
+        .map(|i| (0..3).map(|j| (m[i][j] - if i == j { q } else { 0.0 }) / p).collect())
+        .collect();
+    let det = b[0][0] * (b[1][1] * b[2][2] - b[1][2] * b[2][1]) - b[0][1] * (b[1][0] * b[2][2] - b[1][2] * b[2][0])
+        + b[0][2] * (b[1][0] * b[2][1] - b[1][1] * b[2][0]);
+    let phi = (det / 2.0).clamp(-1.0, 1.0).acos() / 3.0;
+    let hi = q + 2.0 * p * phi.cos();
+    let lo = q + 2.0 * p * (phi + 2.0 * std::f64::consts::PI / 3.0).cos();
+    (lo, hi)
+}
+
+#[test]
+fn rank_can_order_by_delta_o_with_eta_beside_it() {
+    let doc = run_json(&[
+        "--graph",
+        "chain3",
+        "--k",
+        "all",
+        "--score",
+        "deltao",
+        "--horizon",
+        "30",
+        "--particles",
+        "32",
+        "--runs",
+        "2",
+    ]);
+    let sets = doc["sets"].as_array().unwrap();
+    assert_eq!(sets.len(), 7, "2^3 - 1 non-empty sets");
+    let deltas: Vec<f64> = sets.iter().map(|s| s["delta_o"].as_f64().unwrap()).collect();
+    assert!(
+        deltas.windows(2).all(|w| w[0] >= w[1]),
+        "not sorted by delta_o: {deltas:?}"
+    );
+    assert_eq!(sets[0]["sensors"], serde_json::json!([1, 2, 3]));
+    assert!(sets.iter().all(|s| s["eta"].is_number()));
+    assert!(doc["correlations"]["delta_o"].is_object());
+    assert_eq!(doc["config"]["score"], "delta_o");
+}

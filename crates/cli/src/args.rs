@@ -44,6 +44,12 @@ pub enum Command {
     /// Simulate the truth trajectory and print it as CSV.
     #[command(allow_negative_numbers = true)]
     Simulate(SimulateArgs),
+    /// The Lie-derivative observability coefficient δ_o (and the Gramian) of a sensor set.
+    #[command(allow_negative_numbers = true)]
+    Deltao(crate::deltao::DeltaoArgs),
+    /// The study's table of the five chaotic benchmarks: δ_o and η quartiles per measured variable.
+    #[command(allow_negative_numbers = true)]
+    Benchmarks(crate::benchmarks::BenchmarksArgs),
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -72,8 +78,11 @@ pub enum ResampleKind {
 #[derive(Debug, Clone, Args)]
 pub struct ModelArgs {
     /// Graph spec or edge-list file.
-    #[arg(long, value_name = "SPEC")]
+    #[arg(long, value_name = "SPEC", conflicts_with = "system")]
     pub graph: Option<String>,
+    /// A single chaotic benchmark instead of a network: rossler, lorenz, lorenz84, cord, chua.
+    #[arg(long, value_name = "NAME")]
+    pub system: Option<String>,
     /// Node dynamics.
     #[arg(long, value_enum, default_value_t = DynamicsKind::Kuramoto)]
     pub dynamics: DynamicsKind,
@@ -86,10 +95,10 @@ pub struct ModelArgs {
     /// Kuramoto natural frequencies: reference, sorted, unimodal, random, or v1,v2,…
     #[arg(long, value_name = "CHOICE", default_value = "reference", allow_hyphen_values = true)]
     pub omega: String,
-    /// Simulated time in seconds.
-    #[arg(long, default_value_t = 500.0)]
-    pub horizon: f64,
-    /// Integration and sampling step (default: Kuramoto 0.1, Rössler 0.01).
+    /// Simulated time in seconds (default: networks 500, single systems 200).
+    #[arg(long)]
+    pub horizon: Option<f64>,
+    /// Integration and sampling step (default: Kuramoto 0.1, Rössler 0.01, systems as in the study).
     #[arg(long)]
     pub dt: Option<f64>,
     /// The seed every random draw derives from.
@@ -158,6 +167,19 @@ pub struct RankArgs {
     /// Bootstrap replicates for the correlation confidence intervals.
     #[arg(long, default_value_t = 1000)]
     pub bootstrap: usize,
+    /// Order by: eta, deltao, gramian (λ_min), path-length or mismatch; η is always computed.
+    #[arg(long, value_name = "SCORE", default_value = "eta")]
+    pub score: String,
+    /// Also compute δ_o, the Gramian and structural observability of every set
+    /// (implied by --score deltao|gramian).
+    #[arg(long)]
+    pub observability: bool,
+    /// Seconds dropped before averaging δ_o and summing the Gramian (default: 20% of the horizon).
+    #[arg(long)]
+    pub transient: Option<f64>,
+    /// δ_o averages every this many samples.
+    #[arg(long, default_value_t = 10)]
+    pub stride: usize,
     #[command(flatten)]
     pub output: OutputArgs,
 }
@@ -168,9 +190,9 @@ pub struct EvalArgs {
     pub model: ModelArgs,
     #[command(flatten)]
     pub filter: FilterArgs,
-    /// Sensor nodes, e.g. 1,15 (or with variables, 1:xz,15:y).
+    /// Sensor nodes, e.g. 1,15 (or with variables, 1:xz,15:y); a single system has node 1.
     #[arg(long, value_name = "NODES")]
-    pub sensors: String,
+    pub sensors: Option<String>,
     #[command(flatten)]
     pub output: OutputArgs,
 }

@@ -46,7 +46,11 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let model = setup::model_setup(&args.model)?;
     let filter = setup::filter_setup(&args.filter, &model.model)?;
     let layout = model.model.layout();
-    let set = SensorSet::parse(&args.sensors, filter.measure, &layout)?;
+    let set = SensorSet::parse(
+        &setup::sensor_spec(args.sensors.as_deref(), &model)?,
+        filter.measure,
+        &layout,
+    )?;
     setup::report_graph(&model.graph);
     let experiment = setup::experiment(&model, &filter)?;
     let ranges = Ranges::of(experiment.truth(), &layout, filter.normalization)?;

@@ -2,6 +2,8 @@
 //! writes files, formats JSON/CSV and prints.
 
 mod args;
+mod benchmarks;
+mod deltao;
 mod eval;
 mod output;
 mod rank;
@@ -20,6 +22,8 @@ fn main() -> ExitCode {
         Some(Command::Rank(args)) => rank::run(&args),
         Some(Command::Eval(args)) => eval::run(&args),
         Some(Command::Simulate(args)) => simulate::run(&args),
+        Some(Command::Deltao(args)) => deltao::run(&args),
+        Some(Command::Benchmarks(args)) => benchmarks::run(&args),
         None => rank::run(&cli.rank),
     };
     match result {
@@ -38,6 +42,9 @@ fn exit_code(e: &anyhow::Error) -> u8 {
             || cause.is::<netobs_topology::TopologyError>()
             || cause.is::<netobs_dynamics::DynamicsError>()
             || cause.is::<netobs_search::SearchError>()
+            || cause
+                .downcast_ref::<netobs_observability::ObservabilityError>()
+                .is_some_and(|o| o.is_input_error())
             || cause
                 .downcast_ref::<netobs_filter::FilterError>()
                 .is_some_and(|f| f.is_input_error())

@@ -7,13 +7,19 @@ use std::time::Instant;
 use anyhow::Result;
 use netobs_dynamics::{SensorSet, StateLayout};
 use netobs_filter::MonteCarlo;
-use netobs_search::{Heuristics, RankCorrelation, RankSettings, RankedSet, Ranking, SizeRange, all_sets, rank_sets};
+use netobs_search::{
+    Heuristics, Objective, ObservabilityScorer, RankCorrelation, RankSettings, RankedSet, Ranking, SizeRange, all_sets,
+    rank_sets,
+};
 use netobs_topology::Graph;
 use serde::Serialize;
 
 use crate::args::RankArgs;
 use crate::output::{self, cell, csv_number};
 use crate::setup::{self, FilterRecord, ModelRecord, input_error};
+
+/// Measures that exist only with `--observability`; the table omits them otherwise.
+const OBSERVABILITY_MEASURES: [&str; 3] = ["delta_o", "gramian_lambda_min", "gramian_log_det"];
 
 /// Refuse enumerations beyond this many sets.
 const MAX_SETS: u128 = 5_000_000;
@@ -26,6 +32,11 @@ struct RankConfig<'a> {
     filter: &'a FilterRecord,
     k: String,
     bootstrap: usize,
+    score: &'static str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    transient: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    stride: Option<usize>,
 }
 
 #[derive(Debug, Serialize)]
@@ -73,6 +84,16 @@ struct SetRecord {
     dynamical_mismatch: Option<f64>,
     closeness: f64,
     degree: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    delta_o: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    delta_o_resolvable: Option<bool>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    gramian_lambda_min: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    gramian_log_det: Option<Option<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    structurally_observable: Option<bool>,
 }
 
 #[derive(Debug, Serialize)]
@@ -114,12 +135,14 @@ pub fn sensors_and_variables(set: &SensorSet, layout: &StateLayout) -> (Vec<usiz
         .unzip()
 }
 
-fn set_record(s: &RankedSet, layout: &StateLayout) -> SetRecord {
+fn set_record(ranked: &RankedSet, layout: &StateLayout) -> SetRecord {
+    let s = &ranked.scored;
     let (sensors, variables) = sensors_and_variables(&s.set, layout);
     let h = &s.heuristics;
+    let o = s.observability.as_ref();
     SetRecord {
-        rank: s.rank,
-        tie_group: s.tie_group,
+        rank: ranked.rank,
+        tie_group: ranked.tie_group,
         sensors,
         variables,
         eta: s.eta.eta,
@@ -136,6 +159,11 @@ fn set_record(s: &RankedSet, layout: &StateLayout) -> SetRecord {
         dynamical_mismatch: h.dynamical_mismatch,
         closeness: h.closeness,
         degree: h.degree,
+        delta_o: o.map(|o| o.delta_o),
+        delta_o_resolvable: o.map(|o| o.delta_o_resolvable),
+        gramian_lambda_min: o.map(|o| o.gramian_lambda_min),
+        gramian_log_det: o.map(|o| o.gramian_log_det),
+        structurally_observable: o.map(|o| o.structurally_observable),
     }
 }
 
@@ -160,16 +188,47 @@ pub fn run(args: &RankArgs) -> Result<()> {
     let sets: Vec<SensorSet> = all_sets(n, sizes)
         .map(|nodes| SensorSet::new(&nodes, filter.measure, &layout))
         .collect::<Result<_, _>>()?;
+    let objective = Objective::by_name(&args.score).ok_or_else(|| {
+        input_error(format!(
+            "--score `{}`: expected one of {}",
+            args.score,
+            Objective::NAMES.join(", ")
+        ))
+    })?;
+    let with_observability = args.observability || objective.needs_observability();
     let experiment = setup::experiment(&model, &filter)?;
     let monte_carlo = MonteCarlo::new(args.output.threads)?;
     let heuristics = Heuristics::new(&model.graph, model.model.node_parameter().map(|p| p.values));
+    let transient = setup::transient(args.transient, &model)?;
+    let scorer = if with_observability {
+        let steps = (transient / model.grid.dt()).round() as usize;
+        Some(ObservabilityScorer::new(
+            experiment.model(),
+            experiment.truth(),
+            layout.clone(),
+            steps,
+            args.stride,
+            model.record.seed,
+        )?)
+    } else {
+        None
+    };
     let bar = output::progress_bar(sets.len() as u64 * filter.runs, args.output.quiet, "filter runs");
     let settings = RankSettings {
         runs: filter.runs,
         normalization: filter.normalization,
         bootstrap: args.bootstrap,
+        objective,
     };
-    let ranking = rank_sets(&experiment, &monte_carlo, &heuristics, sets, settings, &|| bar.inc(1))?;
+    let ranking = rank_sets(
+        &experiment,
+        &monte_carlo,
+        &heuristics,
+        scorer.as_ref(),
+        sets,
+        settings,
+        &|| bar.inc(1),
+    )?;
     bar.finish_and_clear();
 
     let document = RankDocument {
@@ -178,6 +237,9 @@ pub fn run(args: &RankArgs) -> Result<()> {
             filter: &filter.record,
             k: k_spec.to_string(),
             bootstrap: args.bootstrap,
+            score: objective.measure(),
+            transient: with_observability.then_some(transient),
+            stride: with_observability.then_some(args.stride),
         },
         graph: GraphRecord::of(&model.graph),
         sets: ranking.sets.iter().map(|s| set_record(s, &layout)).collect(),
@@ -219,6 +281,8 @@ fn ranking_csv(sets: &[SetRecord]) -> Result<Vec<u8>> {
             "dynamical_mismatch",
             "closeness",
             "degree",
+            "delta_o",
+            "gramian_lambda_min",
         ],
         sets.iter().map(|s| {
             vec![
@@ -236,6 +300,8 @@ fn ranking_csv(sets: &[SetRecord]) -> Result<Vec<u8>> {
                 csv_number(s.dynamical_mismatch),
                 csv_number(Some(s.closeness)),
                 csv_number(Some(s.degree)),
+                csv_number(s.delta_o),
+                csv_number(s.gramian_lambda_min),
             ]
         }),
     )
@@ -246,7 +312,7 @@ fn table(ranking: &Ranking, layout: &StateLayout, doc: &RankDocument<'_>) -> Str
     let mut t = String::new();
     let _ = writeln!(
         t,
-        "{} sets of size {} on {} ({} nodes, {}) · measure {} · {} particles · {} runs · horizon {} s · dt {} · σw {} · σv {} · seed {}",
+        "{} sets (k = {}) on {} ({} nodes, {}) · measure {} · {} particles · {} runs · horizon {} s · dt {} · σw {} · σv {} · seed {}",
         ranking.sets.len(),
         c.k,
         doc.graph.spec,
@@ -261,12 +327,19 @@ fn table(ranking: &Ranking, layout: &StateLayout, doc: &RankDocument<'_>) -> Str
         c.filter.sigma_v,
         c.model.seed
     );
+    let observed = ranking.sets.iter().any(|s| s.scored.observability.is_some());
+    let extra = if observed {
+        format!("  {:>10}  {:>10}", "delta_o", "gramian")
+    } else {
+        String::new()
+    };
     let _ = writeln!(
         t,
-        "\n{:>5}  {:>4}  {:<16} {:>9}  {:<21} {:>11}  {:>8}",
-        "rank", "tie", "sensors", "eta", "IQR", "path_length", "mismatch"
+        "\nranked by {} (best first)\n{:>5}  {:>4}  {:<16} {:>9}  {:<21} {:>11}  {:>8}{extra}",
+        c.score, "rank", "tie", "sensors", "eta", "IQR", "path_length", "mismatch"
     );
-    for s in &ranking.sets {
+    for ranked in &ranking.sets {
+        let s = &ranked.scored;
         let label = s.set.label(layout);
         let iqr = match (s.eta.eta_q1, s.eta.eta_q3) {
             (Some(a), Some(b)) => format!("[{a:.5}, {b:.5}]"),
@@ -277,11 +350,22 @@ fn table(ranking: &Ranking, layout: &StateLayout, doc: &RankDocument<'_>) -> Str
         } else {
             String::new()
         };
+        let extra = match &s.observability {
+            Some(o) => {
+                let delta = if o.delta_o_resolvable {
+                    format!("{:.3e}", o.delta_o)
+                } else {
+                    "unresolved".into()
+                };
+                format!("  {delta:>10}  {:>10.3e}", o.gramian_lambda_min)
+            }
+            None => String::new(),
+        };
         let _ = writeln!(
             t,
-            "{:>5}  {:>4}  {:<16} {:>9}  {:<21} {:>11}  {:>8}{}",
-            s.rank,
-            s.tie_group,
+            "{:>5}  {:>4}  {:<16} {:>9}  {:<21} {:>11}  {:>8}{extra}{}",
+            ranked.rank,
+            ranked.tie_group,
             label,
             cell(s.eta.eta, 5),
             iqr,
@@ -303,6 +387,7 @@ fn table(ranking: &Ranking, layout: &StateLayout, doc: &RankDocument<'_>) -> Str
                     name, c.spearman, c.spearman_ci.0, c.spearman_ci.1, c.kendall, c.kendall_ci.0, c.kendall_ci.1
                 );
             }
+            None if !observed && OBSERVABILITY_MEASURES.contains(name) => {}
             None => {
                 let _ = writeln!(t, "{name:<28} undefined (too few sets or a constant measure)");
             }

@@ -4,7 +4,9 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use netobs_dynamics::{CouplingVariable, Frequencies, KuramotoParams, Model, RosslerParams, TimeGrid, VarMask};
+use netobs_dynamics::{
+    ChaoticSystem, CouplingVariable, Frequencies, KuramotoParams, Model, RosslerParams, TimeGrid, VarMask,
+};
 use netobs_filter::{Experiment, FilterConfig, FilterParams, Normalization, Resampler};
 use netobs_topology::{Graph, GraphSpec};
 use serde::Serialize;
@@ -98,41 +100,47 @@ pub struct NodeParameterRecord {
 }
 
 pub fn model_setup(args: &ModelArgs) -> Result<ModelSetup> {
-    let spec = args
-        .graph
-        .as_deref()
-        .ok_or_else(|| input_error("--graph is required (e.g. --graph chain15)"))?;
-    let graph = load_graph(spec)?;
-    let (model, default_dt, couple, omega) = match args.dynamics {
-        DynamicsKind::Kuramoto => {
-            let params = KuramotoParams {
-                coupling: args.coupling,
-                frequencies: frequencies(&args.omega)?,
-            };
-            (
-                Model::Kuramoto(params.check(&graph, args.seed)?),
-                0.1,
-                None,
-                Some(args.omega.clone()),
-            )
-        }
-        DynamicsKind::Rossler => {
-            let couple: CouplingVariable = args.couple.parse()?;
-            let params = RosslerParams {
-                coupling: args.coupling,
-                couple,
-                ..RosslerParams::default()
-            };
-            (Model::Rossler(params.check(&graph)?), 0.01, Some(couple.name()), None)
+    let (graph, model, default_dt, default_horizon, couple, omega) = if let Some(name) = &args.system {
+        let system = ChaoticSystem::by_name(name)?;
+        let graph = Graph::from_edges(name.as_str(), 1, &[])?;
+        (graph, Model::Chaotic(system), system.default_step(), 200.0, None, None)
+    } else {
+        let spec = args.graph.as_deref().ok_or_else(|| {
+            input_error("--graph is required (e.g. --graph chain15), or --system for a single system")
+        })?;
+        let graph = load_graph(spec)?;
+        match args.dynamics {
+            DynamicsKind::Kuramoto => {
+                let params = KuramotoParams {
+                    coupling: args.coupling,
+                    frequencies: frequencies(&args.omega)?,
+                };
+                let model = Model::Kuramoto(params.check(&graph, args.seed)?);
+                (graph, model, 0.1, 500.0, None, Some(args.omega.clone()))
+            }
+            DynamicsKind::Rossler => {
+                let couple: CouplingVariable = args.couple.parse()?;
+                let params = RosslerParams {
+                    coupling: args.coupling,
+                    couple,
+                    ..RosslerParams::default()
+                };
+                let model = Model::Rossler(params.check(&graph)?);
+                (graph, model, 0.01, 500.0, Some(couple.name()), None)
+            }
         }
     };
     let dt = args.dt.unwrap_or(default_dt);
-    let grid = TimeGrid::new(args.horizon, dt)?;
+    let grid = TimeGrid::new(args.horizon.unwrap_or(default_horizon), dt)?;
     let x0 = model.initial_state(args.seed);
     let record = ModelRecord {
         graph: graph.name().to_string(),
         dynamics: model.name(),
-        coupling: args.coupling,
+        coupling: if matches!(model, Model::Chaotic(_)) {
+            0.0
+        } else {
+            args.coupling
+        },
         couple,
         omega,
         node_parameter: model.node_parameter().map(|p| NodeParameterRecord {
@@ -197,8 +205,8 @@ pub fn filter_setup(args: &FilterArgs, model: &Model) -> Result<FilterSetup> {
         NormalizeKind::Global => Normalization::Global,
     };
     let sigma_w = args.sigma_w.unwrap_or(match model {
-        Model::Kuramoto(_) => 0.1,
-        _ => 0.01,
+        Model::Rossler(_) => 0.01,
+        Model::Kuramoto(_) | Model::Chaotic(_) => 0.1,
     });
     let config = FilterParams {
         particles: args.particles,
@@ -275,4 +283,26 @@ pub fn stdout_taken(args: &crate::args::OutputArgs) -> bool {
         .into_iter()
         .flatten()
         .any(|p| crate::output::is_stdout(p))
+}
+
+/// `--sensors`, which a single system (one node) may leave out.
+pub fn sensor_spec(given: Option<&str>, model: &ModelSetup) -> Result<String> {
+    match given {
+        Some(spec) => Ok(spec.to_string()),
+        None if model.graph.node_count() == 1 => Ok("1".into()),
+        None => Err(input_error("--sensors is required (e.g. --sensors 1,15)")),
+    }
+}
+
+/// `--transient` in seconds, default 20% of the horizon; must leave samples.
+pub fn transient(given: Option<f64>, model: &ModelSetup) -> Result<f64> {
+    let horizon = model.grid.horizon();
+    let transient = given.unwrap_or(0.2 * horizon);
+    if transient.is_finite() && (0.0..horizon).contains(&transient) {
+        Ok(transient)
+    } else {
+        Err(input_error(format!(
+            "--transient {transient}: must lie in [0, horizon = {horizon})"
+        )))
+    }
 }

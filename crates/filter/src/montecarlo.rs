@@ -32,6 +32,11 @@ impl MonteCarlo {
         self.pool.current_num_threads()
     }
 
+    /// Runs `work` inside this pool, so its rayon calls use these threads.
+    pub fn install<T: Send>(&self, work: impl FnOnce() -> T + Send) -> T {
+        self.pool.install(work)
+    }
+
     /// Runs `runs` of every set; `done` is called once per finished (set, run) item.
     /// Returns one vector of outcomes per set, in run order.
     pub fn evaluate<F: VectorField>(

@@ -26,3 +26,14 @@ pub enum ObservabilityError {
     #[error("the {what} did not converge")]
     Decomposition { what: &'static str },
 }
+
+impl ObservabilityError {
+    /// True when the request itself was wrong (fix the input and retry); false for
+    /// numerical failures along the way.
+    pub fn is_input_error(&self) -> bool {
+        !matches!(
+            self,
+            ObservabilityError::NonFinite { .. } | ObservabilityError::Decomposition { .. }
+        )
+    }
+}

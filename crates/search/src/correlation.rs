@@ -82,12 +82,7 @@ pub fn kendall(a: &[f64], b: &[f64]) -> Option<f64> {
 /// ρ and τ of the pairs where both values exist, with `resamples` bootstrap
 /// replicates (pairs drawn with replacement from stream (seed, Bootstrap, salt)).
 /// `None` with fewer than 3 pairs or a constant variable.
-pub fn rank_correlation(
-    pairs: &[(f64, f64)],
-    resamples: usize,
-    seed: u64,
-    salt: u64,
-) -> Option<RankCorrelation> {
+pub fn rank_correlation(pairs: &[(f64, f64)], resamples: usize, seed: u64, salt: u64) -> Option<RankCorrelation> {
     if pairs.len() < 3 {
         return None;
     }

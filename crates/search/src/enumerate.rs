@@ -36,9 +36,7 @@ impl SizeRange {
             return Err(err(format!("the range is empty ({min} > {max})")));
         }
         if max > nodes {
-            return Err(err(format!(
-                "k = {max} exceeds the {nodes} nodes of the graph"
-            )));
+            return Err(err(format!("k = {max} exceeds the {nodes} nodes of the graph")));
         }
         Ok(SizeRange { min, max })
     }
@@ -125,28 +123,15 @@ mod tests {
 
     #[test]
     fn size_specs_are_checked() {
-        assert_eq!(
-            SizeRange::parse("1..4", 10).unwrap(),
-            SizeRange { min: 1, max: 4 }
-        );
+        assert_eq!(SizeRange::parse("1..4", 10).unwrap(), SizeRange { min: 1, max: 4 });
         assert!(
             SizeRange::parse("0", 5)
                 .unwrap_err()
                 .to_string()
                 .contains("at least one")
         );
-        assert!(
-            SizeRange::parse("6", 5)
-                .unwrap_err()
-                .to_string()
-                .contains("exceeds")
-        );
-        assert!(
-            SizeRange::parse("3..2", 5)
-                .unwrap_err()
-                .to_string()
-                .contains("empty")
-        );
+        assert!(SizeRange::parse("6", 5).unwrap_err().to_string().contains("exceeds"));
+        assert!(SizeRange::parse("3..2", 5).unwrap_err().to_string().contains("empty"));
         assert!(
             SizeRange::parse("x", 5)
                 .unwrap_err()

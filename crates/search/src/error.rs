@@ -9,4 +9,6 @@ pub enum SearchError {
     Filter(#[from] netobs_filter::FilterError),
     #[error(transparent)]
     Dynamics(#[from] netobs_dynamics::DynamicsError),
+    #[error(transparent)]
+    Observability(#[from] netobs_observability::ObservabilityError),
 }

@@ -5,10 +5,12 @@ mod correlation;
 mod enumerate;
 mod error;
 mod heuristics;
+mod observability;
 mod rank;
 
 pub use correlation::{RankCorrelation, kendall, rank_correlation, ranks, spearman};
 pub use enumerate::{Combinations, SizeRange, all_sets, binomial};
 pub use error::SearchError;
 pub use heuristics::{HeuristicScores, Heuristics};
-pub use rank::{MEASURES, RankSettings, RankedSet, Ranking, rank_scored, rank_sets};
+pub use observability::{ObservabilityScorer, ObservabilityScores};
+pub use rank::{MEASURES, Objective, RankSettings, RankedSet, Ranking, ScoredSet, rank_scored, rank_sets};

@@ -1,5 +1,8 @@
-//! Exhaustive ranking: score every candidate by η with common random numbers,
-//! sort best first, mark ties, and correlate η with each heuristic.
+//! Exhaustive ranking: score every candidate by η with common random numbers (and
+//! optionally the observability measures), sort best first by the chosen
+//! objective, mark ties, and correlate η with every other measure.
+
+use std::cmp::Ordering;
 
 use netobs_dynamics::{SensorSet, VectorField};
 use netobs_filter::{EtaScore, Experiment, MonteCarlo, Normalization, Ranges};
@@ -7,40 +10,121 @@ use netobs_filter::{EtaScore, Experiment, MonteCarlo, Normalization, Ranges};
 use crate::SearchError;
 use crate::correlation::{RankCorrelation, rank_correlation};
 use crate::heuristics::{HeuristicScores, Heuristics};
+use crate::observability::{ObservabilityScorer, ObservabilityScores};
+
+/// Everything measured about one candidate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScoredSet {
+    pub set: SensorSet,
+    pub eta: EtaScore,
+    pub heuristics: HeuristicScores,
+    /// Present when the ranking computes the observability measures.
+    pub observability: Option<ObservabilityScores>,
+}
 
 /// One candidate's place in the ranking.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RankedSet {
-    /// Competition rank by η (equal η, equal rank; sets with no η come last).
+    /// Competition rank by the objective (equal values, equal rank; sets without
+    /// a value come last).
     pub rank: usize,
-    /// Sets whose interquartile range overlaps that of the group's best set share
-    /// a group: η cannot tell them apart.
+    /// For η: sets whose interquartile range overlaps that of the group's best
+    /// set share a group, η cannot tell them apart. For other objectives: equal
+    /// values share a group.
     pub tie_group: usize,
-    pub set: SensorSet,
-    pub eta: EtaScore,
-    pub heuristics: HeuristicScores,
+    pub scored: ScoredSet,
 }
 
-/// The heuristics η is compared with, by name.
-pub const MEASURES: [&str; 5] = [
+/// The measures η is compared with, by name.
+pub const MEASURES: [&str; 8] = [
     "path_length",
     "p_center",
     "dynamical_mismatch",
     "closeness",
     "degree",
+    "delta_o",
+    "gramian_lambda_min",
+    "gramian_log_det",
 ];
 
-impl RankedSet {
-    /// The value of heuristic `name` (one of [`MEASURES`]).
+impl ScoredSet {
+    /// The value of measure `name` (`eta` or one of [`MEASURES`]); an unresolvable
+    /// δ_o has no value.
     pub fn measure(&self, name: &str) -> Option<f64> {
         let h = &self.heuristics;
+        let o = self.observability.as_ref();
         match name {
+            "eta" => self.eta.eta,
             "path_length" => h.path_length,
             "p_center" => h.p_center,
             "dynamical_mismatch" => h.dynamical_mismatch,
             "closeness" => Some(h.closeness),
             "degree" => Some(h.degree),
+            "delta_o" => o.filter(|o| o.delta_o_resolvable).map(|o| o.delta_o),
+            "gramian_lambda_min" => o.map(|o| o.gramian_lambda_min),
+            "gramian_log_det" => o.and_then(|o| o.gramian_log_det),
             _ => None,
+        }
+    }
+}
+
+/// What the ranking orders by.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Objective {
+    /// η, lower is better.
+    #[default]
+    Eta,
+    /// Time-averaged δ_o, higher is better.
+    DeltaO,
+    /// λ_min of the observability Gramian, higher is better.
+    Gramian,
+    /// Total path length to the nearest sensor, lower is better.
+    PathLength,
+    /// Dynamical mismatch, lower is better.
+    DynamicalMismatch,
+}
+
+impl Objective {
+    pub const NAMES: [&'static str; 5] = ["eta", "deltao", "gramian", "path-length", "mismatch"];
+
+    pub fn by_name(name: &str) -> Option<Self> {
+        Some(match name {
+            "eta" => Objective::Eta,
+            "deltao" => Objective::DeltaO,
+            "gramian" => Objective::Gramian,
+            "path-length" => Objective::PathLength,
+            "mismatch" => Objective::DynamicalMismatch,
+            _ => return None,
+        })
+    }
+
+    /// The [`ScoredSet::measure`] name this objective reads.
+    pub fn measure(self) -> &'static str {
+        match self {
+            Objective::Eta => "eta",
+            Objective::DeltaO => "delta_o",
+            Objective::Gramian => "gramian_lambda_min",
+            Objective::PathLength => "path_length",
+            Objective::DynamicalMismatch => "dynamical_mismatch",
+        }
+    }
+
+    pub fn needs_observability(self) -> bool {
+        matches!(self, Objective::DeltaO | Objective::Gramian)
+    }
+
+    fn higher_is_better(self) -> bool {
+        self.needs_observability()
+    }
+
+    /// Best first; sets without a value last.
+    fn compare(self, a: &ScoredSet, b: &ScoredSet) -> Ordering {
+        match (a.measure(self.measure()), b.measure(self.measure())) {
+            (Some(x), Some(y)) if self.higher_is_better() => y.total_cmp(&x),
+            (Some(x), Some(y)) => x.total_cmp(&y),
+            (Some(_), None) => Ordering::Less,
+            (None, Some(_)) => Ordering::Greater,
+            (None, None) => Ordering::Equal,
         }
     }
 }
@@ -48,6 +132,7 @@ impl RankedSet {
 /// A finished ranking.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ranking {
+    pub objective: Objective,
     pub sets: Vec<RankedSet>,
     /// Correlation of η with each of [`MEASURES`]; `None` where undefined.
     pub correlations: Vec<(&'static str, Option<RankCorrelation>)>,
@@ -60,68 +145,73 @@ pub struct RankSettings {
     pub normalization: Normalization,
     /// Bootstrap replicates for the correlation intervals.
     pub bootstrap: usize,
+    pub objective: Objective,
 }
 
-/// Scores `sets` by η over `settings.runs` runs each and ranks them.
+/// Scores `sets` by η over `settings.runs` runs each (and by the observability
+/// measures when `observability` is given) and ranks them.
 pub fn rank_sets<F: VectorField>(
     experiment: &Experiment<F>,
     monte_carlo: &MonteCarlo,
     heuristics: &Heuristics,
+    observability: Option<&ObservabilityScorer<'_, F>>,
     sets: Vec<SensorSet>,
     settings: RankSettings,
     done: &(dyn Fn() + Sync),
 ) -> Result<Ranking, SearchError> {
-    let ranges = Ranges::of(
-        experiment.truth(),
-        experiment.layout(),
-        settings.normalization,
-    )?;
+    let ranges = Ranges::of(experiment.truth(), experiment.layout(), settings.normalization)?;
+    let observed: Vec<Option<ObservabilityScores>> = match observability {
+        Some(scorer) => {
+            monte_carlo.install(|| sets.iter().map(|s| scorer.score(s).map(Some)).collect::<Result<_, _>>())?
+        }
+        None => vec![None; sets.len()],
+    };
     let outcomes = monte_carlo.evaluate(experiment, &sets, 0..settings.runs, done);
     let scored = sets
         .into_iter()
         .zip(outcomes)
-        .map(|(set, runs)| {
-            let eta = EtaScore::from_runs(&runs, experiment.layout(), &ranges);
-            let heuristics = heuristics.score(&set.nodes());
-            (set, eta, heuristics)
+        .zip(observed)
+        .map(|((set, runs), observability)| ScoredSet {
+            eta: EtaScore::from_runs(&runs, experiment.layout(), &ranges),
+            heuristics: heuristics.score(&set.nodes()),
+            set,
+            observability,
         })
         .collect();
-    Ok(rank_scored(scored, settings.bootstrap, experiment.seed()))
+    Ok(rank_scored(
+        scored,
+        settings.objective,
+        settings.bootstrap,
+        experiment.seed(),
+    ))
 }
 
-/// Sorts scored sets best first (stable, so equal η keep enumeration order),
-/// assigns ranks and tie groups, and computes the correlations.
-pub fn rank_scored(
-    scored: Vec<(SensorSet, EtaScore, HeuristicScores)>,
-    bootstrap: usize,
-    seed: u64,
-) -> Ranking {
-    let mut scored = scored;
-    scored.sort_by(|a, b| match (a.1.eta, b.1.eta) {
-        (Some(x), Some(y)) => x.total_cmp(&y),
-        (Some(_), None) => std::cmp::Ordering::Less,
-        (None, Some(_)) => std::cmp::Ordering::Greater,
-        (None, None) => std::cmp::Ordering::Equal,
-    });
+/// Sorts scored sets best first by `objective` (stable, so equal values keep
+/// enumeration order), assigns ranks and tie groups, and correlates η with
+/// every measure.
+pub fn rank_scored(mut scored: Vec<ScoredSet>, objective: Objective, bootstrap: usize, seed: u64) -> Ranking {
+    scored.sort_by(|a, b| objective.compare(a, b));
     let mut sets: Vec<RankedSet> = Vec::with_capacity(scored.len());
     let mut group_q3 = f64::NEG_INFINITY;
     let mut group = 0;
-    for (i, (set, eta, heuristics)) in scored.into_iter().enumerate() {
-        let rank = match sets.last() {
-            Some(prev) if prev.eta.eta == eta.eta => prev.rank,
-            _ => i + 1,
+    for (i, s) in scored.into_iter().enumerate() {
+        let value = s.measure(objective.measure());
+        let same_as_previous = sets
+            .last()
+            .is_some_and(|prev| prev.scored.measure(objective.measure()) == value);
+        let rank = if same_as_previous { sets[i - 1].rank } else { i + 1 };
+        let tied = match objective {
+            Objective::Eta => group > 0 && s.eta.eta_q1.is_some_and(|q1| q1 <= group_q3),
+            _ => same_as_previous && value.is_some(),
         };
-        let overlaps_group = group > 0 && eta.eta_q1.is_some_and(|q1| q1 <= group_q3);
-        if !overlaps_group {
+        if !tied {
             group += 1;
-            group_q3 = eta.eta_q3.unwrap_or(f64::INFINITY);
+            group_q3 = s.eta.eta_q3.unwrap_or(f64::INFINITY);
         }
         sets.push(RankedSet {
             rank,
             tie_group: group,
-            set,
-            eta,
-            heuristics,
+            scored: s,
         });
     }
     let correlations = MEASURES
@@ -130,12 +220,16 @@ pub fn rank_scored(
         .map(|(salt, &name)| {
             let pairs: Vec<(f64, f64)> = sets
                 .iter()
-                .filter_map(|s| Some((s.eta.eta?, s.measure(name)?)))
+                .filter_map(|s| Some((s.scored.eta.eta?, s.scored.measure(name)?)))
                 .collect();
             (name, rank_correlation(&pairs, bootstrap, seed, salt as u64))
         })
         .collect();
-    Ranking { sets, correlations }
+    Ranking {
+        objective,
+        sets,
+        correlations,
+    }
 }
 
 #[cfg(test)]
@@ -173,16 +267,28 @@ mod tests {
     fn ranks_sort_best_first_share_equal_eta_and_group_overlapping_iqrs() {
         let layout = StateLayout::new(6, &["x"]);
         let set = |i: usize| SensorSet::new(&[i], VarMask::all(&layout), &layout).unwrap();
-        let scored = vec![
-            (set(0), eta(Some(0.30), 0.28, 0.33), heuristics(3.0)),
-            (set(1), eta(None, 0.0, 0.0), heuristics(9.0)),
-            (set(2), eta(Some(0.10), 0.09, 0.12), heuristics(1.0)),
-            (set(3), eta(Some(0.11), 0.115, 0.13), heuristics(2.0)),
-            (set(4), eta(Some(0.30), 0.29, 0.31), heuristics(4.0)),
-            (set(5), eta(Some(0.20), 0.19, 0.21), heuristics(2.5)),
-        ];
-        let r = rank_scored(scored, 200, 7);
-        let order: Vec<usize> = r.sets.iter().map(|s| s.set.nodes()[0]).collect();
+        let scored: Vec<ScoredSet> = [
+            (eta(Some(0.30), 0.28, 0.33), heuristics(3.0)),
+            (eta(None, 0.0, 0.0), heuristics(9.0)),
+            (eta(Some(0.10), 0.09, 0.12), heuristics(1.0)),
+            (eta(Some(0.11), 0.115, 0.13), heuristics(2.0)),
+            (eta(Some(0.30), 0.29, 0.31), heuristics(4.0)),
+            (eta(Some(0.20), 0.19, 0.21), heuristics(2.5)),
+        ]
+        .into_iter()
+        .enumerate()
+        .map(|(i, (eta, heuristics))| ScoredSet {
+            set: set(i),
+            eta,
+            heuristics,
+            observability: None,
+        })
+        .collect();
+        let by_path = rank_scored(scored.clone(), Objective::PathLength, 50, 7);
+        let path_order: Vec<usize> = by_path.sets.iter().map(|s| s.scored.set.nodes()[0]).collect();
+        assert_eq!(path_order, vec![2, 3, 5, 0, 4, 1]);
+        let r = rank_scored(scored, Objective::Eta, 200, 7);
+        let order: Vec<usize> = r.sets.iter().map(|s| s.scored.set.nodes()[0]).collect();
         assert_eq!(order, vec![2, 3, 5, 0, 4, 1]);
         let ranks: Vec<usize> = r.sets.iter().map(|s| s.rank).collect();
         assert_eq!(ranks, vec![1, 2, 3, 4, 4, 6]);
@@ -192,12 +298,9 @@ mod tests {
         assert_eq!(*name, "path_length");
         let path = path.as_ref().unwrap();
         assert_eq!(path.n, 5);
-        assert!(
-            path.spearman > 0.9,
-            "η rises with path length here: {}",
-            path.spearman
-        );
-        // No mismatch values at all: undefined, not NaN.
+        assert!(path.spearman > 0.9, "η rises with path length here: {}", path.spearman);
+        // No mismatch or observability values at all: undefined, not NaN.
         assert_eq!(r.correlations[2], ("dynamical_mismatch", None));
+        assert_eq!(r.correlations[5], ("delta_o", None));
     }
 }

@@ -34,11 +34,7 @@ impl Graph {
     /// A graph on `n ≥ 1` nodes from 0-based edges. Out-of-range ids are an error;
     /// self-loops and repeated edges are dropped with a warning each. Messages use
     /// 1-based node ids, as users see them.
-    pub fn from_edges(
-        name: impl Into<String>,
-        n: usize,
-        edges: &[(usize, usize)],
-    ) -> Result<Graph, TopologyError> {
+    pub fn from_edges(name: impl Into<String>, n: usize, edges: &[(usize, usize)]) -> Result<Graph, TopologyError> {
         let name = name.into();
         let fail = |reason: String| TopologyError::Edges {
             name: name.clone(),
@@ -48,9 +44,7 @@ impl Graph {
             return Err(fail("a graph needs at least 1 node".into()));
         }
         if n > MAX_NODES {
-            return Err(fail(format!(
-                "{n} nodes, more than {MAX_NODES} (the limit)"
-            )));
+            return Err(fail(format!("{n} nodes, more than {MAX_NODES} (the limit)")));
         }
         let mut seen = HashSet::new();
         let mut kept = Vec::with_capacity(edges.len());
@@ -66,10 +60,7 @@ impl Graph {
             }
             let edge = (a.min(b), a.max(b));
             if a == b {
-                warnings.push(format!(
-                    "graph `{name}`: self-loop on node {} dropped",
-                    a + 1
-                ));
+                warnings.push(format!("graph `{name}`: self-loop on node {} dropped", a + 1));
             } else if !seen.insert(edge) {
                 warnings.push(format!(
                     "graph `{name}`: duplicate edge {}–{} dropped",
@@ -109,9 +100,7 @@ impl Graph {
             })?;
             n = n.max(u).max(v);
             if u == v {
-                warnings.push(format!(
-                    "edge list `{name}` line {line}: self-loop `{content}` dropped"
-                ));
+                warnings.push(format!("edge list `{name}` line {line}: self-loop `{content}` dropped"));
                 continue;
             }
             let edge = (u.min(v) - 1, u.max(v) - 1);
@@ -129,8 +118,7 @@ impl Graph {
         if n == 0 {
             return Err(TopologyError::EdgeList {
                 name,
-                reason: "no edges (the text is empty or holds only comments and blank lines)"
-                    .into(),
+                reason: "no edges (the text is empty or holds only comments and blank lines)".into(),
             });
         }
         if edges.is_empty() {
@@ -143,12 +131,7 @@ impl Graph {
     }
 
     /// Builds the storage from clean edges (`u < v < n`, no repeats, any order).
-    pub(crate) fn assemble(
-        name: String,
-        n: usize,
-        mut edges: Vec<(usize, usize)>,
-        warnings: Vec<String>,
-    ) -> Graph {
+    pub(crate) fn assemble(name: String, n: usize, mut edges: Vec<(usize, usize)>, warnings: Vec<String>) -> Graph {
         edges.sort_unstable();
         let mut offsets = vec![0; n + 1];
         for &(u, v) in &edges {
@@ -271,9 +254,7 @@ fn parse_pair(content: &str) -> Result<(usize, usize), String> {
         match token.parse::<usize>() {
             Ok(0) => Err("node id 0 (ids are 1-based)".into()),
             Ok(id) if id <= MAX_NODES => Ok(id),
-            _ => Err(format!(
-                "node id {token} exceeds the limit of {MAX_NODES} nodes"
-            )),
+            _ => Err(format!("node id {token} exceeds the limit of {MAX_NODES} nodes")),
         }
     };
     Ok((id(u)?, id(v)?))
@@ -286,15 +267,12 @@ mod tests {
     use super::*;
 
     fn list_err(text: &str) -> String {
-        Graph::from_edge_list("g.txt", text)
-            .unwrap_err()
-            .to_string()
+        Graph::from_edge_list("g.txt", text).unwrap_err().to_string()
     }
 
     #[test]
     fn edge_list_reads_comments_blanks_and_one_based_ids() {
-        let text =
-            "\u{feff}# a triangle and a tail\n\n1 2\n2\t3   # trailing\n  3 1\n\n4 3#x\n# end\n";
+        let text = "\u{feff}# a triangle and a tail\n\n1 2\n2\t3   # trailing\n  3 1\n\n4 3#x\n# end\n";
         let g = Graph::from_edge_list("g.txt", text).unwrap();
         assert_eq!(g.name(), "g.txt");
         assert_eq!(g.node_count(), 4);
@@ -335,10 +313,7 @@ mod tests {
                 "1 2\n2 x\n",
                 "line 2: `2 x` is not a pair of node ids (`x` is not a positive integer)",
             ),
-            (
-                "1 2\n\n# c\n3 -1\n",
-                "line 4: `3 -1` is not a pair of node ids",
-            ),
+            ("1 2\n\n# c\n3 -1\n", "line 4: `3 -1` is not a pair of node ids"),
             ("1 2\n2 3.0\n", "line 2: `2 3.0` is not a pair"),
             (
                 "1 2 3\n",

@@ -21,11 +21,7 @@ impl DistanceMatrix {
     /// Length d(i, j) of a shortest path, `None` if j is unreachable from i.
     /// Panics if `i` or `j` is not below `n()`.
     pub fn get(&self, i: usize, j: usize) -> Option<u32> {
-        assert!(
-            i < self.n && j < self.n,
-            "node ({i}, {j}) out of range 0..{}",
-            self.n
-        );
+        assert!(i < self.n && j < self.n, "node ({i}, {j}) out of range 0..{}", self.n);
         Some(self.dist[i * self.n + j]).filter(|&d| d != UNREACHABLE)
     }
 }
@@ -202,15 +198,9 @@ mod tests {
         assert_eq!(d.get(4, 1), None);
         // Closeness: node 1 reaches r = 3 with Σd = 3 → (2/4)(2/3); node 2: (2/4)(2/2);
         // nodes 4, 5: (1/4)(1/1).
-        assert_close(
-            &two.closeness_centrality(),
-            &[1.0 / 3.0, 0.5, 1.0 / 3.0, 0.25, 0.25],
-        );
+        assert_close(&two.closeness_centrality(), &[1.0 / 3.0, 0.5, 1.0 / 3.0, 0.25, 0.25]);
         // Node 2 lies on the 1–3 path; 6 pairs in all.
-        assert_close(
-            &two.betweenness_centrality(),
-            &[0.0, 1.0 / 6.0, 0.0, 0.0, 0.0],
-        );
+        assert_close(&two.betweenness_centrality(), &[0.0, 1.0 / 6.0, 0.0, 0.0, 0.0]);
     }
 
     #[test]
@@ -242,15 +232,9 @@ mod tests {
     fn chain5_centralities_by_hand() {
         let c = g("chain5");
         // Σd: node 1 → 1+2+3+4 = 10, node 2 → 1+1+2+3 = 7, node 3 → 2+1+1+2 = 6; C = 4/Σd.
-        assert_close(
-            &c.closeness_centrality(),
-            &[0.4, 4.0 / 7.0, 2.0 / 3.0, 4.0 / 7.0, 0.4],
-        );
+        assert_close(&c.closeness_centrality(), &[0.4, 4.0 / 7.0, 2.0 / 3.0, 4.0 / 7.0, 0.4]);
         // Node 2 is inside 3 of the 6 pairs avoiding it, node 3 inside 4.
-        assert_close(
-            &c.betweenness_centrality(),
-            &[0.0, 0.5, 2.0 / 3.0, 0.5, 0.0],
-        );
+        assert_close(&c.betweenness_centrality(), &[0.0, 0.5, 2.0 / 3.0, 0.5, 0.0]);
         assert_close(&c.degree_centrality(), &[0.25, 0.5, 0.5, 0.5, 0.25]);
     }
 
@@ -267,13 +251,7 @@ mod tests {
 
     /// Betweenness by enumerating every shortest path (tiny graphs only).
     fn betweenness_by_enumeration(g: &Graph) -> Vec<f64> {
-        fn walk(
-            g: &Graph,
-            d: &DistanceMatrix,
-            t: usize,
-            path: &mut Vec<usize>,
-            out: &mut Vec<Vec<usize>>,
-        ) {
+        fn walk(g: &Graph, d: &DistanceMatrix, t: usize, path: &mut Vec<usize>, out: &mut Vec<Vec<usize>>) {
             let v = *path.last().unwrap();
             if v == t {
                 out.push(path.clone());

@@ -67,8 +67,7 @@ pub enum GraphSpec {
     },
 }
 
-const KINDS: &str =
-    "chainN, ringN, starN, completeN, gridRxC, er:N:p:seed, ba:N:m:seed, ws:N:k:beta:seed";
+const KINDS: &str = "chainN, ringN, starN, completeN, gridRxC, er:N:p:seed, ba:N:m:seed, ws:N:k:beta:seed";
 
 impl GraphSpec {
     /// Parses a spec string (surrounding whitespace ignored, kinds lowercase) and
@@ -118,9 +117,7 @@ impl GraphSpec {
             GraphSpec::Grid { rows, cols } => grid(rows, cols),
             GraphSpec::ErdosRenyi { n, p, seed } => erdos_renyi(n, p, &mut rng(seed)),
             GraphSpec::BarabasiAlbert { n, m, seed } => barabasi_albert(n, m, &mut rng(seed)),
-            GraphSpec::WattsStrogatz { n, k, beta, seed } => {
-                watts_strogatz(n, k, beta, &mut rng(seed))
-            }
+            GraphSpec::WattsStrogatz { n, k, beta, seed } => watts_strogatz(n, k, beta, &mut rng(seed)),
         };
         Graph::assemble(name, n, edges, Vec::new())
     }
@@ -177,9 +174,7 @@ impl GraphSpec {
                 return Err(format!("edge probability p = {p} is outside [0, 1]"));
             }
             GraphSpec::BarabasiAlbert { n, m, .. } if m == 0 || m >= n => {
-                return Err(format!(
-                    "Barabási–Albert needs 1 ≤ m < N, got m = {m}, N = {n}"
-                ));
+                return Err(format!("Barabási–Albert needs 1 ≤ m < N, got m = {m}, N = {n}"));
             }
             GraphSpec::WattsStrogatz { n, k, .. } if k % 2 != 0 || k < 2 || k >= n => {
                 return Err(format!(
@@ -187,9 +182,7 @@ impl GraphSpec {
                 ));
             }
             GraphSpec::WattsStrogatz { beta, .. } if !in_unit(beta) => {
-                return Err(format!(
-                    "rewiring probability beta = {beta} is outside [0, 1]"
-                ));
+                return Err(format!("rewiring probability beta = {beta} is outside [0, 1]"));
             }
             _ => {}
         }
@@ -199,9 +192,7 @@ impl GraphSpec {
         }
         let edges = self.expected_edges();
         if edges > MAX_EDGES as f64 {
-            return Err(format!(
-                "about {edges:.0} edges, more than {MAX_EDGES} (the limit)"
-            ));
+            return Err(format!("about {edges:.0} edges, more than {MAX_EDGES} (the limit)"));
         }
         Ok(())
     }
@@ -238,8 +229,7 @@ fn number<T: FromStr>(text: &str, what: &str) -> Result<T, String> {
     if text.is_empty() {
         return Err(format!("missing {what}"));
     }
-    text.parse()
-        .map_err(|_| format!("`{text}` is not a valid {what}"))
+    text.parse().map_err(|_| format!("`{text}` is not a valid {what}"))
 }
 
 fn unknown_kind(kind: &str) -> String {
@@ -251,9 +241,7 @@ fn parse_compact(spec: &str) -> Result<GraphSpec, String> {
     if spec.is_empty() {
         return Err(format!("empty graph spec; expected one of {KINDS}"));
     }
-    let letters = spec
-        .find(|c: char| !c.is_ascii_lowercase())
-        .unwrap_or(spec.len());
+    let letters = spec.find(|c: char| !c.is_ascii_lowercase()).unwrap_or(spec.len());
     // A known kind followed by junk (`chainx`) is a bad size, not an unknown kind.
     let split = ["chain", "ring", "star", "complete", "grid"]
         .into_iter()
@@ -267,9 +255,7 @@ fn parse_compact(spec: &str) -> Result<GraphSpec, String> {
         "star" => GraphSpec::Star(count()?),
         "complete" => GraphSpec::Complete(count()?),
         "grid" => {
-            let (rows, cols) = rest
-                .split_once('x')
-                .ok_or("expected gridRxC, e.g. grid3x4")?;
+            let (rows, cols) = rest.split_once('x').ok_or("expected gridRxC, e.g. grid3x4")?;
             GraphSpec::Grid {
                 rows: number(rows, "row count R")?,
                 cols: number(cols, "column count C")?,
@@ -343,9 +329,7 @@ fn rng(seed: u64) -> Pcg64 {
 }
 
 fn complete(n: usize) -> Vec<(usize, usize)> {
-    (0..n)
-        .flat_map(|u| (u + 1..n).map(move |v| (u, v)))
-        .collect()
+    (0..n).flat_map(|u| (u + 1..n).map(move |v| (u, v))).collect()
 }
 
 fn grid(rows: usize, cols: usize) -> Vec<(usize, usize)> {
@@ -511,21 +495,13 @@ mod tests {
         for (n, m) in [(2, 1), (10, 1), (50, 2), (200, 3), (30, 29)] {
             let b = g(&format!("ba:{n}:{m}:7"));
             assert_eq!(b.node_count(), n);
-            assert_eq!(
-                b.edge_count(),
-                m * (m + 1) / 2 + (n - m - 1) * m,
-                "ba:{n}:{m}"
-            );
+            assert_eq!(b.edge_count(), m * (m + 1) / 2 + (n - m - 1) * m, "ba:{n}:{m}");
             assert_eq!(degree_sum(&b), 2 * b.edge_count());
             assert!((0..n).all(|i| b.degree(i) >= m));
             assert!(b.is_connected());
             // The seed graph is complete on nodes 0..=m.
             for u in 0..=m {
-                assert!(
-                    (0..=m)
-                        .filter(|&v| v != u)
-                        .all(|v| b.neighbors(u).contains(&v))
-                );
+                assert!((0..=m).filter(|&v| v != u).all(|v| b.neighbors(u).contains(&v)));
             }
             // Every later node joins exactly m earlier nodes.
             for v in m + 1..n {
@@ -560,11 +536,7 @@ mod tests {
         assert!((0..10).all(|i| lattice.degree(i) == 4));
         let rewired = g("ws:100:4:0.5:1");
         let lattice = g("ws:100:4:0:1");
-        let moved = rewired
-            .edges()
-            .iter()
-            .filter(|e| !lattice.edges().contains(e))
-            .count();
+        let moved = rewired.edges().iter().filter(|e| !lattice.edges().contains(e)).count();
         // About half of the 200 edges move.
         assert!((60..=140).contains(&moved), "{moved} edges rewired");
     }
@@ -577,24 +549,15 @@ mod tests {
         let pairs = (n * (n - 1) / 2) as f64;
         let (mean, sd) = (p * pairs, (pairs * p * (1.0 - p)).sqrt());
         let m = e.edge_count() as f64;
-        assert!(
-            (m - mean).abs() < 4.0 * sd,
-            "{m} edges, expected {mean} ± {sd}"
-        );
+        assert!((m - mean).abs() < 4.0 * sd, "{m} edges, expected {mean} ± {sd}");
         // Edges are spread over all pairs, not bunched at the start of the walk.
         let h = n / 2;
         let pairs_low = (h * (h - 1) / 2) as f64;
         let low = e.edges().iter().filter(|&&(_, v)| v < h).count() as f64;
         let (mean, sd) = (p * pairs_low, (pairs_low * p * (1.0 - p)).sqrt());
-        assert!(
-            (low - mean).abs() < 4.0 * sd,
-            "{low} low edges, expected {mean}"
-        );
+        assert!((low - mean).abs() < 4.0 * sd, "{low} low edges, expected {mean}");
         let high = e.edges().iter().filter(|&&(u, _)| u >= h).count() as f64;
-        assert!(
-            (high - mean).abs() < 4.0 * sd,
-            "{high} high edges, expected {mean}"
-        );
+        assert!((high - mean).abs() < 4.0 * sd, "{high} high edges, expected {mean}");
     }
 
     #[test]
@@ -634,14 +597,7 @@ mod tests {
                     seed: 7,
                 },
             ),
-            (
-                "ba: 50 :2:9",
-                GraphSpec::BarabasiAlbert {
-                    n: 50,
-                    m: 2,
-                    seed: 9,
-                },
-            ),
+            ("ba: 50 :2:9", GraphSpec::BarabasiAlbert { n: 50, m: 2, seed: 9 }),
             (
                 "ws:20:4:0.1:3",
                 GraphSpec::WattsStrogatz {
@@ -665,10 +621,7 @@ mod tests {
     #[test]
     fn parse_rejects_garbage_clearly() {
         let cases = [
-            (
-                "chain0",
-                "graph spec `chain0`: a chain needs at least 1 node",
-            ),
+            ("chain0", "graph spec `chain0`: a chain needs at least 1 node"),
             (
                 "er:10:1.5:1",
                 "graph spec `er:10:1.5:1`: edge probability p = 1.5 is outside [0, 1]",
@@ -695,10 +648,7 @@ mod tests {
             ("grid3xy", "`y` is not a valid column count C"),
             ("grid3x", "missing column count C"),
             ("er10", "`er` takes colon-separated parameters: er:N:p:seed"),
-            (
-                "er:10:0.5",
-                "expected er:N:p:seed (4 colon-separated fields), found 3",
-            ),
+            ("er:10:0.5", "expected er:N:p:seed (4 colon-separated fields), found 3"),
             ("er:10:0.5:1:2", "found 5 fields"),
             ("er:ten:0.5:1", "`ten` is not a valid node count N"),
             ("er:10:half:1", "`half` is not a valid edge probability p"),
@@ -710,14 +660,8 @@ mod tests {
             ("ws:10:3:0.1:1", "even k with 2 ≤ k < N, got k = 3"),
             ("ws:10:0:0.1:1", "got k = 0"),
             ("ws:10:10:0.1:1", "got k = 10, N = 10"),
-            (
-                "ws:10:4:2:1",
-                "rewiring probability beta = 2 is outside [0, 1]",
-            ),
-            (
-                "ws:10:4:0.1",
-                "expected ws:N:k:beta:seed (5 colon-separated fields)",
-            ),
+            ("ws:10:4:2:1", "rewiring probability beta = 2 is outside [0, 1]"),
+            ("ws:10:4:0.1", "expected ws:N:k:beta:seed (5 colon-separated fields)"),
             ("chain2000000", "more than 1000000 nodes"),
             ("grid100000x100000", "more than 1000000 nodes"),
             ("grid99999999999x99999999999", "more than 1000000 nodes"),
@@ -743,11 +687,6 @@ mod tests {
     #[test]
     #[should_panic(expected = "edge probability p = 2 is outside [0, 1]")]
     fn build_panics_on_invalid_spec() {
-        GraphSpec::ErdosRenyi {
-            n: 5,
-            p: 2.0,
-            seed: 0,
-        }
-        .build();
+        GraphSpec::ErdosRenyi { n: 5, p: 2.0, seed: 0 }.build();
     }
 }
