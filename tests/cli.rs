@@ -467,3 +467,47 @@ fn rank_can_order_by_delta_o_with_eta_beside_it() {
     assert!(doc["correlations"]["delta_o"].is_object());
     assert_eq!(doc["config"]["score"], "delta_o");
 }
+
+#[test]
+fn racing_drops_clearly_worse_sets_early_identically_for_any_thread_count() {
+    let args = [
+        "--graph",
+        "chain6",
+        "--k",
+        "1",
+        "--horizon",
+        "40",
+        "--particles",
+        "48",
+        "--runs",
+        "24",
+        "--round",
+        "6",
+        "--keep",
+        "2",
+        "--confidence",
+        "0.9",
+    ];
+    let one = run_json(&[&args[..], &["--threads", "1"]].concat());
+    let two = run_json(&[&args[..], &["--threads", "2"]].concat());
+    let runs: Vec<u64> = one["sets"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["runs"].as_u64().unwrap())
+        .collect();
+    assert!(
+        runs[..2].iter().all(|&r| r == 24),
+        "the leaders get every run: {runs:?}"
+    );
+    assert!(
+        runs.iter().all(|&r| r % 6 == 0 && r >= 6),
+        "whole rounds only: {runs:?}"
+    );
+    assert!(runs.iter().any(|&r| r < 24), "no set was dropped: {runs:?}");
+    assert_eq!(one["config"]["racing"]["keep"], 2);
+    assert_eq!(without_timing(one), without_timing(two));
+    let fixed = run_json(&[&args[..], &["--fixed-runs"]].concat());
+    assert!(fixed["config"]["racing"].is_null());
+    assert!(fixed["sets"].as_array().unwrap().iter().all(|s| s["runs"] == 24));
+}

@@ -180,6 +180,18 @@ pub struct RankArgs {
     /// δ_o averages every this many samples.
     #[arg(long, default_value_t = 10)]
     pub stride: usize,
+    /// Racing: the best this many sets always get the full --runs.
+    #[arg(long, default_value_t = 10)]
+    pub keep: usize,
+    /// Racing: confidence with which a dropped set is not among the best --keep.
+    #[arg(long, default_value_t = 0.99)]
+    pub confidence: f64,
+    /// Racing: runs per round between decisions.
+    #[arg(long, default_value_t = 10)]
+    pub round: u64,
+    /// No racing: every set gets the full --runs.
+    #[arg(long)]
+    pub fixed_runs: bool,
     #[command(flatten)]
     pub output: OutputArgs,
 }

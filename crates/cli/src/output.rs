@@ -74,6 +74,19 @@ pub fn progress_bar(total: u64, quiet: bool, message: &str) -> ProgressBar {
     bar
 }
 
+/// The progress bar as the search crate's progress sink.
+#[derive(Debug)]
+pub struct Bar(pub ProgressBar);
+
+impl netobs_search::Progress for Bar {
+    fn advance(&self) {
+        self.0.inc(1);
+    }
+    fn set_total(&self, total: u64) {
+        self.0.set_length(total);
+    }
+}
+
 /// A number for a table cell, or `-` when undefined.
 pub fn cell(value: Option<f64>, decimals: usize) -> String {
     value.map_or_else(|| "-".into(), |v| format!("{v:.decimals$}"))

@@ -8,8 +8,8 @@ use anyhow::Result;
 use netobs_dynamics::{SensorSet, StateLayout};
 use netobs_filter::MonteCarlo;
 use netobs_search::{
-    Heuristics, Objective, ObservabilityScorer, RankCorrelation, RankSettings, RankedSet, Ranking, SizeRange, all_sets,
-    rank_sets,
+    Heuristics, Objective, ObservabilityScorer, Racing, RankCorrelation, RankSettings, RankedSet, Ranking, SizeRange,
+    all_sets, rank_sets,
 };
 use netobs_topology::Graph;
 use serde::Serialize;
@@ -37,6 +37,14 @@ struct RankConfig<'a> {
     transient: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     stride: Option<usize>,
+    racing: Option<RacingRecord>,
+}
+
+#[derive(Debug, Serialize)]
+struct RacingRecord {
+    keep: usize,
+    confidence: f64,
+    round: u64,
 }
 
 #[derive(Debug, Serialize)]
@@ -213,12 +221,29 @@ pub fn run(args: &RankArgs) -> Result<()> {
     } else {
         None
     };
-    let bar = output::progress_bar(sets.len() as u64 * filter.runs, args.output.quiet, "filter runs");
+    let racing = if args.fixed_runs {
+        None
+    } else {
+        Some(
+            Racing {
+                keep: args.keep,
+                confidence: args.confidence,
+                round: args.round,
+            }
+            .check()?,
+        )
+    };
+    let bar = output::Bar(output::progress_bar(
+        sets.len() as u64 * filter.runs,
+        args.output.quiet,
+        "filter runs",
+    ));
     let settings = RankSettings {
         runs: filter.runs,
         normalization: filter.normalization,
         bootstrap: args.bootstrap,
         objective,
+        racing,
     };
     let ranking = rank_sets(
         &experiment,
@@ -227,9 +252,9 @@ pub fn run(args: &RankArgs) -> Result<()> {
         scorer.as_ref(),
         sets,
         settings,
-        &|| bar.inc(1),
+        &bar,
     )?;
-    bar.finish_and_clear();
+    bar.0.finish_and_clear();
 
     let document = RankDocument {
         config: RankConfig {
@@ -240,6 +265,11 @@ pub fn run(args: &RankArgs) -> Result<()> {
             score: objective.measure(),
             transient: with_observability.then_some(transient),
             stride: with_observability.then_some(args.stride),
+            racing: racing.map(|r| RacingRecord {
+                keep: r.keep,
+                confidence: r.confidence,
+                round: r.round,
+            }),
         },
         graph: GraphRecord::of(&model.graph),
         sets: ranking.sets.iter().map(|s| set_record(s, &layout)).collect(),
@@ -345,10 +375,17 @@ fn table(ranking: &Ranking, layout: &StateLayout, doc: &RankDocument<'_>) -> Str
             (Some(a), Some(b)) => format!("[{a:.5}, {b:.5}]"),
             _ => "-".into(),
         };
-        let diverged = if s.eta.diverged > 0 {
-            format!("  ({} of {} runs diverged)", s.eta.diverged, s.eta.runs)
-        } else {
+        let mut notes = Vec::new();
+        if s.eta.runs < c.filter.runs as usize {
+            notes.push(format!("dropped after {} runs", s.eta.runs));
+        }
+        if s.eta.diverged > 0 {
+            notes.push(format!("{} of {} runs diverged", s.eta.diverged, s.eta.runs));
+        }
+        let diverged = if notes.is_empty() {
             String::new()
+        } else {
+            format!("  ({})", notes.join("; "))
         };
         let extra = match &s.observability {
             Some(o) => {
@@ -393,9 +430,20 @@ fn table(ranking: &Ranking, layout: &StateLayout, doc: &RankDocument<'_>) -> Str
             }
         }
     }
+    let runs_done: usize = ranking.sets.iter().map(|s| s.scored.eta.runs).sum();
+    let racing = match &c.racing {
+        Some(r) => format!(
+            " · racing kept the best {} at confidence {}: {} of {} runs",
+            r.keep,
+            r.confidence,
+            runs_done,
+            ranking.sets.len() as u64 * c.filter.runs
+        ),
+        None => String::new(),
+    };
     let _ = writeln!(
         t,
-        "\ntie = interquartile ranges overlap the group's best set · wall time {:.1} s on {} threads",
+        "\ntie = interquartile ranges overlap the group's best set{racing} · wall time {:.1} s on {} threads",
         doc.timing.wall_seconds, doc.timing.threads
     );
     t

@@ -139,6 +139,25 @@ pub struct EtaScore {
     pub diverged: usize,
 }
 
+impl RunOutcome {
+    /// NRMSE_{i,r} of node i (with `vars` variables per node).
+    pub fn node_nrmse(&self, i: usize, vars: usize, ranges: &Ranges) -> f64 {
+        let se: f64 = self.squared_error[i * vars..(i + 1) * vars].iter().sum();
+        (se / self.steps.max(1) as f64).sqrt() / ranges.node[i]
+    }
+
+    /// The run's own η, mean over nodes of NRMSE_{i,r}; `None` if it diverged.
+    pub fn eta(&self, layout: &StateLayout, ranges: &Ranges) -> Option<f64> {
+        let vars = layout.vars_per_node();
+        (!self.diverged).then(|| {
+            (0..layout.nodes())
+                .map(|i| self.node_nrmse(i, vars, ranges))
+                .sum::<f64>()
+                / layout.nodes() as f64
+        })
+    }
+}
+
 impl EtaScore {
     pub fn from_runs(outcomes: &[RunOutcome], layout: &StateLayout, ranges: &Ranges) -> EtaScore {
         let vars = layout.vars_per_node();
@@ -150,10 +169,9 @@ impl EtaScore {
         for o in &finished {
             let k = o.steps.max(1) as f64;
             let mut sum = 0.0;
-            for i in 0..nodes {
-                let se: f64 = o.squared_error[i * vars..(i + 1) * vars].iter().sum();
-                let e = (se / k).sqrt() / ranges.node[i];
-                node_nrmse[i].push(e);
+            for (i, list) in node_nrmse.iter_mut().enumerate() {
+                let e = o.node_nrmse(i, vars, ranges);
+                list.push(e);
                 sum += e;
             }
             for (v, list) in var_nrmse.iter_mut().enumerate() {

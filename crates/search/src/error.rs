@@ -5,6 +5,12 @@ use thiserror::Error;
 pub enum SearchError {
     #[error("--k `{spec}`: {reason}")]
     Size { spec: String, reason: String },
+    #[error("{field} = {value}: {reason}")]
+    Racing {
+        field: &'static str,
+        value: String,
+        reason: String,
+    },
     #[error(transparent)]
     Filter(#[from] netobs_filter::FilterError),
     #[error(transparent)]

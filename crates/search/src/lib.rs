@@ -6,6 +6,7 @@ mod enumerate;
 mod error;
 mod heuristics;
 mod observability;
+mod racing;
 mod rank;
 
 pub use correlation::{RankCorrelation, kendall, rank_correlation, ranks, spearman};
@@ -13,4 +14,5 @@ pub use enumerate::{Combinations, SizeRange, all_sets, binomial};
 pub use error::SearchError;
 pub use heuristics::{HeuristicScores, Heuristics};
 pub use observability::{ObservabilityScorer, ObservabilityScores};
+pub use racing::{Progress, Racing, Silent, race};
 pub use rank::{MEASURES, Objective, RankSettings, RankedSet, Ranking, ScoredSet, rank_scored, rank_sets};

@@ -11,6 +11,7 @@ use crate::SearchError;
 use crate::correlation::{RankCorrelation, rank_correlation};
 use crate::heuristics::{HeuristicScores, Heuristics};
 use crate::observability::{ObservabilityScorer, ObservabilityScores};
+use crate::racing::{Progress, Racing, race};
 
 /// Everything measured about one candidate.
 #[derive(Debug, Clone, PartialEq)]
@@ -146,6 +147,8 @@ pub struct RankSettings {
     /// Bootstrap replicates for the correlation intervals.
     pub bootstrap: usize,
     pub objective: Objective,
+    /// Adaptive Monte Carlo; `None` gives every set the full runs.
+    pub racing: Option<Racing>,
 }
 
 /// Scores `sets` by η over `settings.runs` runs each (and by the observability
@@ -157,7 +160,7 @@ pub fn rank_sets<F: VectorField>(
     observability: Option<&ObservabilityScorer<'_, F>>,
     sets: Vec<SensorSet>,
     settings: RankSettings,
-    done: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<Ranking, SearchError> {
     let ranges = Ranges::of(experiment.truth(), experiment.layout(), settings.normalization)?;
     let observed: Vec<Option<ObservabilityScores>> = match observability {
@@ -166,7 +169,13 @@ pub fn rank_sets<F: VectorField>(
         }
         None => vec![None; sets.len()],
     };
-    let outcomes = monte_carlo.evaluate(experiment, &sets, 0..settings.runs, done);
+    let outcomes = match settings.racing {
+        Some(racing) => race(experiment, monte_carlo, &sets, settings.runs, racing, &ranges, progress),
+        None => {
+            progress.set_total(sets.len() as u64 * settings.runs);
+            monte_carlo.evaluate(experiment, &sets, 0..settings.runs, &|| progress.advance())
+        }
+    };
     let scored = sets
         .into_iter()
         .zip(outcomes)
