@@ -1,6 +1,5 @@
 //! `sensor-search eval`: one sensor set, η_i per node with quartiles.
 
-use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::time::Instant;
 
@@ -11,7 +10,7 @@ use serde::Serialize;
 
 use crate::args::EvalArgs;
 use crate::output::{self, cell, csv_number};
-use crate::rank::{GraphRecord, Timing, sensors_and_variables};
+use crate::rank::{EtaRecord, GraphRecord, Timing};
 use crate::setup::{self, FilterRecord, ModelRecord};
 
 #[derive(Debug, Serialize)]
@@ -24,17 +23,8 @@ struct EvalConfig<'a> {
 
 #[derive(Debug, Serialize)]
 struct EvalDocument<'a> {
-    sensors: Vec<usize>,
-    variables: Vec<String>,
-    eta: Option<f64>,
-    eta_q1: Option<f64>,
-    eta_q3: Option<f64>,
-    eta_nodes: Vec<f64>,
-    eta_nodes_q1: Vec<f64>,
-    eta_nodes_q3: Vec<f64>,
-    eta_variables: BTreeMap<&'static str, f64>,
-    runs: usize,
-    diverged: usize,
+    #[serde(flatten)]
+    eta: EtaRecord,
     config: EvalConfig<'a>,
     graph: GraphRecord,
     version: &'static str,
@@ -66,19 +56,8 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         ));
     }
 
-    let (sensors, variables) = sensors_and_variables(&set, &layout);
     let document = EvalDocument {
-        sensors,
-        variables,
-        eta: score.eta,
-        eta_q1: score.eta_q1,
-        eta_q3: score.eta_q3,
-        eta_nodes: score.nodes.iter().map(|q| q.median).collect(),
-        eta_nodes_q1: score.nodes.iter().map(|q| q.q1).collect(),
-        eta_nodes_q3: score.nodes.iter().map(|q| q.q3).collect(),
-        eta_variables: score.variables.iter().copied().collect(),
-        runs: score.runs,
-        diverged: score.diverged,
+        eta: EtaRecord::of(&set, &score, &layout),
         config: EvalConfig {
             model: &model.record,
             filter: &filter.record,

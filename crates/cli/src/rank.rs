@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::Result;
 use netobs_dynamics::{SensorSet, StateLayout};
-use netobs_filter::MonteCarlo;
+use netobs_filter::{EtaScore, MonteCarlo};
 use netobs_search::{
     Heuristics, Objective, ObservabilityScorer, Racing, RankCorrelation, RankSettings, RankedSet, Ranking, SizeRange,
     all_sets, rank_sets,
@@ -76,17 +76,8 @@ pub struct Timing {
 struct SetRecord {
     rank: usize,
     tie_group: usize,
-    sensors: Vec<usize>,
-    variables: Vec<String>,
-    eta: Option<f64>,
-    eta_q1: Option<f64>,
-    eta_q3: Option<f64>,
-    eta_nodes: Vec<f64>,
-    eta_nodes_q1: Vec<f64>,
-    eta_nodes_q3: Vec<f64>,
-    eta_variables: BTreeMap<&'static str, f64>,
-    runs: usize,
-    diverged: usize,
+    #[serde(flatten)]
+    eta: EtaRecord,
     path_length: Option<f64>,
     p_center: Option<f64>,
     dynamical_mismatch: Option<f64>,
@@ -143,25 +134,49 @@ pub fn sensors_and_variables(set: &SensorSet, layout: &StateLayout) -> (Vec<usiz
         .unzip()
 }
 
+/// A sensor set's η with its quartiles, per node and per variable, as JSON.
+#[derive(Debug, Serialize)]
+pub struct EtaRecord {
+    pub sensors: Vec<usize>,
+    pub variables: Vec<String>,
+    pub eta: Option<f64>,
+    pub eta_q1: Option<f64>,
+    pub eta_q3: Option<f64>,
+    pub eta_nodes: Vec<f64>,
+    pub eta_nodes_q1: Vec<f64>,
+    pub eta_nodes_q3: Vec<f64>,
+    pub eta_variables: BTreeMap<&'static str, f64>,
+    pub runs: usize,
+    pub diverged: usize,
+}
+
+impl EtaRecord {
+    pub fn of(set: &SensorSet, score: &EtaScore, layout: &StateLayout) -> Self {
+        let (sensors, variables) = sensors_and_variables(set, layout);
+        EtaRecord {
+            sensors,
+            variables,
+            eta: score.eta,
+            eta_q1: score.eta_q1,
+            eta_q3: score.eta_q3,
+            eta_nodes: score.nodes.iter().map(|q| q.median).collect(),
+            eta_nodes_q1: score.nodes.iter().map(|q| q.q1).collect(),
+            eta_nodes_q3: score.nodes.iter().map(|q| q.q3).collect(),
+            eta_variables: score.variables.iter().copied().collect(),
+            runs: score.runs,
+            diverged: score.diverged,
+        }
+    }
+}
+
 fn set_record(ranked: &RankedSet, layout: &StateLayout) -> SetRecord {
     let s = &ranked.scored;
-    let (sensors, variables) = sensors_and_variables(&s.set, layout);
     let h = &s.heuristics;
     let o = s.observability.as_ref();
     SetRecord {
         rank: ranked.rank,
         tie_group: ranked.tie_group,
-        sensors,
-        variables,
-        eta: s.eta.eta,
-        eta_q1: s.eta.eta_q1,
-        eta_q3: s.eta.eta_q3,
-        eta_nodes: s.eta.nodes.iter().map(|q| q.median).collect(),
-        eta_nodes_q1: s.eta.nodes.iter().map(|q| q.q1).collect(),
-        eta_nodes_q3: s.eta.nodes.iter().map(|q| q.q3).collect(),
-        eta_variables: s.eta.variables.iter().copied().collect(),
-        runs: s.eta.runs,
-        diverged: s.eta.diverged,
+        eta: EtaRecord::of(&s.set, &s.eta, layout),
         path_length: h.path_length,
         p_center: h.p_center,
         dynamical_mismatch: h.dynamical_mismatch,
@@ -318,13 +333,13 @@ fn ranking_csv(sets: &[SetRecord]) -> Result<Vec<u8>> {
             vec![
                 s.rank.to_string(),
                 s.tie_group.to_string(),
-                join(&s.sensors),
-                s.variables.join(" "),
-                csv_number(s.eta),
-                csv_number(s.eta_q1),
-                csv_number(s.eta_q3),
-                s.runs.to_string(),
-                s.diverged.to_string(),
+                join(&s.eta.sensors),
+                s.eta.variables.join(" "),
+                csv_number(s.eta.eta),
+                csv_number(s.eta.eta_q1),
+                csv_number(s.eta.eta_q3),
+                s.eta.runs.to_string(),
+                s.eta.diverged.to_string(),
                 csv_number(s.path_length),
                 csv_number(s.p_center),
                 csv_number(s.dynamical_mismatch),
