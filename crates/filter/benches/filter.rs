@@ -36,6 +36,16 @@ fn propagation(c: &mut Criterion) {
     group.finish();
 }
 
+#[inline(never)]
+fn lanes_sin(x: Lanes) -> Lanes {
+    x.sin()
+}
+
+#[inline(never)]
+fn normal_block(g: &mut NormalLanes, out: &mut [f64; BLOCK]) {
+    g.fill_block(out)
+}
+
 fn parts(c: &mut Criterion) {
     let mut group = c.benchmark_group("parts");
     let model = kuramoto15();
@@ -43,10 +53,13 @@ fn parts(c: &mut Criterion) {
     let mut dx = x.clone();
     group.throughput(Throughput::Elements(15 * 8));
     group.bench_function("kuramoto15_eval_lanes", |b| b.iter(|| model.eval(&x, &mut dx)));
+    let angles = Lanes(std::array::from_fn(|i| i as f64 * 0.37 - 1.0));
+    group.throughput(Throughput::Elements(8));
+    group.bench_function("lanes_sin", |b| b.iter(|| lanes_sin(std::hint::black_box(angles))));
     let mut normals = NormalLanes::from_rng(&mut seeded(3));
     let mut block = [0.0; BLOCK];
     group.throughput(Throughput::Elements(BLOCK as u64));
-    group.bench_function("normal_block", |b| b.iter(|| normals.fill_block(&mut block)));
+    group.bench_function("normal_block", |b| b.iter(|| normal_block(&mut normals, &mut block)));
     group.finish();
 }
 

@@ -3,6 +3,7 @@
 use netobs_dynamics::VectorField;
 use rand::Rng;
 
+use crate::lanes::{self, exp_nonpositive};
 use crate::normal::NormalLanes;
 use crate::{FilterConfig, Particles};
 
@@ -105,26 +106,18 @@ impl<'m, F: VectorField> ParticleFilter<'m, F> {
         if max == f64::NEG_INFINITY {
             return StepOutcome::Diverged;
         }
-        let mut total = 0.0;
         for (w, &lw) in self.weights.iter_mut().zip(&self.log_weights) {
-            *w = (lw - max).exp();
-            total += *w;
+            *w = exp_nonpositive(lw - max);
         }
+        let total = lanes::sum(&self.weights);
         let inv_total = 1.0 / total;
-        let mut sum_sq = 0.0;
         for w in &mut self.weights {
             *w *= inv_total;
-            sum_sq += *w * *w;
         }
-        let ess = 1.0 / sum_sq;
+        let ess = 1.0 / lanes::dot(&self.weights, &self.weights);
 
         for (v, est) in self.estimate.iter_mut().enumerate() {
-            *est = self
-                .weights
-                .iter()
-                .zip(self.particles.variable(v))
-                .map(|(w, x)| w * x)
-                .sum();
+            *est = lanes::dot(&self.weights, self.particles.variable(v));
         }
 
         let resampled = ess < cfg.threshold() * n as f64;

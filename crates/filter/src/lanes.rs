@@ -62,6 +62,39 @@ impl Neg for Lanes {
 }
 
 impl Lanes {
+    /// (sin, cos) of every lane: [`sin_cos`] written as one loop per stage, the
+    /// shape the auto-vectoriser turns into full-width SIMD.
+    #[inline(always)]
+    pub fn sin_cos(self) -> (Lanes, Lanes) {
+        let x = self.0;
+        let mut quadrant = [0u64; LANES];
+        let mut r = [0.0; LANES];
+        for l in 0..LANES {
+            let shifted = x[l] * FRAC_2_PI + ROUNDER;
+            quadrant[l] = shifted.to_bits();
+            let q = shifted - ROUNDER;
+            r[l] = ((x[l] - q * PIO2_1) - q * PIO2_2) - q * PIO2_3;
+        }
+        let mut s = [0.0; LANES];
+        let mut c = [0.0; LANES];
+        for l in 0..LANES {
+            let z = r[l] * r[l];
+            s[l] = r[l] + r[l] * z * horner(z, &SIN);
+            c[l] = 1.0 - 0.5 * z + z * z * horner(z, &COS);
+        }
+        let mut sin = [0.0; LANES];
+        let mut cos = [0.0; LANES];
+        for l in 0..LANES {
+            let swap = 0u64.wrapping_sub(quadrant[l] & 1);
+            let (sb, cb) = (s[l].to_bits(), c[l].to_bits());
+            let sin_sign = (quadrant[l] & 2) << 62;
+            let cos_sign = (quadrant[l].wrapping_add(1) & 2) << 62;
+            sin[l] = f64::from_bits(((sb & !swap) | (cb & swap)) ^ sin_sign);
+            cos[l] = f64::from_bits(((cb & !swap) | (sb & swap)) ^ cos_sign);
+        }
+        (Lanes(sin), Lanes(cos))
+    }
+
     #[inline(always)]
     fn map(self, f: impl Fn(f64) -> f64) -> Lanes {
         let mut r = self.0;
@@ -79,11 +112,11 @@ impl Scalar for Lanes {
     }
     #[inline(always)]
     fn sin(self) -> Self {
-        self.map(|v| sin_cos(v).0)
+        self.sin_cos().0
     }
     #[inline(always)]
     fn cos(self) -> Self {
-        self.map(|v| sin_cos(v).1)
+        self.sin_cos().1
     }
     #[inline(always)]
     fn abs(self) -> Self {
@@ -145,6 +178,74 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     (f64::from_bits(sin_bits ^ sin_sign), f64::from_bits(cos_bits ^ cos_sign))
 }
 
+const LN2_HI: f64 = 6.931_471_803_691_238e-1;
+const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+
+/// eˣ for x ≤ 0, branch-free: x = k ln 2 + r with |r| ≤ ln2/2, e^r by its degree-13
+/// Taylor polynomial (truncation < 1e-17), then 2^k from the exponent bits.
+/// Results below 2⁻¹⁰²² (x < −708) are flushed to 0; x = −∞ gives 0.
+#[inline(always)]
+pub fn exp_nonpositive(x: f64) -> f64 {
+    let clamped = x.max(-745.0);
+    let shifted = clamped * std::f64::consts::LOG2_E + ROUNDER;
+    let k = shifted - ROUNDER;
+    let r = (clamped - k * LN2_HI) - k * LN2_LO;
+    let mut p = 1.0 / 6_227_020_800.0;
+    for d in (1..13).rev() {
+        p = p * r + 1.0 / FACTORIALS[d];
+    }
+    p = p * r + 1.0;
+    // k ≥ −1075 here; biased exponent k + 1023 (wrapped arithmetic on the bits).
+    let scale = f64::from_bits((shifted.to_bits().wrapping_add(1023)) << 52);
+    if clamped < -708.0 { 0.0 } else { p * scale }
+}
+
+/// d! for d = 0..12.
+const FACTORIALS: [f64; 13] = [
+    1.0,
+    1.0,
+    2.0,
+    6.0,
+    24.0,
+    120.0,
+    720.0,
+    5040.0,
+    40320.0,
+    362_880.0,
+    3_628_800.0,
+    39_916_800.0,
+    479_001_600.0,
+];
+
+/// Σ aᵢ bᵢ with `LANES` interleaved partial sums (vectorisable, and a fixed
+/// order, so the same bits on every machine and thread count).
+#[inline(always)]
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0; LANES];
+    let (ca, cb) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
+    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
+    for (xa, xb) in ca.zip(cb) {
+        for l in 0..LANES {
+            acc[l] += xa[l] * xb[l];
+        }
+    }
+    acc.iter().sum::<f64>() + tail
+}
+
+/// Σ aᵢ, in the same fixed interleaved order as [`dot`].
+#[inline(always)]
+pub fn sum(a: &[f64]) -> f64 {
+    let mut acc = [0.0; LANES];
+    let chunks = a.chunks_exact(LANES);
+    let tail: f64 = chunks.remainder().iter().sum();
+    for x in chunks {
+        for l in 0..LANES {
+            acc[l] += x[l];
+        }
+    }
+    acc.iter().sum::<f64>() + tail
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -172,6 +273,31 @@ mod tests {
     }
 
     #[test]
+    fn exp_matches_libm_on_the_non_positive_axis() {
+        let mut x = 0.0;
+        while x > -708.0 {
+            let (e, want) = (exp_nonpositive(x), x.exp());
+            assert!(
+                (e - want).abs() <= 4.0 * f64::EPSILON * want,
+                "exp({x}) = {e}, libm {want}"
+            );
+            x -= 0.0731;
+        }
+        assert_eq!(exp_nonpositive(0.0), 1.0);
+        assert_eq!(exp_nonpositive(-800.0), 0.0);
+        assert_eq!(exp_nonpositive(f64::NEG_INFINITY), 0.0);
+    }
+
+    #[test]
+    fn interleaved_sums_equal_plain_sums_up_to_rounding() {
+        let a: Vec<f64> = (0..37).map(|i| (i as f64 * 0.7).sin()).collect();
+        let b: Vec<f64> = (0..37).map(|i| (i as f64 * 0.3).cos()).collect();
+        let plain: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+        assert!((dot(&a, &b) - plain).abs() < 1e-14);
+        assert!((sum(&a) - a.iter().sum::<f64>()).abs() < 1e-14);
+    }
+
+    #[test]
     fn non_finite_inputs_stay_non_finite() {
         for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
             let (s, c) = sin_cos(x);
@@ -186,6 +312,9 @@ mod tests {
         assert_eq!((a * b - a).0, a.0);
         assert_eq!((a / b).0[4], 2.0);
         assert_eq!((-a).abs(), a);
-        assert_eq!(a.sin().0[3], sin_cos(3.0).0);
+        let (s, c) = a.sin_cos();
+        for l in 0..LANES {
+            assert_eq!((s.0[l], c.0[l]), sin_cos(l as f64), "lane {l}");
+        }
     }
 }

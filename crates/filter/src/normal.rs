@@ -8,7 +8,7 @@
 
 use rand::Rng;
 
-use crate::lanes::{LANES, sin_cos};
+use crate::lanes::{LANES, Lanes};
 
 /// A block of `2 · LANES` standard normals per refill.
 pub const BLOCK: usize = 2 * LANES;
@@ -54,14 +54,19 @@ impl NormalLanes {
     pub fn fill_block(&mut self, out: &mut [f64; BLOCK]) {
         let a = self.next_bits();
         let b = self.next_bits();
+        // u1 ∈ (0, 1], u2 ∈ [0, 1), 52 random bits each; one loop per stage so
+        // every stage vectorises.
+        let mut radius = [0.0; LANES];
+        let mut angle = [0.0; LANES];
         for l in 0..LANES {
-            // u1 ∈ (0, 1], u2 ∈ [0, 1), 52 random bits each.
             let u1 = 2.0 - f64::from_bits(0x3ff0_0000_0000_0000 | (a[l] >> 12));
-            let u2 = f64::from_bits(0x3ff0_0000_0000_0000 | (b[l] >> 12)) - 1.0;
-            let radius = (-2.0 * ln_unit(u1)).sqrt();
-            let (s, c) = sin_cos(std::f64::consts::TAU * u2);
-            out[l] = radius * c;
-            out[LANES + l] = radius * s;
+            radius[l] = (-2.0 * ln_unit(u1)).sqrt();
+            angle[l] = std::f64::consts::TAU * (f64::from_bits(0x3ff0_0000_0000_0000 | (b[l] >> 12)) - 1.0);
+        }
+        let (s, c) = Lanes(angle).sin_cos();
+        for l in 0..LANES {
+            out[l] = radius[l] * c.0[l];
+            out[LANES + l] = radius[l] * s.0[l];
         }
     }
 }
