@@ -358,13 +358,15 @@ fn evaluate(row: &Row, config: &ConfigRecord, monte_carlo: &MonteCarlo, done: &(
     let score = EtaScore::from_runs(&outcomes[0], &layout, &ranges);
     let dt = row.grid.dt();
     let transient_steps = (config.transient / dt).round() as usize;
-    let delta = global_delta_o(
-        experiment.model(),
-        experiment.truth(),
-        &[row.variable],
-        transient_steps,
-        config.stride,
-    )?;
+    let delta = monte_carlo.install(|| {
+        global_delta_o(
+            experiment.model(),
+            experiment.truth(),
+            &[row.variable],
+            transient_steps,
+            config.stride,
+        )
+    })?;
     let node = score.nodes.first();
     Ok(RowRecord {
         system: row.system.name(),
