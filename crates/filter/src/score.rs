@@ -29,12 +29,15 @@ impl Normalization {
     }
 }
 
-/// Quartiles (Q1, median, Q3) with linear interpolation between order statistics.
+/// The five-number summary: extremes and quartiles (Q1, median, Q3), the
+/// quartiles interpolating linearly between order statistics.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Quartiles {
+    pub min: f64,
     pub q1: f64,
     pub median: f64,
     pub q3: f64,
+    pub max: f64,
 }
 
 impl Quartiles {
@@ -45,9 +48,11 @@ impl Quartiles {
         }
         values.sort_by(f64::total_cmp);
         Some(Quartiles {
+            min: values[0],
             q1: quantile_sorted(values, 0.25),
             median: quantile_sorted(values, 0.5),
             q3: quantile_sorted(values, 0.75),
+            max: values[values.len() - 1],
         })
     }
 }
@@ -218,7 +223,7 @@ mod tests {
     #[test]
     fn quartiles_interpolate_linearly() {
         let q = Quartiles::of(&mut [4.0, 1.0, 3.0, 2.0, 5.0]).unwrap();
-        assert_eq!((q.q1, q.median, q.q3), (2.0, 3.0, 4.0));
+        assert_eq!((q.min, q.q1, q.median, q.q3, q.max), (1.0, 2.0, 3.0, 4.0, 5.0));
         let q = Quartiles::of(&mut [1.0, 2.0, 3.0, 4.0]).unwrap();
         assert_eq!((q.q1, q.median, q.q3), (1.75, 2.5, 3.25));
         assert!(Quartiles::of(&mut []).is_none());

@@ -253,7 +253,15 @@ mod tests {
             eta_q1: median.map(|_| q1),
             eta_q3: median.map(|_| q3),
             nodes: median
-                .map(|m| vec![Quartiles { q1, median: m, q3 }])
+                .map(|m| {
+                    vec![Quartiles {
+                        min: q1,
+                        q1,
+                        median: m,
+                        q3,
+                        max: q3,
+                    }]
+                })
                 .unwrap_or_default(),
             variables: Vec::new(),
             run_eta: Vec::new(),
