@@ -3,6 +3,9 @@
 
 use crate::{DynamicsError, Scalar, VectorField};
 
+/// Most steps a time grid may have (the truth stores every sample).
+pub const MAX_STEPS: usize = 100_000_000;
+
 /// A validated time grid: `steps` steps of `dt`, samples at t = 0, dt, …, steps·dt.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TimeGrid {
@@ -26,8 +29,18 @@ impl TimeGrid {
                 format!("must be at least one step (dt = {dt})"),
             ));
         }
-        let steps = (horizon / dt).round() as usize;
-        Ok(TimeGrid { dt, steps })
+        let steps = (horizon / dt).round();
+        if steps > MAX_STEPS as f64 {
+            return Err(DynamicsError::parameter(
+                "horizon",
+                horizon,
+                format!("needs {steps:e} steps of dt = {dt}; the limit is {MAX_STEPS:e}"),
+            ));
+        }
+        Ok(TimeGrid {
+            dt,
+            steps: steps as usize,
+        })
     }
     pub fn dt(&self) -> f64 {
         self.dt

@@ -182,6 +182,7 @@ fn time_grid_rejects_bad_steps() {
     assert!(TimeGrid::new(10.0, 0.0).unwrap_err().to_string().contains("dt"));
     assert!(TimeGrid::new(10.0, f64::NAN).is_err());
     assert_eq!(TimeGrid::new(500.0, 0.1).unwrap().steps(), 5000);
+    assert!(TimeGrid::new(1e12, 0.1).unwrap_err().to_string().contains("limit"));
 }
 
 #[test]

@@ -2,6 +2,9 @@
 
 use crate::{FilterError, Resampler};
 
+/// Most particles a filter may have.
+pub const MAX_PARTICLES: usize = 10_000_000;
+
 /// Unchecked particle-filter settings (defaults: the study's Kuramoto settings).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FilterParams {
@@ -40,6 +43,13 @@ impl FilterParams {
     pub fn check(&self) -> Result<FilterConfig, FilterError> {
         if self.particles == 0 {
             return Err(FilterError::parameter("particles", 0, "need at least one particle"));
+        }
+        if self.particles > MAX_PARTICLES {
+            return Err(FilterError::parameter(
+                "particles",
+                self.particles,
+                format!("the limit is {MAX_PARTICLES}"),
+            ));
         }
         if !(0.0..=1.0).contains(&self.threshold) {
             return Err(FilterError::parameter(
