@@ -10,6 +10,7 @@ use serde::Serialize;
 
 use crate::args::EvalArgs;
 use crate::output::{self, cell, csv_number};
+use crate::plots;
 use crate::rank::{EtaRecord, GraphRecord, Timing};
 use crate::setup::{self, FilterRecord, ModelRecord};
 
@@ -85,6 +86,31 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let parameter_name = parameter.map_or("parameter", |p| p.name);
     let csv = output::csv_bytes(&["node", parameter_name, "eta", "q1", "q3", "measured"], rows)?;
     setup::write_results(&args.output, &output::json_bytes(&document)?, &csv)?;
+    if let Some(dir) = &args.output.out {
+        let boxes: Vec<plots::NodeBox> = score
+            .nodes
+            .iter()
+            .enumerate()
+            .map(|(i, q)| plots::NodeBox {
+                node: i + 1,
+                min: q.min,
+                q1: q.q1,
+                median: q.median,
+                q3: q.q3,
+                max: q.max,
+                sensor: measured.contains(&i),
+            })
+            .collect();
+        let title = format!(
+            "{} ({}), sensors {{{}}}: η_i over {} runs",
+            model.graph.name(),
+            model.model.name(),
+            set.label(&layout),
+            score.runs - score.diverged
+        );
+        let svg = plots::node_boxplot(&title, &boxes, parameter.map(|p| (p.name, p.values)))?;
+        output::write_to(&dir.join("boxplot.svg"), svg.as_bytes())?;
+    }
     if setup::stdout_taken(&args.output) {
         return Ok(());
     }

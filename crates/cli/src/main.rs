@@ -6,6 +6,7 @@ mod benchmarks;
 mod deltao;
 mod eval;
 mod output;
+mod plots;
 mod rank;
 mod setup;
 mod simulate;

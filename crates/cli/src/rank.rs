@@ -16,6 +16,7 @@ use serde::Serialize;
 
 use crate::args::RankArgs;
 use crate::output::{self, cell, csv_number};
+use crate::plots;
 use crate::setup::{self, FilterRecord, ModelRecord, input_error};
 
 /// Measures that exist only with `--observability`; the table omits them otherwise.
@@ -302,8 +303,57 @@ pub fn run(args: &RankArgs) -> Result<()> {
     let json = output::json_bytes(&document)?;
     let csv = ranking_csv(&document.sets)?;
     setup::write_results(&args.output, &json, &csv)?;
+    if let Some(dir) = &args.output.out {
+        write_plots(dir, &ranking, &layout, &format!("{} ({})", model.graph.name(), model.model.name()))?;
+    }
     if !setup::stdout_taken(&args.output) {
         output::print(&table(&ranking, &layout, &document))?;
+    }
+    Ok(())
+}
+
+/// ranked.svg (η with IQR bars, best first), eta_vs_<measure>.svg per correlated
+/// measure, and eta_vs_count.svg (best set of each size) when sizes vary.
+fn write_plots(dir: &std::path::Path, ranking: &Ranking, layout: &StateLayout, what: &str) -> Result<()> {
+    let points: Vec<plots::RankedPoint> = ranking
+        .sets
+        .iter()
+        .filter_map(|r| {
+            let e = &r.scored.eta;
+            Some(plots::RankedPoint {
+                label: r.scored.set.label(layout),
+                eta: e.eta?,
+                q1: e.eta_q1?,
+                q3: e.eta_q3?,
+            })
+        })
+        .collect();
+    let title = format!("{what}: {} sensor sets ranked by {}", points.len(), ranking.objective.measure());
+    output::write_to(&dir.join("ranked.svg"), plots::ranked_sets(&title, &points, false)?.as_bytes())?;
+    for (name, corr) in &ranking.correlations {
+        let Some(corr) = corr else { continue };
+        let pairs: Vec<(f64, f64)> = ranking
+            .sets
+            .iter()
+            .filter_map(|r| Some((r.scored.measure(name)?, r.scored.eta.eta?)))
+            .collect();
+        let svg = plots::scatter(name, &pairs, Some(corr.spearman), Some(corr.kendall))?;
+        output::write_to(&dir.join(format!("eta_vs_{name}.svg")), svg.as_bytes())?;
+    }
+    let mut best_per_size: BTreeMap<usize, plots::CountPoint> = BTreeMap::new();
+    for r in &ranking.sets {
+        let e = &r.scored.eta;
+        if let (Some(eta), Some(q1), Some(q3)) = (e.eta, e.eta_q1, e.eta_q3) {
+            let k = r.scored.set.len();
+            if best_per_size.get(&k).is_none_or(|best| eta < best.1) {
+                best_per_size.insert(k, (k, eta, q1, q3));
+            }
+        }
+    }
+    if best_per_size.len() > 1 {
+        let series = vec![("best set of each size".to_string(), best_per_size.into_values().collect())];
+        let svg = plots::eta_vs_count(&format!("{what}: η against the number of sensors"), &series)?;
+        output::write_to(&dir.join("eta_vs_count.svg"), svg.as_bytes())?;
     }
     Ok(())
 }
