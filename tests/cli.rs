@@ -511,3 +511,107 @@ fn racing_drops_clearly_worse_sets_early_identically_for_any_thread_count() {
     assert!(fixed["config"]["racing"].is_null());
     assert!(fixed["sets"].as_array().unwrap().iter().all(|s| s["runs"] == 24));
 }
+
+const GREEDY: [&str; 13] = [
+    "greedy",
+    "--graph",
+    "chain7",
+    "--k",
+    "2",
+    "--horizon",
+    "20",
+    "--particles",
+    "48",
+    "--runs",
+    "4",
+    "--seed",
+    "3",
+];
+
+#[test]
+fn greedy_extends_its_set_each_step_compares_heuristics_and_ignores_threads() {
+    let one = run_json(&[&GREEDY[..], &["--threads", "1", "--round", "3"]].concat());
+    let two = run_json(&[&GREEDY[..], &["--threads", "2", "--round", "3"]].concat());
+    assert_eq!(without_timing(one.clone()), without_timing(two));
+    for key in ["config", "graph", "steps", "comparison", "version", "timing"] {
+        assert!(one.get(key).is_some(), "greedy JSON lacks {key}");
+    }
+    assert_eq!(one["config"]["k"], 2);
+    assert_eq!(one["graph"]["nodes"], 7);
+    let steps = one["steps"].as_array().unwrap();
+    assert_eq!(steps.len(), 2);
+    let mut previous: Vec<u64> = Vec::new();
+    for (i, s) in steps.iter().enumerate() {
+        assert_eq!(s["step"], i as u64 + 1);
+        assert_eq!(s["candidates"], 7 - i as u64);
+        let sensors: Vec<u64> = s["sensors"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_u64().unwrap())
+            .collect();
+        assert_eq!(sensors.len(), i + 1);
+        assert!(
+            previous.iter().all(|p| sensors.contains(p)),
+            "{sensors:?} does not extend {previous:?}"
+        );
+        let added = s["added"].as_u64().unwrap();
+        assert!((1..=7).contains(&added) && sensors.contains(&added) && !previous.contains(&added));
+        let runs = s["runs"].as_u64().unwrap();
+        assert!((1..=4).contains(&runs), "runs {runs}");
+        assert!(s["runs_spent"].as_u64().unwrap() <= 4 * (7 - i as u64));
+        let (q1, eta, q3) = (
+            s["eta_q1"].as_f64().unwrap(),
+            s["eta"].as_f64().unwrap(),
+            s["eta_q3"].as_f64().unwrap(),
+        );
+        assert!(q1 <= eta && eta <= q3 && eta > 0.0);
+        previous = sensors;
+    }
+    for heuristic in ["path_length", "closeness"] {
+        let c = &one["comparison"][heuristic];
+        assert_eq!(c["sensors"].as_array().unwrap().len(), 2, "{heuristic}");
+        assert!(c["eta"].as_f64().unwrap() > 0.0, "{heuristic}");
+        assert_eq!(c["runs"], 4);
+    }
+    // On a 7-node chain the greedy p-median starts at the middle node 4.
+    assert_eq!(one["comparison"]["closeness"]["sensors"], serde_json::json!([3, 4]));
+    assert_eq!(one["comparison"]["path_length"]["sensors"], serde_json::json!([1, 4]));
+}
+
+#[test]
+fn greedy_rejects_impossible_set_sizes_in_one_line() {
+    for k in ["0", "8"] {
+        let out = sensor_search()
+            .args(["greedy", "--graph", "chain7", "--k", k, "--quiet"])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "--k {k}");
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.contains("--k"), "{err}");
+    }
+}
+
+#[test]
+fn greedy_by_path_length_writes_json_and_csv_into_the_output_directory() {
+    let dir = std::env::temp_dir().join(format!("netobs-greedy-{}", std::process::id()));
+    let out = sensor_search()
+        .args(&GREEDY[..])
+        .args(["--score", "path-length", "--quiet", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("closeness") && text.contains("path length"), "{text}");
+    let json: Value = serde_json::from_slice(&std::fs::read(dir.join("greedy.json")).unwrap()).unwrap();
+    // Path-length greedy equals the path-length heuristic's own set.
+    let last = &json["steps"][1];
+    assert_eq!(last["sensors"], json["comparison"]["path_length"]["sensors"]);
+    assert_eq!(last["value"], 8.0);
+    let csv = std::fs::read_to_string(dir.join("greedy.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 2 + 2);
+    assert!(csv.starts_with("method,step,added,sensors,eta"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

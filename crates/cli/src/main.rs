@@ -5,6 +5,7 @@ mod args;
 mod benchmarks;
 mod deltao;
 mod eval;
+mod greedy;
 mod output;
 mod plots;
 mod rank;
@@ -25,6 +26,7 @@ fn main() -> ExitCode {
         Some(Command::Simulate(args)) => simulate::run(&args),
         Some(Command::Deltao(args)) => deltao::run(&args),
         Some(Command::Benchmarks(args)) => benchmarks::run(&args),
+        Some(Command::Greedy(args)) => greedy::run(&args),
         None => rank::run(&cli.rank),
     };
     match result {

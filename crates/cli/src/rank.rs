@@ -304,7 +304,12 @@ pub fn run(args: &RankArgs) -> Result<()> {
     let csv = ranking_csv(&document.sets)?;
     setup::write_results(&args.output, &json, &csv)?;
     if let Some(dir) = &args.output.out {
-        write_plots(dir, &ranking, &layout, &format!("{} ({})", model.graph.name(), model.model.name()))?;
+        write_plots(
+            dir,
+            &ranking,
+            &layout,
+            &format!("{} ({})", model.graph.name(), model.model.name()),
+        )?;
     }
     if !setup::stdout_taken(&args.output) {
         output::print(&table(&ranking, &layout, &document))?;
@@ -328,8 +333,15 @@ fn write_plots(dir: &std::path::Path, ranking: &Ranking, layout: &StateLayout, w
             })
         })
         .collect();
-    let title = format!("{what}: {} sensor sets ranked by {}", points.len(), ranking.objective.measure());
-    output::write_to(&dir.join("ranked.svg"), plots::ranked_sets(&title, &points, false)?.as_bytes())?;
+    let title = format!(
+        "{what}: {} sensor sets ranked by {}",
+        points.len(),
+        ranking.objective.measure()
+    );
+    output::write_to(
+        &dir.join("ranked.svg"),
+        plots::ranked_sets(&title, &points, false)?.as_bytes(),
+    )?;
     for (name, corr) in &ranking.correlations {
         let Some(corr) = corr else { continue };
         let pairs: Vec<(f64, f64)> = ranking
@@ -351,7 +363,10 @@ fn write_plots(dir: &std::path::Path, ranking: &Ranking, layout: &StateLayout, w
         }
     }
     if best_per_size.len() > 1 {
-        let series = vec![("best set of each size".to_string(), best_per_size.into_values().collect())];
+        let series = vec![(
+            "best set of each size".to_string(),
+            best_per_size.into_values().collect(),
+        )];
         let svg = plots::eta_vs_count(&format!("{what}: η against the number of sensors"), &series)?;
         output::write_to(&dir.join("eta_vs_count.svg"), svg.as_bytes())?;
     }

@@ -4,6 +4,7 @@
 mod correlation;
 mod enumerate;
 mod error;
+mod greedy;
 mod heuristics;
 mod observability;
 mod racing;
@@ -12,6 +13,7 @@ mod rank;
 pub use correlation::{RankCorrelation, kendall, rank_correlation, ranks, spearman};
 pub use enumerate::{Combinations, SizeRange, all_sets, binomial};
 pub use error::SearchError;
+pub use greedy::{Greedy, GreedySettings, GreedyStep, HeuristicChoice, greedy, heuristic_set};
 pub use heuristics::{HeuristicScores, Heuristics};
 pub use observability::{ObservabilityScorer, ObservabilityScores};
 pub use racing::{Progress, Racing, Silent, race};

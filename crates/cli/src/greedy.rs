@@ -1,0 +1,486 @@
+//! `sensor-search greedy`: greedy forward selection of k sensors, compared with the
+//! sets the path-length and closeness heuristics choose.
+
+use std::fmt::Write as _;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use netobs_dynamics::{SensorSet, StateLayout};
+use netobs_filter::{EtaScore, MonteCarlo, Ranges};
+use netobs_search::{
+    Greedy, GreedySettings, HeuristicChoice, Heuristics, Objective, ObservabilityScorer, Racing, greedy, heuristic_set,
+};
+use serde::Serialize;
+
+use crate::args::{FilterArgs, ModelArgs, OutputArgs};
+use crate::output::{self, cell, csv_number};
+use crate::rank::{GraphRecord, Timing, sensors_and_variables};
+use crate::setup::{self, FilterRecord, ModelRecord, input_error};
+
+#[derive(Debug, Clone, Args)]
+pub struct GreedyArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    #[command(flatten)]
+    pub filter: FilterArgs,
+    /// Number of sensors to choose, 1..N.
+    #[arg(long, value_name = "K")]
+    pub k: usize,
+    /// Each step adds the node that best improves: eta, deltao, gramian (λ_min),
+    /// path-length or mismatch; η of every chosen set is always reported.
+    #[arg(long, value_name = "SCORE", default_value = "eta")]
+    pub score: String,
+    /// Seconds dropped before averaging δ_o and summing the Gramian (default: 20% of the horizon).
+    #[arg(long)]
+    pub transient: Option<f64>,
+    /// δ_o averages every this many samples.
+    #[arg(long, default_value_t = 10)]
+    pub stride: usize,
+    /// Racing among each step's candidates: the best this many always get the full --runs.
+    #[arg(long, default_value_t = 3)]
+    pub keep: usize,
+    /// Racing: confidence with which a dropped candidate is not among the best --keep.
+    #[arg(long, default_value_t = 0.99)]
+    pub confidence: f64,
+    /// Racing: runs per round between decisions.
+    #[arg(long, default_value_t = 10)]
+    pub round: u64,
+    /// No racing: every candidate gets the full --runs.
+    #[arg(long)]
+    pub fixed_runs: bool,
+    #[command(flatten)]
+    pub output: OutputArgs,
+}
+
+#[derive(Debug, Serialize)]
+struct GreedyConfig<'a> {
+    #[serde(flatten)]
+    model: &'a ModelRecord,
+    #[serde(flatten)]
+    filter: &'a FilterRecord,
+    k: usize,
+    score: &'static str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    transient: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    stride: Option<usize>,
+    racing: Option<RacingRecord>,
+}
+
+#[derive(Debug, Serialize)]
+struct RacingRecord {
+    keep: usize,
+    confidence: f64,
+    round: u64,
+}
+
+#[derive(Debug, Serialize)]
+struct StepRecord {
+    step: usize,
+    /// 1-based.
+    added: usize,
+    sensors: Vec<usize>,
+    variables: Vec<String>,
+    eta: Option<f64>,
+    eta_q1: Option<f64>,
+    eta_q3: Option<f64>,
+    /// The objective's value of the set (η for --score eta).
+    value: Option<f64>,
+    /// Runs behind the set's η.
+    runs: usize,
+    diverged: usize,
+    /// Filter runs spent on the step over all candidates.
+    runs_spent: u64,
+    candidates: usize,
+    path_length: Option<f64>,
+}
+
+#[derive(Debug, Serialize)]
+struct SetEtaRecord {
+    sensors: Vec<usize>,
+    eta: Option<f64>,
+    eta_q1: Option<f64>,
+    eta_q3: Option<f64>,
+    runs: usize,
+    diverged: usize,
+    path_length: Option<f64>,
+}
+
+#[derive(Debug, Serialize)]
+struct Comparison {
+    path_length: SetEtaRecord,
+    closeness: SetEtaRecord,
+}
+
+#[derive(Debug, Serialize)]
+struct GreedyDocument<'a> {
+    config: GreedyConfig<'a>,
+    graph: GraphRecord,
+    steps: Vec<StepRecord>,
+    comparison: Comparison,
+    version: &'static str,
+    timing: Timing,
+}
+
+fn set_eta_record(set: &SensorSet, eta: &EtaScore, layout: &StateLayout, heuristics: &Heuristics) -> SetEtaRecord {
+    SetEtaRecord {
+        sensors: sensors_and_variables(set, layout).0,
+        eta: eta.eta,
+        eta_q1: eta.eta_q1,
+        eta_q3: eta.eta_q3,
+        runs: eta.runs,
+        diverged: eta.diverged,
+        path_length: heuristics.score(&set.nodes()).path_length,
+    }
+}
+
+pub fn run(args: &GreedyArgs) -> Result<()> {
+    let started = Instant::now();
+    let model = setup::model_setup(&args.model)?;
+    let filter = setup::filter_setup(&args.filter, &model.model)?;
+    let n = model.graph.node_count();
+    if args.k == 0 || args.k > n {
+        return Err(input_error(format!(
+            "--k {}: greedy search chooses 1..{n} sensors on this {n}-node graph",
+            args.k
+        )));
+    }
+    let objective = Objective::by_name(&args.score).ok_or_else(|| {
+        input_error(format!(
+            "--score `{}`: expected one of {}",
+            args.score,
+            Objective::NAMES.join(", ")
+        ))
+    })?;
+    let racing = if args.fixed_runs {
+        None
+    } else {
+        Some(
+            Racing {
+                keep: args.keep,
+                confidence: args.confidence,
+                round: args.round,
+            }
+            .check()?,
+        )
+    };
+    setup::report_graph(&model.graph);
+    let layout = model.model.layout();
+    let with_observability = objective.needs_observability();
+    let transient = setup::transient(args.transient, &model)?;
+    let experiment = setup::experiment(&model, &filter)?;
+    let monte_carlo = MonteCarlo::new(args.output.threads)?;
+    let heuristics = Heuristics::new(&model.graph, model.model.node_parameter().map(|p| p.values));
+    let scorer = if with_observability {
+        let steps = (transient / model.grid.dt()).round() as usize;
+        Some(ObservabilityScorer::new(
+            experiment.model(),
+            experiment.truth(),
+            layout.clone(),
+            steps,
+            args.stride,
+            model.record.seed,
+        )?)
+    } else {
+        None
+    };
+    let runs = filter.runs;
+    let estimate: u64 = match objective {
+        Objective::Eta => (0..args.k).map(|s| (n - s) as u64 * runs).sum(),
+        _ => args.k as u64 * runs,
+    } + 2 * runs;
+    let bar = output::Bar(output::progress_bar(estimate, args.output.quiet, "filter runs"));
+    let settings = GreedySettings {
+        k: args.k,
+        runs,
+        normalization: filter.normalization,
+        objective,
+        racing: if objective == Objective::Eta { racing } else { None },
+        measure: filter.measure,
+    };
+    let result = greedy(&experiment, &monte_carlo, &heuristics, scorer.as_ref(), settings, &bar)?;
+
+    // The heuristics' own sets, on the same experiment (common random numbers).
+    let chosen = |which| SensorSet::new(&heuristic_set(&heuristics, n, args.k, which), filter.measure, &layout);
+    let compare = [
+        chosen(HeuristicChoice::PathLength)?,
+        chosen(HeuristicChoice::Closeness)?,
+    ];
+    bar.0.set_length(bar.0.position() + compare.len() as u64 * runs);
+    let ranges = Ranges::of(experiment.truth(), &layout, filter.normalization).context("cannot normalise η")?;
+    let outcomes = monte_carlo.evaluate(&experiment, &compare, 0..runs, &|| bar.0.inc(1));
+    let etas: Vec<EtaScore> = outcomes
+        .iter()
+        .map(|o| EtaScore::from_runs(o, &layout, &ranges))
+        .collect();
+    bar.0.finish_and_clear();
+
+    let document = GreedyDocument {
+        config: GreedyConfig {
+            model: &model.record,
+            filter: &filter.record,
+            k: args.k,
+            score: objective.measure(),
+            transient: with_observability.then_some(transient),
+            stride: with_observability.then_some(args.stride),
+            racing: settings.racing.map(|r| RacingRecord {
+                keep: r.keep,
+                confidence: r.confidence,
+                round: r.round,
+            }),
+        },
+        graph: GraphRecord::of(&model.graph),
+        steps: step_records(&result, &layout, &heuristics),
+        comparison: Comparison {
+            path_length: set_eta_record(&compare[0], &etas[0], &layout, &heuristics),
+            closeness: set_eta_record(&compare[1], &etas[1], &layout, &heuristics),
+        },
+        version: env!("CARGO_PKG_VERSION"),
+        timing: Timing {
+            wall_seconds: started.elapsed().as_secs_f64(),
+            threads: monte_carlo.threads(),
+        },
+    };
+    let json = output::json_bytes(&document)?;
+    let csv = greedy_csv(&document)?;
+    write_results(&args.output, &json, &csv)?;
+    if !setup::stdout_taken(&args.output) {
+        output::print(&table(&document))?;
+    }
+    Ok(())
+}
+
+fn step_records(result: &Greedy, layout: &StateLayout, heuristics: &Heuristics) -> Vec<StepRecord> {
+    result
+        .steps
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let (sensors, variables) = sensors_and_variables(&s.set, layout);
+            StepRecord {
+                step: i + 1,
+                added: s.added + 1,
+                sensors,
+                variables,
+                eta: s.eta.eta,
+                eta_q1: s.eta.eta_q1,
+                eta_q3: s.eta.eta_q3,
+                value: s.value,
+                runs: s.eta.runs,
+                diverged: s.eta.diverged,
+                runs_spent: s.runs,
+                candidates: s.candidates,
+                path_length: heuristics.score(&s.set.nodes()).path_length,
+            }
+        })
+        .collect()
+}
+
+/// `--json`, `--csv`, and `--out DIR` (greedy.json, greedy.csv).
+fn write_results(args: &OutputArgs, json: &[u8], csv: &[u8]) -> Result<()> {
+    if let Some(dir) = &args.out {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create directory `{}`", dir.display()))?;
+        output::write_to(&dir.join("greedy.json"), json)?;
+        output::write_to(&dir.join("greedy.csv"), csv)?;
+    }
+    if let Some(path) = &args.json {
+        output::write_to(path, json)?;
+    }
+    if let Some(path) = &args.csv {
+        output::write_to(path, csv)?;
+    }
+    Ok(())
+}
+
+fn join(v: &[usize]) -> String {
+    v.iter().map(usize::to_string).collect::<Vec<_>>().join(" ")
+}
+
+fn greedy_csv(doc: &GreedyDocument<'_>) -> Result<Vec<u8>> {
+    let steps = doc.steps.iter().map(|s| {
+        vec![
+            "greedy".to_string(),
+            s.step.to_string(),
+            s.added.to_string(),
+            join(&s.sensors),
+            csv_number(s.eta),
+            csv_number(s.eta_q1),
+            csv_number(s.eta_q3),
+            csv_number(s.value),
+            s.runs.to_string(),
+            s.runs_spent.to_string(),
+            s.candidates.to_string(),
+            csv_number(s.path_length),
+        ]
+    });
+    let heuristic = |name: &str, r: &SetEtaRecord| {
+        vec![
+            name.to_string(),
+            String::new(),
+            String::new(),
+            join(&r.sensors),
+            csv_number(r.eta),
+            csv_number(r.eta_q1),
+            csv_number(r.eta_q3),
+            String::new(),
+            r.runs.to_string(),
+            r.runs.to_string(),
+            "1".to_string(),
+            csv_number(r.path_length),
+        ]
+    };
+    let rows: Vec<Vec<String>> = steps
+        .chain([
+            heuristic("path_length", &doc.comparison.path_length),
+            heuristic("closeness", &doc.comparison.closeness),
+        ])
+        .collect();
+    output::csv_bytes(
+        &[
+            "method",
+            "step",
+            "added",
+            "sensors",
+            "eta",
+            "eta_q1",
+            "eta_q3",
+            "value",
+            "runs",
+            "runs_spent",
+            "candidates",
+            "path_length",
+        ],
+        rows,
+    )
+}
+
+fn iqr(q1: Option<f64>, q3: Option<f64>) -> String {
+    match (q1, q3) {
+        (Some(a), Some(b)) => format!("[{a:.5}, {b:.5}]"),
+        _ => "-".into(),
+    }
+}
+
+fn label(sensors: &[usize]) -> String {
+    sensors.iter().map(usize::to_string).collect::<Vec<_>>().join(",")
+}
+
+fn table(doc: &GreedyDocument<'_>) -> String {
+    let c = &doc.config;
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "greedy forward selection of k = {} on {} ({} nodes, {}) · score {} · measure {} · {} particles · {} runs · horizon {} s · dt {} · σw {} · σv {} · seed {}",
+        c.k,
+        doc.graph.spec,
+        doc.graph.nodes,
+        c.model.dynamics,
+        c.score,
+        c.filter.measure,
+        c.filter.particles,
+        c.filter.runs,
+        c.model.horizon,
+        c.model.dt,
+        c.filter.sigma_w,
+        c.filter.sigma_v,
+        c.model.seed
+    );
+    let eta_objective = c.score == "eta";
+    let value_head = if eta_objective {
+        String::new()
+    } else {
+        format!("  {:>12}", c.score)
+    };
+    let _ = writeln!(
+        t,
+        "\n{:>4}  {:>5}  {:<24} {:>9}  {:<21}{value_head}  {:>5}  {:>10}  {:>10}",
+        "step", "added", "sensors", "eta", "IQR", "runs", "runs spent", "candidates"
+    );
+    for s in &doc.steps {
+        let value = if eta_objective {
+            String::new()
+        } else {
+            let value = match c.score {
+                "path_length" => cell(s.value, 0),
+                "dynamical_mismatch" => cell(s.value, 4),
+                _ => s.value.map_or_else(|| "-".into(), |v| format!("{v:.3e}")),
+            };
+            format!("  {value:>12}")
+        };
+        let diverged = if s.diverged > 0 {
+            format!("  ({} of {} runs diverged)", s.diverged, s.runs)
+        } else {
+            String::new()
+        };
+        let _ = writeln!(
+            t,
+            "{:>4}  {:>5}  {:<24} {:>9}  {:<21}{value}  {:>5}  {:>10}  {:>10}{diverged}",
+            s.step,
+            s.added,
+            label(&s.sensors),
+            cell(s.eta, 5),
+            iqr(s.eta_q1, s.eta_q3),
+            s.runs,
+            s.runs_spent,
+            s.candidates
+        );
+    }
+    let _ = writeln!(
+        t,
+        "\nsets of size {} (same experiment, common random numbers)\n{:<12}  {:<24} {:>9}  {:<21}  {:>11}",
+        c.k, "method", "sensors", "eta", "IQR", "path_length"
+    );
+    let last = doc.steps.last().expect("k ≥ 1");
+    let rows = [
+        (
+            "greedy",
+            &last.sensors,
+            last.eta,
+            last.eta_q1,
+            last.eta_q3,
+            last.path_length,
+        ),
+        (
+            "path length",
+            &doc.comparison.path_length.sensors,
+            doc.comparison.path_length.eta,
+            doc.comparison.path_length.eta_q1,
+            doc.comparison.path_length.eta_q3,
+            doc.comparison.path_length.path_length,
+        ),
+        (
+            "closeness",
+            &doc.comparison.closeness.sensors,
+            doc.comparison.closeness.eta,
+            doc.comparison.closeness.eta_q1,
+            doc.comparison.closeness.eta_q3,
+            doc.comparison.closeness.path_length,
+        ),
+    ];
+    for (name, sensors, eta, q1, q3, path) in rows {
+        let _ = writeln!(
+            t,
+            "{:<12}  {:<24} {:>9}  {:<21}  {:>11}",
+            name,
+            label(sensors),
+            cell(eta, 5),
+            iqr(q1, q3),
+            cell(path, 0)
+        );
+    }
+    let spent: u64 = doc.steps.iter().map(|s| s.runs_spent).sum();
+    let racing = match &c.racing {
+        Some(r) => format!(
+            " · racing kept the best {} of each step at confidence {}",
+            r.keep, r.confidence
+        ),
+        None => String::new(),
+    };
+    let _ = writeln!(
+        t,
+        "\n{spent} filter runs in the search{racing} · wall time {:.1} s on {} threads",
+        doc.timing.wall_seconds, doc.timing.threads
+    );
+    t
+}

@@ -1,0 +1,553 @@
+//! Greedy forward selection (SPEC §7) for networks too large to enumerate: start
+//! from the empty set, score every set current ∪ {v} for each unused node v, keep
+//! the best, repeat until k sensors. η is scored with common random numbers (every
+//! candidate of a step sees the same truth and measurement noise) and, with a
+//! [`Racing`], candidates of a step race so that only the leaders get the full runs.
+//!
+//! Also the sets the graph heuristics choose on their own ([`heuristic_set`]): the
+//! greedy p-median (path length) and the top-k closeness nodes.
+
+use netobs_dynamics::{SensorSet, VarMask, VectorField};
+use netobs_filter::{EtaScore, Experiment, MonteCarlo, Normalization, Ranges};
+use rayon::prelude::*;
+
+use crate::SearchError;
+use crate::heuristics::Heuristics;
+use crate::observability::ObservabilityScorer;
+use crate::racing::{Progress, Racing, race};
+use crate::rank::Objective;
+
+/// Settings of a greedy search besides the experiment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GreedySettings {
+    /// Sensors to choose.
+    pub k: usize,
+    /// Full Monte Carlo runs per η evaluation.
+    pub runs: u64,
+    pub normalization: Normalization,
+    /// What each step minimises (or maximises, for δ_o and the Gramian).
+    pub objective: Objective,
+    /// Racing among each step's candidates (η only); `None` gives every candidate the full runs.
+    pub racing: Option<Racing>,
+    /// The variables every sensor measures.
+    pub measure: VarMask,
+}
+
+/// One addition of the greedy search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GreedyStep {
+    /// The node added at this step (0-based).
+    pub added: usize,
+    /// The set after the addition.
+    pub set: SensorSet,
+    /// η of the set over the full runs.
+    pub eta: EtaScore,
+    /// The objective's value of the set (η's median for [`Objective::Eta`]).
+    pub value: Option<f64>,
+    /// Candidate sets scored at this step.
+    pub candidates: usize,
+    /// Filter runs spent at this step (over all candidates, plus the chosen set's
+    /// η when the objective is not η).
+    pub runs: u64,
+}
+
+/// The outcome of a greedy search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Greedy {
+    pub objective: Objective,
+    pub steps: Vec<GreedyStep>,
+}
+
+impl Greedy {
+    /// The nodes in the order they were added (0-based).
+    pub fn order(&self) -> Vec<usize> {
+        self.steps.iter().map(|s| s.added).collect()
+    }
+}
+
+/// Which graph heuristic picks a set on its own.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HeuristicChoice {
+    /// Greedy p-median: add the node that lowers the total path length most.
+    PathLength,
+    /// The k nodes of highest closeness centrality.
+    Closeness,
+}
+
+/// Validates k against n nodes.
+fn check_k(k: usize, n: usize) -> Result<(), SearchError> {
+    if k == 0 || k > n {
+        return Err(SearchError::Size {
+            spec: k.to_string(),
+            reason: format!("greedy search needs 1 ≤ k ≤ {n} (the number of nodes)"),
+        });
+    }
+    Ok(())
+}
+
+/// Index of the best value: lowest (or highest when `higher_is_better`), first on
+/// ties, candidates without a value last; 0 when none has a value.
+fn best_index(values: &[Option<f64>], higher_is_better: bool) -> usize {
+    let mut best: Option<(usize, f64)> = None;
+    for (i, v) in values.iter().enumerate() {
+        let Some(v) = *v else { continue };
+        let better = match best {
+            None => true,
+            Some((_, b)) if higher_is_better => v > b,
+            Some((_, b)) => v < b,
+        };
+        if better {
+            best = Some((i, v));
+        }
+    }
+    best.map_or(0, |(i, _)| i)
+}
+
+/// One step of [`forward`]: the node added, the nodes after it, the winner's
+/// value and data, and how many candidates were scored.
+#[derive(Debug)]
+struct Pick<X> {
+    added: usize,
+    nodes: Vec<usize>,
+    value: Option<f64>,
+    data: X,
+    candidates: usize,
+}
+
+/// A candidate's value and, for those that have it, η with the step's runs.
+type Candidate = (Option<f64>, Option<(EtaScore, u64)>);
+
+/// Forward selection of `k` out of `n` nodes. `score` gets the candidate node sets
+/// of one step (current ∪ {v} for every unused v, v ascending; each sorted) and
+/// returns a value per candidate plus per-candidate data; the best value wins.
+fn forward<X>(
+    n: usize,
+    k: usize,
+    higher_is_better: bool,
+    mut score: impl FnMut(&[Vec<usize>]) -> Result<Vec<(Option<f64>, X)>, SearchError>,
+) -> Result<Vec<Pick<X>>, SearchError> {
+    let mut current: Vec<usize> = Vec::with_capacity(k);
+    let mut steps = Vec::with_capacity(k);
+    for _ in 0..k.min(n) {
+        let unused: Vec<usize> = (0..n).filter(|v| !current.contains(v)).collect();
+        let candidates: Vec<Vec<usize>> = unused
+            .iter()
+            .map(|&v| {
+                let mut c = current.clone();
+                c.push(v);
+                c.sort_unstable();
+                c
+            })
+            .collect();
+        let mut scored = score(&candidates)?;
+        let values: Vec<Option<f64>> = scored.iter().map(|(v, _)| *v).collect();
+        let best = best_index(&values, higher_is_better);
+        let (value, data) = scored.swap_remove(best);
+        let added = unused[best];
+        current.push(added);
+        current.sort_unstable();
+        steps.push(Pick {
+            added,
+            nodes: current.clone(),
+            value,
+            data,
+            candidates: candidates.len(),
+        });
+    }
+    Ok(steps)
+}
+
+/// The set a graph heuristic chooses on its own: `k` of the `n` nodes (0-based,
+/// sorted). Ties go to the smaller node id. A path length that is undefined
+/// (some node cannot reach the set) counts as worst.
+pub fn heuristic_set(heuristics: &Heuristics, n: usize, k: usize, which: HeuristicChoice) -> Vec<usize> {
+    let k = k.min(n);
+    match which {
+        HeuristicChoice::PathLength => {
+            let steps = forward(n, k, false, |candidates| {
+                Ok(candidates
+                    .iter()
+                    .map(|c| (heuristics.score(c).path_length, ()))
+                    .collect())
+            })
+            .expect("the path-length score never fails");
+            steps.last().map(|s| s.nodes.clone()).unwrap_or_default()
+        }
+        HeuristicChoice::Closeness => {
+            let closeness: Vec<f64> = (0..n).map(|v| heuristics.score(&[v]).closeness).collect();
+            let mut order: Vec<usize> = (0..n).collect();
+            order.sort_by(|&a, &b| closeness[b].total_cmp(&closeness[a]).then(a.cmp(&b)));
+            let mut chosen = order[..k].to_vec();
+            chosen.sort_unstable();
+            chosen
+        }
+    }
+}
+
+/// Progress of one step inside the whole search: totals of a step are shifted by
+/// the items already finished and an estimate of the steps still to come.
+struct StepProgress<'a> {
+    inner: &'a dyn Progress,
+    before: u64,
+    after: u64,
+}
+
+impl Progress for StepProgress<'_> {
+    fn advance(&self) {
+        self.inner.advance();
+    }
+    fn set_total(&self, total: u64) {
+        self.inner.set_total(self.before + total + self.after);
+    }
+}
+
+/// Greedy forward selection of `settings.k` sensors by `settings.objective`.
+/// `observability` is required for δ_o and the Gramian. Every step's chosen set
+/// has η over the full runs; the result is the same for any thread count.
+pub fn greedy<F: VectorField>(
+    experiment: &Experiment<F>,
+    monte_carlo: &MonteCarlo,
+    heuristics: &Heuristics,
+    observability: Option<&ObservabilityScorer<'_, F>>,
+    settings: GreedySettings,
+    progress: &dyn Progress,
+) -> Result<Greedy, SearchError> {
+    let layout = experiment.layout();
+    let n = layout.nodes();
+    check_k(settings.k, n)?;
+    if settings.runs == 0 {
+        return Err(SearchError::Racing {
+            field: "runs",
+            value: "0".into(),
+            reason: "need at least one Monte Carlo run".into(),
+        });
+    }
+    let objective = settings.objective;
+    let scorer = match (objective.needs_observability(), observability) {
+        (true, None) => {
+            return Err(SearchError::Racing {
+                field: "score",
+                value: objective.measure().into(),
+                reason: "needs the observability scorer".into(),
+            });
+        }
+        (_, scorer) => scorer,
+    };
+    let ranges = Ranges::of(experiment.truth(), layout, settings.normalization)?;
+    let runs = settings.runs;
+    let make_set = |nodes: &[usize]| SensorSet::new(nodes, settings.measure, layout);
+    // Items (set, run) of the steps still to come, for the progress total.
+    let per_step = |step: usize| match objective {
+        Objective::Eta => (n - step) as u64 * runs,
+        _ => runs,
+    };
+    let mut finished = 0u64;
+    let mut step = 0usize;
+    let higher = matches!(objective, Objective::DeltaO | Objective::Gramian);
+    let raw = forward(n, settings.k, higher, |candidates| {
+        let sets: Vec<SensorSet> = candidates.iter().map(|c| make_set(c)).collect::<Result<_, _>>()?;
+        let sink = StepProgress {
+            inner: progress,
+            before: finished,
+            after: (step + 1..settings.k).map(per_step).sum(),
+        };
+        let scored: Vec<Candidate> = match objective {
+            Objective::Eta => {
+                let outcomes = match settings.racing {
+                    Some(racing) => race(experiment, monte_carlo, &sets, runs, racing, &ranges, &sink),
+                    None => {
+                        sink.set_total(sets.len() as u64 * runs);
+                        monte_carlo.evaluate(experiment, &sets, 0..runs, &|| sink.advance())
+                    }
+                };
+                let spent: u64 = outcomes.iter().map(|o| o.len() as u64).sum();
+                finished += spent;
+                outcomes
+                    .iter()
+                    .map(|o| {
+                        let eta = EtaScore::from_runs(o, layout, &ranges);
+                        // Only candidates with the full runs can win.
+                        let value = eta.eta.filter(|_| o.len() as u64 == runs);
+                        // The step's run count travels with every candidate.
+                        (value, Some((eta, spent)))
+                    })
+                    .collect()
+            }
+            Objective::DeltaO | Objective::Gramian => {
+                let scorer = scorer.expect("checked above");
+                let scores = monte_carlo.install(|| {
+                    sets.par_iter()
+                        .map(|s| scorer.score(s))
+                        .collect::<Result<Vec<_>, SearchError>>()
+                })?;
+                scores
+                    .into_iter()
+                    .map(|o| {
+                        let value = match objective {
+                            Objective::DeltaO => Some(o.delta_o).filter(|_| o.delta_o_resolvable),
+                            _ => Some(o.gramian_lambda_min),
+                        };
+                        (value, None)
+                    })
+                    .collect()
+            }
+            Objective::PathLength | Objective::DynamicalMismatch => candidates
+                .iter()
+                .map(|c| {
+                    let h = heuristics.score(c);
+                    let value = match objective {
+                        Objective::PathLength => h.path_length,
+                        _ => h.dynamical_mismatch,
+                    };
+                    (value, None)
+                })
+                .collect(),
+        };
+        // Objectives other than η: η of the chosen set only, over the full runs.
+        let scored = if objective == Objective::Eta {
+            scored
+        } else {
+            let values: Vec<Option<f64>> = scored.iter().map(|(v, _)| *v).collect();
+            let best = best_index(&values, higher);
+            sink.set_total(runs);
+            let outcomes = monte_carlo.evaluate(experiment, &sets[best..=best], 0..runs, &|| sink.advance());
+            finished += runs;
+            let eta = EtaScore::from_runs(&outcomes[0], layout, &ranges);
+            let mut scored = scored;
+            scored[best].1 = Some((eta, runs));
+            scored
+        };
+        step += 1;
+        Ok(scored)
+    })?;
+    let steps = raw
+        .into_iter()
+        .map(|pick| {
+            let Pick {
+                added,
+                nodes,
+                value,
+                data,
+                candidates,
+            } = pick;
+            let (eta, runs) = data.expect("the chosen set always has η");
+            Ok(GreedyStep {
+                added,
+                set: make_set(&nodes)?,
+                value: if objective == Objective::Eta { eta.eta } else { value },
+                eta,
+                candidates,
+                runs,
+            })
+        })
+        .collect::<Result<_, SearchError>>()?;
+    Ok(Greedy { objective, steps })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use netobs_dynamics::{Frequencies, KuramotoParams, Model, TimeGrid};
+    use netobs_filter::{FilterParams, Resampler};
+    use netobs_topology::Graph;
+
+    #[test]
+    fn path_length_greedy_on_a_chain_starts_in_the_middle() {
+        let g = Graph::from_spec_str("chain7").unwrap();
+        let h = Heuristics::new(&g, None);
+        assert_eq!(heuristic_set(&h, 7, 1, HeuristicChoice::PathLength), vec![3]);
+        // After the middle node {0,3}, {1,3}, {3,5}, {3,6} all total 8; the smaller id
+        // wins (greedy is not optimal here: {1,4} totals 6).
+        let two = heuristic_set(&h, 7, 2, HeuristicChoice::PathLength);
+        assert_eq!(two, vec![0, 3]);
+        assert_eq!(h.score(&two).path_length, Some(8.0));
+        assert_eq!(
+            heuristic_set(&h, 7, 7, HeuristicChoice::PathLength),
+            (0..7).collect::<Vec<_>>()
+        );
+    }
+
+    #[test]
+    fn closeness_takes_the_most_central_nodes() {
+        let g = Graph::from_spec_str("chain7").unwrap();
+        let h = Heuristics::new(&g, None);
+        assert_eq!(heuristic_set(&h, 7, 1, HeuristicChoice::Closeness), vec![3]);
+        // 2 and 4 tie behind 3; with k = 2 the smaller id.
+        assert_eq!(heuristic_set(&h, 7, 2, HeuristicChoice::Closeness), vec![2, 3]);
+        assert_eq!(heuristic_set(&h, 7, 3, HeuristicChoice::Closeness), vec![2, 3, 4]);
+        let star = Graph::from_spec_str("star6").unwrap();
+        let h = Heuristics::new(&star, None);
+        assert_eq!(heuristic_set(&h, 6, 1, HeuristicChoice::Closeness), vec![0]);
+    }
+
+    #[test]
+    fn forward_with_a_fake_objective_follows_the_argmin_and_counts_candidates() {
+        // Each node has a cost; a set costs the sum: greedy adds nodes by ascending cost.
+        let cost = [5.0, 1.0, 4.0, 2.0, 3.0];
+        let mut seen = Vec::new();
+        let steps = forward(5, 4, false, |candidates| {
+            seen.push(candidates.len());
+            Ok(candidates
+                .iter()
+                .map(|c| (Some(c.iter().map(|&v| cost[v]).sum::<f64>()), ()))
+                .collect())
+        })
+        .unwrap();
+        let order: Vec<usize> = steps.iter().map(|s| s.added).collect();
+        assert_eq!(order, vec![1, 3, 4, 2]);
+        assert_eq!(seen, vec![5, 4, 3, 2]);
+        assert_eq!(steps.iter().map(|s| s.candidates).collect::<Vec<_>>(), seen);
+        assert_eq!(steps[1].nodes, vec![1, 3]);
+        assert_eq!(steps[3].value, Some(1.0 + 2.0 + 3.0 + 4.0));
+        // Maximising picks the opposite order.
+        let steps = forward(5, 2, true, |candidates| {
+            Ok(candidates
+                .iter()
+                .map(|c| (Some(c.iter().map(|&v| cost[v]).sum::<f64>()), ()))
+                .collect())
+        })
+        .unwrap();
+        assert_eq!(steps.iter().map(|s| s.added).collect::<Vec<_>>(), vec![0, 2]);
+    }
+
+    #[test]
+    fn candidates_without_a_value_never_win_unless_all_lack_one() {
+        assert_eq!(best_index(&[None, Some(3.0), Some(2.0), Some(2.0)], false), 2);
+        assert_eq!(best_index(&[None, Some(3.0), Some(2.0)], true), 1);
+        assert_eq!(best_index(&[None, None], false), 0);
+    }
+
+    fn experiment(graph: &str) -> (Experiment<Model>, Heuristics) {
+        let g = Graph::from_spec_str(graph).unwrap();
+        let model = Model::Kuramoto(
+            KuramotoParams {
+                coupling: 0.1,
+                frequencies: Frequencies::Reference,
+            }
+            .check(&g, 3)
+            .unwrap(),
+        );
+        let filter = FilterParams {
+            particles: 32,
+            threshold: 0.5,
+            resampler: Resampler::Systematic,
+            sigma_w: 0.1,
+            sigma_v: 0.1,
+        }
+        .check()
+        .unwrap();
+        let x0 = model.initial_state(3);
+        let grid = TimeGrid::new(10.0, 0.1).unwrap();
+        let h = Heuristics::new(&g, model.node_parameter().map(|p| p.values));
+        (
+            Experiment::new(model.clone(), model.layout(), &x0, grid, filter, 3).unwrap(),
+            h,
+        )
+    }
+
+    #[test]
+    fn eta_greedy_extends_the_set_each_step_and_is_thread_independent() {
+        let (experiment, h) = experiment("chain5");
+        let layout = experiment.layout().clone();
+        let settings = GreedySettings {
+            k: 3,
+            runs: 6,
+            normalization: Normalization::PerNode,
+            objective: Objective::Eta,
+            racing: Some(Racing {
+                keep: 1,
+                confidence: 0.9,
+                round: 3,
+            }),
+            measure: VarMask::all(&layout),
+        };
+        let one = greedy(
+            &experiment,
+            &MonteCarlo::new(1).unwrap(),
+            &h,
+            None,
+            settings,
+            &crate::Silent,
+        )
+        .unwrap();
+        let two = greedy(
+            &experiment,
+            &MonteCarlo::new(2).unwrap(),
+            &h,
+            None,
+            settings,
+            &crate::Silent,
+        )
+        .unwrap();
+        assert_eq!(one, two);
+        assert_eq!(one.steps.len(), 3);
+        assert_eq!(
+            one.steps.iter().map(|s| s.candidates).collect::<Vec<_>>(),
+            vec![5, 4, 3]
+        );
+        for (i, s) in one.steps.iter().enumerate() {
+            assert_eq!(s.set.len(), i + 1);
+            assert!(s.set.nodes().contains(&s.added));
+            assert_eq!(s.eta.runs, 6, "the chosen set has the full runs");
+            assert_eq!(s.value, s.eta.eta);
+            assert!(s.runs >= 6 && s.runs <= s.candidates as u64 * 6);
+            if i > 0 {
+                let prev = one.steps[i - 1].set.nodes();
+                assert!(prev.iter().all(|v| s.set.nodes().contains(v)));
+            }
+        }
+        // Without racing every candidate gets every run.
+        let fixed = greedy(
+            &experiment,
+            &MonteCarlo::new(2).unwrap(),
+            &h,
+            None,
+            GreedySettings {
+                racing: None,
+                ..settings
+            },
+            &crate::Silent,
+        )
+        .unwrap();
+        assert_eq!(fixed.steps.iter().map(|s| s.runs).collect::<Vec<_>>(), vec![30, 24, 18]);
+    }
+
+    #[test]
+    fn heuristic_objectives_follow_the_heuristic_and_still_report_eta() {
+        let (experiment, h) = experiment("chain5");
+        let layout = experiment.layout().clone();
+        let settings = GreedySettings {
+            k: 2,
+            runs: 3,
+            normalization: Normalization::PerNode,
+            objective: Objective::PathLength,
+            racing: None,
+            measure: VarMask::all(&layout),
+        };
+        let g = greedy(
+            &experiment,
+            &MonteCarlo::new(1).unwrap(),
+            &h,
+            None,
+            settings,
+            &crate::Silent,
+        )
+        .unwrap();
+        assert_eq!(g.order(), vec![2, 0]);
+        assert_eq!(g.steps[0].value, Some(6.0));
+        assert_eq!(g.steps[1].eta.runs, 3);
+        assert_eq!(g.steps[1].runs, 3);
+        let bad = |k| {
+            greedy(
+                &experiment,
+                &MonteCarlo::new(1).unwrap(),
+                &h,
+                None,
+                GreedySettings { k, ..settings },
+                &crate::Silent,
+            )
+        };
+        assert!(bad(0).is_err());
+        assert!(bad(6).is_err());
+    }
+}
