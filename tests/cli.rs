@@ -615,3 +615,36 @@ fn greedy_by_path_length_writes_json_and_csv_into_the_output_directory() {
     assert!(csv.starts_with("method,step,added,sensors,eta"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn out_directories_get_svg_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rank");
+    sensor_search()
+        .args(SMALL)
+        .args(["--k", "1..2", "--quiet", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    for name in ["ranked.svg", "eta_vs_path_length.svg", "eta_vs_count.svg"] {
+        let svg = std::fs::read_to_string(out.join(name)).unwrap_or_else(|_| panic!("{name} missing"));
+        assert!(
+            svg.contains("<svg") && svg.trim_end().ends_with("</svg>"),
+            "{name} is not an SVG"
+        );
+        assert!(!svg.contains("NaN"), "{name} has NaN");
+    }
+    let out = dir.path().join("eval");
+    sensor_search()
+        .args(["eval"])
+        .args(SMALL)
+        .args(["--sensors", "1,5", "--quiet", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    let svg = std::fs::read_to_string(out.join("boxplot.svg")).unwrap();
+    assert!(
+        svg.contains("omega") && svg.contains("node"),
+        "boxplot lacks its labels"
+    );
+}
