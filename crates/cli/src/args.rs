@@ -138,6 +138,23 @@ pub struct FilterArgs {
     pub normalize: NormalizeKind,
 }
 
+/// Adaptive Monte Carlo (racing), shared by rank and greedy.
+#[derive(Debug, Clone, Args)]
+pub struct RacingArgs {
+    /// Racing: the best this many candidates always get the full --runs (default: rank 10, greedy 3).
+    #[arg(long)]
+    pub keep: Option<usize>,
+    /// Racing: confidence with which a dropped candidate is not among the best --keep.
+    #[arg(long, default_value_t = 0.99)]
+    pub confidence: f64,
+    /// Racing: runs per round between decisions.
+    #[arg(long, default_value_t = 10)]
+    pub round: u64,
+    /// No racing: every candidate gets the full --runs.
+    #[arg(long)]
+    pub fixed_runs: bool,
+}
+
 /// Where results go and how the run looks.
 #[derive(Debug, Clone, Args)]
 pub struct OutputArgs {
@@ -183,18 +200,8 @@ pub struct RankArgs {
     /// δ_o averages every this many samples.
     #[arg(long, default_value_t = 10)]
     pub stride: usize,
-    /// Racing: the best this many sets always get the full --runs.
-    #[arg(long, default_value_t = 10)]
-    pub keep: usize,
-    /// Racing: confidence with which a dropped set is not among the best --keep.
-    #[arg(long, default_value_t = 0.99)]
-    pub confidence: f64,
-    /// Racing: runs per round between decisions.
-    #[arg(long, default_value_t = 10)]
-    pub round: u64,
-    /// No racing: every set gets the full --runs.
-    #[arg(long)]
-    pub fixed_runs: bool,
+    #[command(flatten)]
+    pub racing: RacingArgs,
     #[command(flatten)]
     pub output: OutputArgs,
 }

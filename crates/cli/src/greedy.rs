@@ -9,14 +9,14 @@ use clap::Args;
 use netobs_dynamics::{SensorSet, StateLayout};
 use netobs_filter::{EtaScore, MonteCarlo, Ranges};
 use netobs_search::{
-    Greedy, GreedySettings, HeuristicChoice, Heuristics, Objective, ObservabilityScorer, Racing, greedy, heuristic_set,
+    Greedy, GreedySettings, HeuristicChoice, Heuristics, Objective, ObservabilityScorer, greedy, heuristic_set,
 };
 use serde::Serialize;
 
-use crate::args::{FilterArgs, ModelArgs, OutputArgs};
+use crate::args::{FilterArgs, ModelArgs, OutputArgs, RacingArgs};
 use crate::output::{self, cell, csv_number};
 use crate::rank::{GraphRecord, Timing, sensors_and_variables};
-use crate::setup::{self, FilterRecord, ModelRecord, input_error};
+use crate::setup::{self, FilterRecord, ModelRecord, RacingRecord, input_error};
 
 #[derive(Debug, Clone, Args)]
 pub struct GreedyArgs {
@@ -37,18 +37,8 @@ pub struct GreedyArgs {
     /// δ_o averages every this many samples.
     #[arg(long, default_value_t = 10)]
     pub stride: usize,
-    /// Racing among each step's candidates: the best this many always get the full --runs.
-    #[arg(long, default_value_t = 3)]
-    pub keep: usize,
-    /// Racing: confidence with which a dropped candidate is not among the best --keep.
-    #[arg(long, default_value_t = 0.99)]
-    pub confidence: f64,
-    /// Racing: runs per round between decisions.
-    #[arg(long, default_value_t = 10)]
-    pub round: u64,
-    /// No racing: every candidate gets the full --runs.
-    #[arg(long)]
-    pub fixed_runs: bool,
+    #[command(flatten)]
+    pub racing: RacingArgs,
     #[command(flatten)]
     pub output: OutputArgs,
 }
@@ -66,13 +56,6 @@ struct GreedyConfig<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     stride: Option<usize>,
     racing: Option<RacingRecord>,
-}
-
-#[derive(Debug, Serialize)]
-struct RacingRecord {
-    keep: usize,
-    confidence: f64,
-    round: u64,
 }
 
 #[derive(Debug, Serialize)]
@@ -146,25 +129,8 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
             args.k
         )));
     }
-    let objective = Objective::by_name(&args.score).ok_or_else(|| {
-        input_error(format!(
-            "--score `{}`: expected one of {}",
-            args.score,
-            Objective::NAMES.join(", ")
-        ))
-    })?;
-    let racing = if args.fixed_runs {
-        None
-    } else {
-        Some(
-            Racing {
-                keep: args.keep,
-                confidence: args.confidence,
-                round: args.round,
-            }
-            .check()?,
-        )
-    };
+    let objective = setup::objective(&args.score)?;
+    let racing = setup::racing(&args.racing, 3)?;
     setup::report_graph(&model.graph);
     let layout = model.model.layout();
     let with_observability = objective.needs_observability();
@@ -224,11 +190,7 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
             score: objective.measure(),
             transient: with_observability.then_some(transient),
             stride: with_observability.then_some(args.stride),
-            racing: settings.racing.map(|r| RacingRecord {
-                keep: r.keep,
-                confidence: r.confidence,
-                round: r.round,
-            }),
+            racing: settings.racing.map(RacingRecord::from),
         },
         graph: GraphRecord::of(&model.graph),
         steps: step_records(&result, &layout, &heuristics),

@@ -8,8 +8,7 @@ use anyhow::Result;
 use netobs_dynamics::{SensorSet, StateLayout};
 use netobs_filter::{EtaScore, MonteCarlo};
 use netobs_search::{
-    Heuristics, Objective, ObservabilityScorer, Racing, RankCorrelation, RankSettings, RankedSet, Ranking, SizeRange,
-    all_sets, rank_sets,
+    Heuristics, ObservabilityScorer, RankCorrelation, RankSettings, RankedSet, Ranking, SizeRange, all_sets, rank_sets,
 };
 use netobs_topology::Graph;
 use serde::Serialize;
@@ -17,7 +16,7 @@ use serde::Serialize;
 use crate::args::RankArgs;
 use crate::output::{self, cell, csv_number};
 use crate::plots;
-use crate::setup::{self, FilterRecord, ModelRecord, input_error};
+use crate::setup::{self, FilterRecord, ModelRecord, RacingRecord, input_error};
 
 /// Measures that exist only with `--observability`; the table omits them otherwise.
 const OBSERVABILITY_MEASURES: [&str; 3] = ["delta_o", "gramian_lambda_min", "gramian_log_det"];
@@ -39,13 +38,6 @@ struct RankConfig<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     stride: Option<usize>,
     racing: Option<RacingRecord>,
-}
-
-#[derive(Debug, Serialize)]
-struct RacingRecord {
-    keep: usize,
-    confidence: f64,
-    round: u64,
 }
 
 #[derive(Debug, Serialize)]
@@ -212,13 +204,7 @@ pub fn run(args: &RankArgs) -> Result<()> {
     let sets: Vec<SensorSet> = all_sets(n, sizes)
         .map(|nodes| SensorSet::new(&nodes, filter.measure, &layout))
         .collect::<Result<_, _>>()?;
-    let objective = Objective::by_name(&args.score).ok_or_else(|| {
-        input_error(format!(
-            "--score `{}`: expected one of {}",
-            args.score,
-            Objective::NAMES.join(", ")
-        ))
-    })?;
+    let objective = setup::objective(&args.score)?;
     let with_observability = args.observability || objective.needs_observability();
     let experiment = setup::experiment(&model, &filter)?;
     let monte_carlo = MonteCarlo::new(args.output.threads)?;
@@ -237,18 +223,7 @@ pub fn run(args: &RankArgs) -> Result<()> {
     } else {
         None
     };
-    let racing = if args.fixed_runs {
-        None
-    } else {
-        Some(
-            Racing {
-                keep: args.keep,
-                confidence: args.confidence,
-                round: args.round,
-            }
-            .check()?,
-        )
-    };
+    let racing = setup::racing(&args.racing, 10)?;
     let bar = output::Bar(output::progress_bar(
         sets.len() as u64 * filter.runs,
         args.output.quiet,
@@ -281,11 +256,7 @@ pub fn run(args: &RankArgs) -> Result<()> {
             score: objective.measure(),
             transient: with_observability.then_some(transient),
             stride: with_observability.then_some(args.stride),
-            racing: racing.map(|r| RacingRecord {
-                keep: r.keep,
-                confidence: r.confidence,
-                round: r.round,
-            }),
+            racing: racing.map(RacingRecord::from),
         },
         graph: GraphRecord::of(&model.graph),
         sets: ranking.sets.iter().map(|s| set_record(s, &layout)).collect(),

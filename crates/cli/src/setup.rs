@@ -8,6 +8,7 @@ use netobs_dynamics::{
     ChaoticSystem, CouplingVariable, Frequencies, KuramotoParams, Model, RosslerParams, TimeGrid, VarMask,
 };
 use netobs_filter::{Experiment, FilterConfig, FilterParams, Normalization, Resampler};
+use netobs_search::{Objective, Racing};
 use netobs_topology::{Graph, GraphSpec};
 use serde::Serialize;
 
@@ -305,4 +306,47 @@ pub fn transient(given: Option<f64>, model: &ModelSetup) -> Result<f64> {
             "--transient {transient}: must lie in [0, horizon = {horizon})"
         )))
     }
+}
+
+/// The racing settings, `None` with `--fixed-runs`; `default_keep` when `--keep` is not given.
+pub fn racing(args: &crate::args::RacingArgs, default_keep: usize) -> Result<Option<Racing>> {
+    if args.fixed_runs {
+        return Ok(None);
+    }
+    Ok(Some(
+        Racing {
+            keep: args.keep.unwrap_or(default_keep),
+            confidence: args.confidence,
+            round: args.round,
+        }
+        .check()?,
+    ))
+}
+
+/// Racing settings as recorded in the JSON `config`.
+#[derive(Debug, Clone, Serialize)]
+pub struct RacingRecord {
+    pub keep: usize,
+    pub confidence: f64,
+    pub round: u64,
+}
+
+impl From<Racing> for RacingRecord {
+    fn from(r: Racing) -> Self {
+        RacingRecord {
+            keep: r.keep,
+            confidence: r.confidence,
+            round: r.round,
+        }
+    }
+}
+
+/// `--score NAME` as an [`Objective`].
+pub fn objective(name: &str) -> Result<Objective> {
+    Objective::by_name(name).ok_or_else(|| {
+        input_error(format!(
+            "--score `{name}`: expected one of {}",
+            Objective::NAMES.join(", ")
+        ))
+    })
 }
