@@ -648,3 +648,46 @@ fn out_directories_get_svg_figures() {
         "boxplot lacks its labels"
     );
 }
+
+#[test]
+fn run_executes_every_part_of_a_config_and_flags_override_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("two-pairs.toml");
+    std::fs::write(
+        &config,
+        "command = \"eval\"\n[settings]\ngraph = \"chain5\"\nhorizon = 20\nparticles = 32\nruns = 3\nquiet = true\n\
+         [[part]]\nname = \"ends\"\nsettings = { sensors = \"1,5\" }\n\
+         [[part]]\nname = \"middle\"\nsettings = { sensors = [2, 4] }\n",
+    )
+    .unwrap();
+    let results = dir.path().join("results");
+    sensor_search()
+        .arg("run")
+        .arg(&config)
+        .arg("--results")
+        .arg(&results)
+        .args(["--", "--runs", "2"])
+        .assert()
+        .success();
+    for (part, sensors) in [("ends", [1, 5]), ("middle", [2, 4])] {
+        let doc: Value =
+            serde_json::from_slice(&std::fs::read(results.join("two-pairs").join(part).join("result.json")).unwrap())
+                .unwrap();
+        assert_eq!(doc["sensors"], serde_json::json!(sensors));
+        assert_eq!(doc["runs"], 2, "the flag after -- overrides the config's runs = 3");
+        assert_eq!(doc["config"]["particles"], 32);
+    }
+    std::fs::write(
+        &config,
+        "command = \"eval\"\n[settings]\ngraph = \"chain5\"\nparticels = 32\n",
+    )
+    .unwrap();
+    let out = sensor_search().arg("run").arg(&config).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("particels") && err.lines().count() == 1, "{err}");
+    std::fs::write(&config, "command = \"eval\"\nsetings = {}\n").unwrap();
+    let out = sensor_search().arg("run").arg(&config).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8(out.stderr).unwrap().contains("setings"));
+}

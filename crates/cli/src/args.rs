@@ -50,6 +50,8 @@ pub enum Command {
     /// The study's table of the five chaotic benchmarks: δ_o and η quartiles per measured variable.
     #[command(allow_negative_numbers = true)]
     Benchmarks(crate::benchmarks::BenchmarksArgs),
+    /// Run an experiment file from configs/ (TOML); flags after `--` override its values.
+    Run(crate::run::RunArgs),
     /// Greedy forward selection of k sensors for networks too large to enumerate.
     #[command(allow_negative_numbers = true)]
     Greedy(crate::greedy::GreedyArgs),

@@ -9,6 +9,7 @@ mod greedy;
 mod output;
 mod plots;
 mod rank;
+mod run;
 mod setup;
 mod simulate;
 
@@ -19,22 +20,26 @@ use clap::Parser;
 use args::{Cli, Command};
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
-    let result = match cli.command {
+    match dispatch(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            output::print_error(&e);
+            ExitCode::from(exit_code(&e))
+        }
+    }
+}
+
+/// Runs the parsed command line (`run` parses its config into these too).
+pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
         Some(Command::Rank(args)) => rank::run(&args),
         Some(Command::Eval(args)) => eval::run(&args),
         Some(Command::Simulate(args)) => simulate::run(&args),
         Some(Command::Deltao(args)) => deltao::run(&args),
         Some(Command::Benchmarks(args)) => benchmarks::run(&args),
         Some(Command::Greedy(args)) => greedy::run(&args),
+        Some(Command::Run(args)) => run::run(&args),
         None => rank::run(&cli.rank),
-    };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            output::print_error(&e);
-            ExitCode::from(exit_code(&e))
-        }
     }
 }
 
