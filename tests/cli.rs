@@ -634,6 +634,12 @@ fn out_directories_get_svg_figures() {
         );
         assert!(!svg.contains("NaN"), "{name} has NaN");
     }
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("## What explains η") && report.contains("path_length"),
+        "{report}"
+    );
+    assert!(report.contains("[ranked.svg](ranked.svg)"));
     let out = dir.path().join("eval");
     sensor_search()
         .args(["eval"])

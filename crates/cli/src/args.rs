@@ -50,6 +50,8 @@ pub enum Command {
     /// The study's table of the five chaotic benchmarks: δ_o and η quartiles per measured variable.
     #[command(allow_negative_numbers = true)]
     Benchmarks(crate::benchmarks::BenchmarksArgs),
+    /// Write report.md for a ranking's results directory (rank --out writes it too).
+    Report(crate::report::ReportArgs),
     /// Run an experiment file from configs/ (TOML); flags after `--` override its values.
     Run(crate::run::RunArgs),
     /// Greedy forward selection of k sensors for networks too large to enumerate.

@@ -9,6 +9,7 @@ mod greedy;
 mod output;
 mod plots;
 mod rank;
+mod report;
 mod run;
 mod setup;
 mod simulate;
@@ -39,6 +40,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Benchmarks(args)) => benchmarks::run(&args),
         Some(Command::Greedy(args)) => greedy::run(&args),
         Some(Command::Run(args)) => run::run(&args),
+        Some(Command::Report(args)) => report::run(&args),
         None => rank::run(&cli.rank),
     }
 }

@@ -281,6 +281,7 @@ pub fn run(args: &RankArgs) -> Result<()> {
             &layout,
             &format!("{} ({})", model.graph.name(), model.model.name()),
         )?;
+        crate::report::write(dir, &serde_json::to_value(&document)?)?;
     }
     if !setup::stdout_taken(&args.output) {
         output::print(&table(&ranking, &layout, &document))?;

@@ -1,0 +1,208 @@
+//! `sensor-search report DIR`: report.md from a ranking's result.json — the
+//! ranking, the correlations of η with every measure, which conjecture explains η
+//! better, and the sets on which the topological and the dynamical heuristic
+//! disagree most. `rank --out DIR` writes it too.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use clap::Args;
+use serde_json::Value;
+
+use crate::output;
+use crate::setup::input_error;
+
+#[derive(Debug, Clone, Args)]
+pub struct ReportArgs {
+    /// A results directory written by `rank --out` (holding result.json).
+    pub dir: PathBuf,
+}
+
+pub fn run(args: &ReportArgs) -> Result<()> {
+    let path = args.dir.join("result.json");
+    let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read `{}`", path.display()))?;
+    let doc: Value =
+        serde_json::from_str(&text).map_err(|e| input_error(format!("`{}` is not JSON: {e}", path.display())))?;
+    write(&args.dir, &doc)
+}
+
+/// Writes DIR/report.md for the ranking document `doc`.
+pub fn write(dir: &Path, doc: &Value) -> Result<()> {
+    let sets = doc["sets"]
+        .as_array()
+        .ok_or_else(|| input_error("result.json has no `sets`: is it a rank result?"))?;
+    let c = &doc["config"];
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# Sensor sets of {} ({}), k = {}\n\n{} sets ranked by {} · {} particles · up to {} runs · horizon {} s · \
+         seed {} · sensor-search {}\n",
+        doc["graph"]["spec"].as_str().unwrap_or("?"),
+        c["dynamics"].as_str().unwrap_or("?"),
+        text(&c["k"]),
+        sets.len(),
+        text(&c["score"]),
+        text(&c["particles"]),
+        text(&c["runs"]),
+        text(&c["horizon"]),
+        text(&c["seed"]),
+        text(&doc["version"]),
+    );
+    let _ = writeln!(
+        md,
+        "## Best sets\n\n| rank | sensors | η | IQR | runs | path length | mismatch |\n|---|---|---|---|---|---|---|"
+    );
+    for s in sets.iter().take(10) {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | [{}, {}] | {} | {} | {} |",
+            text(&s["rank"]),
+            sensors(s),
+            num(&s["eta"]),
+            num(&s["eta_q1"]),
+            num(&s["eta_q3"]),
+            text(&s["runs"]),
+            text(&s["path_length"]),
+            num(&s["dynamical_mismatch"]),
+        );
+    }
+    let groups: Vec<u64> = sets.iter().filter_map(|s| s["tie_group"].as_u64()).collect();
+    let tied_with_best = groups.iter().filter(|&&g| g == 1).count();
+    let _ = writeln!(
+        md,
+        "\n{tied_with_best} of {} sets have interquartile ranges overlapping the best set's: η does not tell them apart.\n",
+        sets.len()
+    );
+
+    let _ = writeln!(
+        md,
+        "## What explains η\n\n| measure | Spearman ρ [95% CI] | Kendall τ [95% CI] |\n|---|---|---|"
+    );
+    let mut defined: Vec<(&str, f64, [f64; 2])> = Vec::new();
+    if let Some(corr) = doc["correlations"].as_object() {
+        for (name, v) in corr {
+            if v.is_null() {
+                continue;
+            }
+            let ci = |k: &str| [v[k][0].as_f64().unwrap_or(0.0), v[k][1].as_f64().unwrap_or(0.0)];
+            let rho = v["spearman"].as_f64().unwrap_or(0.0);
+            let (sci, kci) = (ci("spearman_ci"), ci("kendall_ci"));
+            let _ = writeln!(
+                md,
+                "| {name} | {rho:.3} [{:.3}, {:.3}] | {:.3} [{:.3}, {:.3}] |",
+                sci[0],
+                sci[1],
+                v["kendall"].as_f64().unwrap_or(0.0),
+                kci[0],
+                kci[1]
+            );
+            defined.push((name, rho, sci));
+        }
+    }
+    let find = |n: &str| defined.iter().find(|d| d.0 == n).copied();
+    let verdict = match (find("path_length"), find("dynamical_mismatch")) {
+        (Some(p), Some(m)) => {
+            let (better, worse) = if p.1.abs() >= m.1.abs() { (p, m) } else { (m, p) };
+            let (b, w) = (abs_interval(better.2), abs_interval(worse.2));
+            let overlap = b[0] <= w[1] && w[0] <= b[1];
+            format!(
+                "The {} heuristic explains η better (|ρ| = {:.3} against {:.3} for {}){}.",
+                if better.0 == "path_length" {
+                    "topological (path length)"
+                } else {
+                    "dynamical (mismatch)"
+                },
+                better.1.abs(),
+                worse.1.abs(),
+                worse.0,
+                if overlap {
+                    ", but their confidence intervals overlap"
+                } else {
+                    "; their confidence intervals do not overlap"
+                }
+            )
+        }
+        _ => "Path length and dynamical mismatch are not both defined here, so they cannot be compared.".into(),
+    };
+    let _ = writeln!(md, "\n{verdict}\n");
+
+    let _ = writeln!(md, "## Where the topological and the dynamical heuristic disagree\n");
+    let by = |key: &str| -> Vec<Option<f64>> { sets.iter().map(|s| s[key].as_f64()).collect() };
+    let (path, mismatch) = (by("path_length"), by("dynamical_mismatch"));
+    if path.iter().chain(&mismatch).all(Option::is_some) && sets.len() > 2 {
+        let rank_of = |v: &[Option<f64>]| netobs_search::ranks(&v.iter().map(|x| x.unwrap_or(0.0)).collect::<Vec<_>>());
+        let (rp, rm) = (rank_of(&path), rank_of(&mismatch));
+        let mut order: Vec<usize> = (0..sets.len()).collect();
+        order.sort_by(|&a, &b| (rp[b] - rm[b]).abs().total_cmp(&(rp[a] - rm[a]).abs()));
+        let _ = writeln!(
+            md,
+            "Sets ranked very differently by the two heuristics (rank 1 = best by that heuristic), and where η puts them:\n\n\
+             | sensors | path-length rank | mismatch rank | η rank | η |\n|---|---|---|---|---|"
+        );
+        for &i in order.iter().take(5) {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {} |",
+                sensors(&sets[i]),
+                rp[i],
+                rm[i],
+                text(&sets[i]["rank"]),
+                num(&sets[i]["eta"])
+            );
+        }
+    } else {
+        let _ = writeln!(
+            md,
+            "Not available: the model has no node parameter or some node reaches no sensor."
+        );
+    }
+
+    let plots: Vec<String> = std::fs::read_dir(dir)
+        .map(|entries| {
+            let mut names: Vec<String> = entries
+                .filter_map(|e| e.ok()?.file_name().into_string().ok())
+                .filter(|n| n.ends_with(".svg"))
+                .collect();
+            names.sort();
+            names
+        })
+        .unwrap_or_default();
+    if !plots.is_empty() {
+        let _ = writeln!(md, "\n## Figures\n");
+        for p in plots {
+            let _ = writeln!(md, "- [{p}]({p})");
+        }
+    }
+    output::write_to(&dir.join("report.md"), md.as_bytes())
+}
+
+/// The interval of |ρ| for a confidence interval of ρ.
+fn abs_interval([lo, hi]: [f64; 2]) -> [f64; 2] {
+    let far = lo.abs().max(hi.abs());
+    if lo <= 0.0 && hi >= 0.0 {
+        [0.0, far]
+    } else {
+        [lo.abs().min(hi.abs()), far]
+    }
+}
+
+fn text(v: &Value) -> String {
+    match v {
+        Value::String(s) => s.clone(),
+        Value::Null => "-".into(),
+        other => other.to_string(),
+    }
+}
+
+fn num(v: &Value) -> String {
+    v.as_f64().map_or_else(|| "-".into(), |x| format!("{x:.5}"))
+}
+
+fn sensors(s: &Value) -> String {
+    let ids: Vec<String> = s["sensors"]
+        .as_array()
+        .map(|a| a.iter().map(text).collect())
+        .unwrap_or_default();
+    format!("{{{}}}", ids.join(", "))
+}
