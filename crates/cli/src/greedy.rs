@@ -8,9 +8,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use netobs_dynamics::{SensorSet, StateLayout};
 use netobs_filter::{EtaScore, MonteCarlo, Ranges};
-use netobs_search::{
-    Greedy, GreedySettings, HeuristicChoice, Heuristics, Objective, ObservabilityScorer, greedy, heuristic_set,
-};
+use netobs_search::{Greedy, GreedySettings, HeuristicChoice, Heuristics, Objective, greedy, heuristic_set};
 use serde::Serialize;
 
 use crate::args::{FilterArgs, ModelArgs, OutputArgs, RacingArgs};
@@ -138,19 +136,9 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
     let experiment = setup::experiment(&model, &filter)?;
     let monte_carlo = MonteCarlo::new(args.output.threads)?;
     let heuristics = Heuristics::new(&model.graph, model.model.node_parameter().map(|p| p.values));
-    let scorer = if with_observability {
-        let steps = (transient / model.grid.dt()).round() as usize;
-        Some(ObservabilityScorer::new(
-            experiment.model(),
-            experiment.truth(),
-            layout.clone(),
-            steps,
-            args.stride,
-            model.record.seed,
-        )?)
-    } else {
-        None
-    };
+    let scorer = with_observability
+        .then(|| setup::observability_scorer(&experiment, &model, transient, args.stride))
+        .transpose()?;
     let runs = filter.runs;
     let estimate: u64 = match objective {
         Objective::Eta => (0..args.k).map(|s| (n - s) as u64 * runs).sum(),

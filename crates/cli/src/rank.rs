@@ -7,9 +7,7 @@ use std::time::Instant;
 use anyhow::Result;
 use netobs_dynamics::{SensorSet, StateLayout};
 use netobs_filter::{EtaScore, MonteCarlo};
-use netobs_search::{
-    Heuristics, ObservabilityScorer, RankCorrelation, RankSettings, RankedSet, Ranking, SizeRange, all_sets, rank_sets,
-};
+use netobs_search::{Heuristics, RankCorrelation, RankSettings, RankedSet, Ranking, SizeRange, all_sets, rank_sets};
 use netobs_topology::Graph;
 use serde::Serialize;
 
@@ -210,19 +208,9 @@ pub fn run(args: &RankArgs) -> Result<()> {
     let monte_carlo = MonteCarlo::new(args.output.threads)?;
     let heuristics = Heuristics::new(&model.graph, model.model.node_parameter().map(|p| p.values));
     let transient = setup::transient(args.transient, &model)?;
-    let scorer = if with_observability {
-        let steps = (transient / model.grid.dt()).round() as usize;
-        Some(ObservabilityScorer::new(
-            experiment.model(),
-            experiment.truth(),
-            layout.clone(),
-            steps,
-            args.stride,
-            model.record.seed,
-        )?)
-    } else {
-        None
-    };
+    let scorer = with_observability
+        .then(|| setup::observability_scorer(&experiment, &model, transient, args.stride))
+        .transpose()?;
     let racing = setup::racing(&args.racing, 10)?;
     let bar = output::Bar(output::progress_bar(
         sets.len() as u64 * filter.runs,

@@ -8,7 +8,7 @@ use netobs_dynamics::{
     ChaoticSystem, CouplingVariable, Frequencies, KuramotoParams, Model, RosslerParams, TimeGrid, VarMask,
 };
 use netobs_filter::{Experiment, FilterConfig, FilterParams, Normalization, Resampler};
-use netobs_search::{Objective, Racing};
+use netobs_search::{Objective, ObservabilityScorer, Racing};
 use netobs_topology::{Graph, GraphSpec};
 use serde::Serialize;
 
@@ -349,4 +349,22 @@ pub fn objective(name: &str) -> Result<Objective> {
             Objective::NAMES.join(", ")
         ))
     })
+}
+
+/// δ_o, Gramian and structural scores along `experiment`'s truth, after `transient` seconds.
+pub fn observability_scorer<'a>(
+    experiment: &'a Experiment<Model>,
+    model: &ModelSetup,
+    transient: f64,
+    stride: usize,
+) -> Result<ObservabilityScorer<'a, Model>> {
+    let steps = (transient / model.grid.dt()).round() as usize;
+    Ok(ObservabilityScorer::new(
+        experiment.model(),
+        experiment.truth(),
+        experiment.layout().clone(),
+        steps,
+        stride,
+        model.record.seed,
+    )?)
 }
