@@ -613,6 +613,8 @@ fn greedy_by_path_length_writes_json_and_csv_into_the_output_directory() {
     let csv = std::fs::read_to_string(dir.join("greedy.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 2 + 2);
     assert!(csv.starts_with("method,step,added,sensors,eta"));
+    let svg = std::fs::read_to_string(dir.join("eta_vs_count.svg")).unwrap();
+    assert!(svg.contains("number of sensors") && !svg.contains("NaN"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -13,6 +13,7 @@ use serde::Serialize;
 
 use crate::args::{FilterArgs, ModelArgs, OutputArgs, RacingArgs};
 use crate::output::{self, cell, csv_number};
+use crate::plots;
 use crate::rank::{GraphRecord, Timing, sensors_and_variables};
 use crate::setup::{self, FilterRecord, ModelRecord, RacingRecord, input_error};
 
@@ -195,6 +196,23 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
     let json = output::json_bytes(&document)?;
     let csv = greedy_csv(&document)?;
     write_results(&args.output, &json, &csv)?;
+    if let Some(dir) = &args.output.out {
+        let points: Vec<plots::CountPoint> = result
+            .steps
+            .iter()
+            .filter_map(|s| Some((s.set.len(), s.eta.eta?, s.eta.eta_q1?, s.eta.eta_q3?)))
+            .collect();
+        let series = vec![(format!("greedy by {}", objective.measure()), points)];
+        let title = format!(
+            "{} ({}): η against the number of sensors",
+            model.graph.name(),
+            model.model.name()
+        );
+        output::write_to(
+            &dir.join("eta_vs_count.svg"),
+            plots::eta_vs_count(&title, &series)?.as_bytes(),
+        )?;
+    }
     if !setup::stdout_taken(&args.output) {
         output::print(&table(&document))?;
     }
