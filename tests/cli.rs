@@ -367,7 +367,7 @@ fn benchmarks_report_delta_o_eta_quartiles_and_rankings() {
         let order = json["rankings"]["rossler"][measure].as_str().unwrap();
         assert!(order.contains('x') && order.contains('y'), "{measure}: {order}");
     }
-    let csv = std::fs::read_to_string(out_dir.join("benchmarks.csv")).unwrap();
+    let csv = std::fs::read_to_string(out_dir.join("result.csv")).unwrap();
     assert!(csv.starts_with("system,variable,process_variance,measurement_variance,delta_o"));
     assert_eq!(csv.lines().count(), 3);
 

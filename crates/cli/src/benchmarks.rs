@@ -13,6 +13,7 @@ use netobs_filter::{EtaScore, Experiment, FilterConfig, FilterParams, MonteCarlo
 use netobs_observability::global_delta_o;
 use serde::{Deserialize, Serialize};
 
+use crate::args::OutputArgs;
 use crate::output::{self, cell, csv_number};
 use crate::rank::Timing;
 use crate::setup::input_error;
@@ -42,18 +43,8 @@ pub struct BenchmarksArgs {
     /// Only this system's rows: rossler, lorenz, lorenz84, cord, chua.
     #[arg(long, value_name = "NAME")]
     pub system: Option<String>,
-    /// Worker threads (0 = every core); results do not depend on it.
-    #[arg(long, default_value_t = 0)]
-    pub threads: usize,
-    /// No progress bar.
-    #[arg(long)]
-    pub quiet: bool,
-    /// Write the JSON result here (`-` = stdout, and no table).
-    #[arg(long, value_name = "PATH")]
-    pub json: Option<PathBuf>,
-    /// Write benchmarks.json and benchmarks.csv into this directory.
-    #[arg(long, value_name = "DIR")]
-    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub output: OutputArgs,
 }
 
 /// The config file as written.
@@ -160,8 +151,8 @@ pub fn run(args: &BenchmarksArgs) -> Result<()> {
         None => (DEFAULT_SOURCE.to_string(), DEFAULT_CONFIG.to_string()),
     };
     let (config, rows) = plan(args, source, &text)?;
-    let monte_carlo = MonteCarlo::new(args.threads)?;
-    let bar = output::progress_bar(rows.len() as u64 * config.runs, args.quiet, "filter runs");
+    let monte_carlo = MonteCarlo::new(args.output.threads)?;
+    let bar = output::progress_bar(rows.len() as u64 * config.runs, args.output.quiet, "filter runs");
     let mut records = Vec::with_capacity(rows.len());
     for row in &rows {
         let name = row.system.name();
@@ -188,15 +179,10 @@ pub fn run(args: &BenchmarksArgs) -> Result<()> {
         },
     };
     let json = output::json_bytes(&document)?;
-    if let Some(dir) = &args.out {
-        output::write_to(&dir.join("benchmarks.json"), &json)?;
-        output::write_to(&dir.join("benchmarks.csv"), &table_csv(&document.rows)?)?;
-    }
-    if let Some(path) = &args.json {
-        output::write_to(path, &json)?;
-        if output::is_stdout(path) {
-            return Ok(());
-        }
+    let csv = table_csv(&document.rows)?;
+    crate::setup::write_results(&args.output, &json, &csv)?;
+    if crate::setup::stdout_taken(&args.output) {
+        return Ok(());
     }
     output::print(&table(&document))
 }
