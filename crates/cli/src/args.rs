@@ -142,6 +142,17 @@ pub struct FilterArgs {
     pub normalize: NormalizeKind,
 }
 
+/// The part of the truth the observability measures use (rank, greedy, deltao).
+#[derive(Debug, Clone, Args)]
+pub struct WindowArgs {
+    /// Seconds dropped before averaging δ_o and summing the Gramian (default: 20% of the horizon).
+    #[arg(long)]
+    pub transient: Option<f64>,
+    /// δ_o averages every this many samples.
+    #[arg(long, default_value_t = 10)]
+    pub stride: usize,
+}
+
 /// Adaptive Monte Carlo (racing), shared by rank and greedy.
 #[derive(Debug, Clone, Args)]
 pub struct RacingArgs {
@@ -198,12 +209,8 @@ pub struct RankArgs {
     /// (implied by --score deltao|gramian).
     #[arg(long)]
     pub observability: bool,
-    /// Seconds dropped before averaging δ_o and summing the Gramian (default: 20% of the horizon).
-    #[arg(long)]
-    pub transient: Option<f64>,
-    /// δ_o averages every this many samples.
-    #[arg(long, default_value_t = 10)]
-    pub stride: usize,
+    #[command(flatten)]
+    pub window: WindowArgs,
     #[command(flatten)]
     pub racing: RacingArgs,
     #[command(flatten)]

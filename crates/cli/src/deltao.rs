@@ -10,7 +10,7 @@ use netobs_dynamics::{SensorSet, VarMask, simulate};
 use netobs_observability::{DependencyGraph, global_delta_o, gramian};
 use serde::Serialize;
 
-use crate::args::ModelArgs;
+use crate::args::{ModelArgs, WindowArgs};
 use crate::output;
 use crate::rank::Timing;
 use crate::setup::{self, ModelRecord};
@@ -25,12 +25,8 @@ pub struct DeltaoArgs {
     /// Sensor nodes, e.g. 1,2 (a single system has node 1).
     #[arg(long, value_name = "NODES")]
     pub sensors: Option<String>,
-    /// Seconds dropped from the start before averaging (default: 20% of the horizon).
-    #[arg(long)]
-    pub transient: Option<f64>,
-    /// Average every this many samples.
-    #[arg(long, default_value_t = 10)]
-    pub stride: usize,
+    #[command(flatten)]
+    pub window: WindowArgs,
     /// Write the JSON result here (`-` = stdout, and no table).
     #[arg(long, value_name = "PATH")]
     pub json: Option<std::path::PathBuf>,
@@ -81,11 +77,11 @@ pub fn run(args: &DeltaoArgs) -> Result<()> {
     };
     let set = SensorSet::parse(&setup::sensor_spec(args.sensors.as_deref(), &model)?, measure, &layout)?;
     let dt = model.grid.dt();
-    let transient = setup::transient(args.transient, &model)?;
+    let transient = setup::transient(args.window.transient, &model)?;
     let transient_steps = (transient / dt).round() as usize;
     let truth = simulate(&model.model, &model.x0, model.grid);
     let outputs = set.measured_states(&layout);
-    let delta = global_delta_o(&model.model, &truth, &outputs, transient_steps, args.stride)?;
+    let delta = global_delta_o(&model.model, &truth, &outputs, transient_steps, args.window.stride)?;
     let w = gramian(&model.model, &truth, &outputs, transient_steps..truth.len())?;
     let dependencies = DependencyGraph::from_field(&model.model, model.record.seed)?;
     let structural = dependencies.check(&outputs)?;
@@ -111,7 +107,7 @@ pub fn run(args: &DeltaoArgs) -> Result<()> {
             sensors,
             variables,
             transient,
-            stride: args.stride,
+            stride: args.window.stride,
         },
         version: env!("CARGO_PKG_VERSION"),
         timing: Timing {

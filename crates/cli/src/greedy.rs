@@ -11,7 +11,7 @@ use netobs_filter::{EtaScore, MonteCarlo, Ranges};
 use netobs_search::{Greedy, GreedySettings, HeuristicChoice, Heuristics, Objective, greedy, heuristic_set};
 use serde::Serialize;
 
-use crate::args::{FilterArgs, ModelArgs, OutputArgs, RacingArgs};
+use crate::args::{FilterArgs, ModelArgs, OutputArgs, RacingArgs, WindowArgs};
 use crate::output::{self, cell, csv_number};
 use crate::plots;
 use crate::rank::{GraphRecord, Timing, sensors_and_variables};
@@ -30,12 +30,8 @@ pub struct GreedyArgs {
     /// path-length or mismatch; η of every chosen set is always reported.
     #[arg(long, value_name = "SCORE", default_value = "eta")]
     pub score: String,
-    /// Seconds dropped before averaging δ_o and summing the Gramian (default: 20% of the horizon).
-    #[arg(long)]
-    pub transient: Option<f64>,
-    /// δ_o averages every this many samples.
-    #[arg(long, default_value_t = 10)]
-    pub stride: usize,
+    #[command(flatten)]
+    pub window: WindowArgs,
     #[command(flatten)]
     pub racing: RacingArgs,
     #[command(flatten)]
@@ -133,12 +129,12 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
     setup::report_graph(&model.graph);
     let layout = model.model.layout();
     let with_observability = objective.needs_observability();
-    let transient = setup::transient(args.transient, &model)?;
+    let transient = setup::transient(args.window.transient, &model)?;
     let experiment = setup::experiment(&model, &filter)?;
     let monte_carlo = MonteCarlo::new(args.output.threads)?;
     let heuristics = Heuristics::new(&model.graph, model.model.node_parameter().map(|p| p.values));
     let scorer = with_observability
-        .then(|| setup::observability_scorer(&experiment, &model, transient, args.stride))
+        .then(|| setup::observability_scorer(&experiment, &model, transient, args.window.stride))
         .transpose()?;
     let runs = filter.runs;
     let estimate: u64 = match objective {
@@ -178,7 +174,7 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
             k: args.k,
             score: objective.measure(),
             transient: with_observability.then_some(transient),
-            stride: with_observability.then_some(args.stride),
+            stride: with_observability.then_some(args.window.stride),
             racing: settings.racing.map(RacingRecord::from),
         },
         graph: GraphRecord::of(&model.graph),

@@ -207,9 +207,9 @@ pub fn run(args: &RankArgs) -> Result<()> {
     let experiment = setup::experiment(&model, &filter)?;
     let monte_carlo = MonteCarlo::new(args.output.threads)?;
     let heuristics = Heuristics::new(&model.graph, model.model.node_parameter().map(|p| p.values));
-    let transient = setup::transient(args.transient, &model)?;
+    let transient = setup::transient(args.window.transient, &model)?;
     let scorer = with_observability
-        .then(|| setup::observability_scorer(&experiment, &model, transient, args.stride))
+        .then(|| setup::observability_scorer(&experiment, &model, transient, args.window.stride))
         .transpose()?;
     let racing = setup::racing(&args.racing, 10)?;
     let bar = output::Bar(output::progress_bar(
@@ -243,7 +243,7 @@ pub fn run(args: &RankArgs) -> Result<()> {
             bootstrap: args.bootstrap,
             score: objective.measure(),
             transient: with_observability.then_some(transient),
-            stride: with_observability.then_some(args.stride),
+            stride: with_observability.then_some(args.window.stride),
             racing: racing.map(RacingRecord::from),
         },
         graph: GraphRecord::of(&model.graph),

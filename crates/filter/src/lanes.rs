@@ -62,8 +62,9 @@ impl Neg for Lanes {
 }
 
 impl Lanes {
-    /// (sin, cos) of every lane: [`sin_cos`] written as one loop per stage, the
-    /// shape the auto-vectoriser turns into full-width SIMD.
+    /// (sin, cos) of every lane for |x| < 2⁵⁰, branch-free, one loop per stage:
+    /// the shape the auto-vectoriser turns into full-width SIMD. Non-finite lanes
+    /// give non-finite results.
     #[inline(always)]
     pub fn sin_cos(self) -> (Lanes, Lanes) {
         let x = self.0;
@@ -158,26 +159,6 @@ fn horner(z: f64, c: &[f64; 6]) -> f64 {
     ((((c[0] * z + c[1]) * z + c[2]) * z + c[3]) * z + c[4]) * z + c[5]
 }
 
-/// (sin x, cos x) for |x| < 2⁵⁰, branch-free; non-finite x gives non-finite results.
-#[inline(always)]
-pub fn sin_cos(x: f64) -> (f64, f64) {
-    let shifted = x * FRAC_2_PI + ROUNDER;
-    let quadrant = shifted.to_bits();
-    let q = shifted - ROUNDER;
-    let r = ((x - q * PIO2_1) - q * PIO2_2) - q * PIO2_3;
-    let z = r * r;
-    let s = r + r * z * horner(z, &SIN);
-    let c = 1.0 - 0.5 * z + z * z * horner(z, &COS);
-    // Quadrant n: sin x = (s, c, −s, −c)[n], cos x = (c, −s, −c, s)[n].
-    let swap = 0u64.wrapping_sub(quadrant & 1);
-    let (sb, cb) = (s.to_bits(), c.to_bits());
-    let sin_bits = (sb & !swap) | (cb & swap);
-    let cos_bits = (cb & !swap) | (sb & swap);
-    let sin_sign = (quadrant & 2) << 62;
-    let cos_sign = ((quadrant.wrapping_add(1)) & 2) << 62;
-    (f64::from_bits(sin_bits ^ sin_sign), f64::from_bits(cos_bits ^ cos_sign))
-}
-
 const LN2_HI: f64 = 6.931_471_803_691_238e-1;
 const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
 
@@ -249,6 +230,12 @@ pub fn sum(a: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// One value through the lane implementation.
+    fn sin_cos(x: f64) -> (f64, f64) {
+        let (s, c) = Lanes::constant(x).sin_cos();
+        (s.0[0], c.0[0])
+    }
 
     fn ulps(a: f64, b: f64) -> f64 {
         (a - b).abs() / (f64::EPSILON * b.abs().max(1e-300))
