@@ -10,23 +10,34 @@ pub struct SizeRange {
 }
 
 impl SizeRange {
-    /// Parses `K`, `A..B` or `all` against N nodes.
+    /// Parses `K`, `A..B` (also `A..=B`; both inclusive) or `all` against N nodes;
+    /// surrounding whitespace is ignored. Every error message is one line.
     pub fn parse(spec: &str, nodes: usize) -> Result<Self, SearchError> {
         let err = |reason: String| SearchError::Size {
-            spec: spec.to_string(),
+            spec: spec.escape_debug().to_string(),
             reason,
         };
         let number = |s: &str| {
-            s.trim()
-                .parse::<usize>()
-                .map_err(|_| err(format!("`{s}` is not a set size (write K, A..B or all)")))
+            let s = s.trim();
+            match s.parse::<usize>() {
+                Ok(k) => Ok(k),
+                // All digits but too large for usize: certainly more than the nodes.
+                Err(_) if !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit()) => {
+                    Err(err(format!("k = {s} exceeds the {nodes} nodes of the graph")))
+                }
+                Err(_) => Err(err(format!(
+                    "`{}` is not a set size (write K, A..B or all)",
+                    s.escape_debug()
+                ))),
+            }
         };
-        let (min, max) = if spec == "all" {
+        let trimmed = spec.trim();
+        let (min, max) = if trimmed == "all" {
             (1, nodes)
-        } else if let Some((a, b)) = spec.split_once("..") {
-            (number(a)?, number(b.trim_start_matches('='))?)
+        } else if let Some((a, b)) = trimmed.split_once("..") {
+            (number(a)?, number(b.strip_prefix('=').unwrap_or(b))?)
         } else {
-            let k = number(spec)?;
+            let k = number(trimmed)?;
             (k, k)
         };
         if min == 0 {
@@ -41,19 +52,58 @@ impl SizeRange {
         Ok(SizeRange { min, max })
     }
 
-    /// Number of sets of every size in the range, Σ_k C(N, k).
+    /// Number of sets of every size in the range, Σ_k C(N, k), saturating at
+    /// `u128::MAX` (as [`binomial`] does).
     pub fn count(&self, nodes: usize) -> u128 {
-        (self.min..=self.max).map(|k| binomial(nodes, k)).sum()
+        let mut sum = 0u128;
+        for k in self.min..=self.max {
+            sum = sum.saturating_add(binomial(nodes, k));
+            if sum == u128::MAX {
+                break;
+            }
+        }
+        sum
     }
 }
 
-/// C(n, k), exact in u128.
+/// `K` for a single size, else `A..B`; [`SizeRange::parse`] reads it back.
+impl std::fmt::Display for SizeRange {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.min == self.max {
+            write!(f, "{}", self.min)
+        } else {
+            write!(f, "{}..{}", self.min, self.max)
+        }
+    }
+}
+
+/// C(n, k), exact in u128, or `u128::MAX` when it does not fit (e.g. C(200, 100)).
 pub fn binomial(n: usize, k: usize) -> u128 {
     if k > n {
         return 0;
     }
     let k = k.min(n - k);
-    (0..k).fold(1u128, |acc, i| acc * (n - i) as u128 / (i + 1) as u128)
+    let mut acc = 1u128;
+    for i in 0..k {
+        // acc = C(n, i); C(n, i + 1) = acc · (n − i) / (i + 1), divided before
+        // multiplying so that no intermediate exceeds the result: with g =
+        // gcd(acc, i + 1), (i + 1) / g divides n − i.
+        let (num, den) = ((n - i) as u128, (i + 1) as u128);
+        let g = gcd(acc, den);
+        match (acc / g).checked_mul(num / (den / g)) {
+            Some(next) => acc = next,
+            // C(n, j) grows with j up to n / 2, so C(n, k) overflows too.
+            None => return u128::MAX,
+        }
+    }
+    acc
+}
+
+fn gcd(mut a: u128, mut b: u128) -> u128 {
+    while b != 0 {
+        (a, b) = (b, a % b);
+    }
+    a
 }
 
 /// The k-subsets of 0..n in lexicographic order.
@@ -138,6 +188,49 @@ mod tests {
                 .to_string()
                 .contains("not a set size")
         );
+    }
+
+    #[test]
+    fn binomials_are_exact_until_they_saturate() {
+        // Pascal's triangle with saturating sums: exact while C(n, k) fits in u128
+        // (then both terms fit), u128::MAX once it does not.
+        let mut row = vec![1u128];
+        for n in 1..=300usize {
+            let mut next = vec![1u128; n + 1];
+            for k in 1..n {
+                next[k] = row[k - 1].saturating_add(row[k]);
+            }
+            row = next;
+            for (k, &expected) in row.iter().enumerate() {
+                assert_eq!(binomial(n, k), expected, "C({n}, {k})");
+            }
+        }
+        assert_eq!(binomial(130, 65), 95067625827960698145584333020095113100);
+        assert_eq!(binomial(200, 100), u128::MAX);
+        assert_eq!(binomial(1_000_000, 500_000), u128::MAX);
+        assert_eq!(binomial(5, 6), 0);
+        let all = SizeRange::parse("all", 200).unwrap();
+        assert_eq!(all.count(200), u128::MAX);
+        assert_eq!(SizeRange::parse("all", 4).unwrap().count(4), 15);
+    }
+
+    #[test]
+    fn size_spec_messages_are_one_line_and_name_the_spec() {
+        let msg = |s: &str| SizeRange::parse(s, 5).unwrap_err().to_string();
+        assert_eq!(msg("7"), "--k `7`: k = 7 exceeds the 5 nodes of the graph");
+        assert_eq!(
+            msg("99999999999999999999"),
+            "--k `99999999999999999999`: k = 99999999999999999999 exceeds the 5 nodes of the graph"
+        );
+        assert_eq!(
+            msg("2\n3"),
+            "--k `2\\n3`: `2\\n3` is not a set size (write K, A..B or all)"
+        );
+        assert_eq!(msg("..3"), "--k `..3`: `` is not a set size (write K, A..B or all)");
+        assert_eq!(SizeRange::parse(" all ", 5).unwrap(), SizeRange { min: 1, max: 5 });
+        assert_eq!(SizeRange::parse("2..=3", 5).unwrap(), SizeRange { min: 2, max: 3 });
+        assert_eq!(SizeRange::parse("2..3", 5).unwrap().to_string(), "2..3");
+        assert_eq!(SizeRange::parse("3..3", 5).unwrap().to_string(), "3");
     }
 
     proptest! {
