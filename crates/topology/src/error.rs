@@ -4,7 +4,7 @@
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum TopologyError {
     /// A graph spec string is malformed or its parameters are out of range.
-    #[error("graph spec `{}`: {reason}", .spec.escape_debug())]
+    #[error("graph spec `{}`: {reason}", shown(.spec))]
     Spec {
         /// The spec as given (trimmed).
         spec: String,
@@ -12,7 +12,7 @@ pub enum TopologyError {
         reason: String,
     },
     /// One line of an edge list is wrong.
-    #[error("edge list `{name}` line {line}: {reason}")]
+    #[error("edge list `{}` line {line}: {reason}", shown(.name))]
     EdgeListLine {
         /// The edge list's name (usually its path).
         name: String,
@@ -22,7 +22,7 @@ pub enum TopologyError {
         reason: String,
     },
     /// An edge list as a whole is unusable (no edges at all, only self-loops).
-    #[error("edge list `{name}`: {reason}")]
+    #[error("edge list `{}`: {reason}", shown(.name))]
     EdgeList {
         /// The edge list's name (usually its path).
         name: String,
@@ -30,11 +30,25 @@ pub enum TopologyError {
         reason: String,
     },
     /// Edges handed to [`crate::Graph::from_edges`] are invalid.
-    #[error("graph `{name}`: {reason}")]
+    #[error("graph `{}`: {reason}", shown(.name))]
     Edges {
         /// The graph's name.
         name: String,
         /// What is wrong.
         reason: String,
     },
+}
+
+/// User text as it appears inside a message: control characters and line
+/// separators escaped (`\n`, `\r`, `\u{2028}`, …), so a message stays one line.
+pub(crate) fn shown(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        if c.is_control() || matches!(c, '\u{2028}' | '\u{2029}') {
+            out.extend(c.escape_debug());
+        } else {
+            out.push(c);
+        }
+    }
+    out
 }

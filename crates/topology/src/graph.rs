@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 
 use petgraph::graph::{NodeIndex, UnGraph};
 
-use crate::{GraphSpec, MAX_NODES, TopologyError};
+use crate::{GraphSpec, MAX_NODES, TopologyError, shown};
 
 /// An undirected, unweighted simple graph on nodes `0..n` (user ids `1..=n`).
 ///
@@ -60,10 +60,11 @@ impl Graph {
             }
             let edge = (a.min(b), a.max(b));
             if a == b {
-                warnings.push(format!("graph `{name}`: self-loop on node {} dropped", a + 1));
+                warnings.push(format!("graph `{}`: self-loop on node {} dropped", shown(&name), a + 1));
             } else if !seen.insert(edge) {
                 warnings.push(format!(
-                    "graph `{name}`: duplicate edge {}–{} dropped",
+                    "graph `{}`: duplicate edge {}–{} dropped",
+                    shown(&name),
                     edge.0 + 1,
                     edge.1 + 1
                 ));
@@ -100,13 +101,19 @@ impl Graph {
             })?;
             n = n.max(u).max(v);
             if u == v {
-                warnings.push(format!("edge list `{name}` line {line}: self-loop `{content}` dropped"));
+                warnings.push(format!(
+                    "edge list `{}` line {line}: self-loop `{}` dropped",
+                    shown(&name),
+                    shown(content)
+                ));
                 continue;
             }
             let edge = (u.min(v) - 1, u.max(v) - 1);
             match first_line.entry(edge) {
                 Entry::Occupied(first) => warnings.push(format!(
-                    "edge list `{name}` line {line}: duplicate edge `{content}` (first on line {}) dropped",
+                    "edge list `{}` line {line}: duplicate edge `{}` (first on line {}) dropped",
+                    shown(&name),
+                    shown(content),
                     first.get()
                 )),
                 Entry::Vacant(slot) => {
@@ -239,6 +246,7 @@ impl Graph {
 /// Reads the two 1-based ids of a non-empty, comment-free edge-list line.
 fn parse_pair(content: &str) -> Result<(usize, usize), String> {
     let fields: Vec<&str> = content.split_whitespace().collect();
+    let content = shown(content);
     let [u, v] = fields[..] else {
         return Err(format!(
             "`{content}` is not a pair of node ids (expected 2 fields `u v`, found {})",
@@ -248,7 +256,8 @@ fn parse_pair(content: &str) -> Result<(usize, usize), String> {
     let id = |token: &str| -> Result<usize, String> {
         if !token.bytes().all(|b| b.is_ascii_digit()) {
             return Err(format!(
-                "`{content}` is not a pair of node ids (`{token}` is not a positive integer)"
+                "`{content}` is not a pair of node ids (`{}` is not a positive integer)",
+                shown(token)
             ));
         }
         match token.parse::<usize>() {
@@ -352,6 +361,25 @@ mod tests {
             assert!(msg.contains(expected), "{text:?}: got {msg:?}");
             assert!(!msg.contains('\n'), "{text:?}: {msg:?}");
         }
+    }
+
+    #[test]
+    fn messages_stay_one_line_whatever_the_text_or_name() {
+        // A lone CR or a Unicode line separator inside a line, a newline in the name.
+        assert_eq!(
+            list_err("1 2\n1\r2 x\n"),
+            "edge list `g.txt` line 2: `1\\r2 x` is not a pair of node ids (expected 2 fields `u v`, found 3)"
+        );
+        assert_eq!(
+            list_err("a\u{2028}b\n"),
+            "edge list `g.txt` line 1: `a\\u{2028}b` is not a pair of node ids (`a` is not a positive integer)"
+        );
+        let err = Graph::from_edge_list("two\nlines.txt", "").unwrap_err().to_string();
+        assert!(err.starts_with("edge list `two\\nlines.txt`: no edges"), "{err}");
+        let g = Graph::from_edge_list("n\n", "1 2\n2 2\x0b\n").unwrap();
+        assert_eq!(g.warnings(), ["edge list `n\\n` line 2: self-loop `2 2` dropped"]);
+        let g = Graph::from_edges("a\rb", 2, &[(0, 1), (1, 1)]).unwrap();
+        assert_eq!(g.warnings(), ["graph `a\\rb`: self-loop on node 2 dropped"]);
     }
 
     #[test]

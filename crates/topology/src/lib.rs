@@ -12,6 +12,7 @@ mod metrics;
 mod spec;
 
 pub use error::TopologyError;
+pub(crate) use error::shown;
 pub use graph::Graph;
 pub use metrics::DistanceMatrix;
 pub use spec::GraphSpec;

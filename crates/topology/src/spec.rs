@@ -7,7 +7,7 @@ use std::str::FromStr;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 
-use crate::{Graph, MAX_EDGES, MAX_NODES, TopologyError};
+use crate::{Graph, MAX_EDGES, MAX_NODES, TopologyError, shown};
 
 /// A graph family with its parameters. Indices below are 0-based (user id = index + 1).
 ///
@@ -229,11 +229,15 @@ fn number<T: FromStr>(text: &str, what: &str) -> Result<T, String> {
     if text.is_empty() {
         return Err(format!("missing {what}"));
     }
-    text.parse().map_err(|_| format!("`{text}` is not a valid {what}"))
+    text.parse()
+        .map_err(|_| format!("`{}` is not a valid {what}", shown(text)))
 }
 
 fn unknown_kind(kind: &str) -> String {
-    format!("unknown graph kind `{kind}`; expected one of {KINDS} (lowercase)")
+    format!(
+        "unknown graph kind `{}`; expected one of {KINDS} (lowercase)",
+        shown(kind)
+    )
 }
 
 /// `chainN`, `ringN`, `starN`, `completeN`, `gridRxC`.
@@ -666,6 +670,8 @@ mod tests {
             ("grid100000x100000", "more than 1000000 nodes"),
             ("grid99999999999x99999999999", "more than 1000000 nodes"),
             ("complete100000", "edges, more than 10000000"),
+            ("-\ra", "graph spec `-\\ra`: unknown graph kind `-\\ra`"),
+            ("chain1\u{2028}2", "`1\\u{2028}2` is not a valid node count N"),
         ];
         for (spec, expected) in cases {
             let msg = spec_err(spec);
