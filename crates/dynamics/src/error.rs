@@ -6,17 +6,17 @@ use thiserror::Error;
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum DynamicsError {
     /// A numeric parameter is outside its domain.
-    #[error("{field} = {value}: {reason}")]
+    #[error("{field} = {}: {reason}", shown(.value))]
     Parameter {
         field: &'static str,
         value: String,
         reason: String,
     },
     /// A sensor specification cannot be used.
-    #[error("sensors `{spec}`: {reason}")]
+    #[error("sensors `{}`: {reason}", shown(.spec))]
     Sensors { spec: String, reason: String },
     /// A measured-variable specification (`y`, `xz`, …) cannot be used.
-    #[error("measure `{spec}`: {reason}")]
+    #[error("measure `{}`: {reason}", shown(.spec))]
     Measure { spec: String, reason: String },
 }
 
@@ -28,4 +28,18 @@ impl DynamicsError {
             reason: reason.into(),
         }
     }
+}
+
+/// User text as it appears inside a message: control characters and line
+/// separators escaped (`\n`, `\u{2028}`, …), so every message stays one line.
+pub(crate) fn shown(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        if c.is_control() || matches!(c, '\u{2028}' | '\u{2029}') {
+            out.extend(c.escape_debug());
+        } else {
+            out.push(c);
+        }
+    }
+    out
 }

@@ -3,6 +3,7 @@
 //! A sensor is a node plus which of its variables are measured; C selects those
 //! state variables, so it is stored as the list of selected state indices.
 
+use crate::error::shown;
 use crate::{DynamicsError, StateLayout};
 
 /// A non-empty subset of a node's variables, as a bit mask (bit v = variable v).
@@ -24,7 +25,8 @@ impl VarMask {
         for ch in spec.chars() {
             let Some(v) = names.iter().position(|n| n.len() == 1 && n.starts_with(ch)) else {
                 return Err(err(format!(
-                    "unknown variable `{ch}`; this model's variables are {}",
+                    "unknown variable `{}`; this model's variables are {}",
+                    shown(ch.encode_utf8(&mut [0; 4])),
                     names.join(", ")
                 )));
             };
@@ -114,24 +116,51 @@ impl SensorSet {
     }
 
     /// Parses `1,15` (1-based nodes, each measuring `default_vars`) or with per-node
-    /// variables, `1:xz,15:y`.
+    /// variables, `1:xz,15:y`; whitespace around items, ids and letters is ignored.
+    /// Every error is one line naming the spec.
     pub fn parse(spec: &str, default_vars: VarMask, layout: &StateLayout) -> Result<Self, DynamicsError> {
         let err = |reason: String| DynamicsError::Sensors {
             spec: spec.to_string(),
             reason,
         };
+        if spec.trim().is_empty() {
+            return Err(err("no sensor given".into()));
+        }
         let mut sensors = Vec::new();
-        for item in spec.split(',').map(str::trim) {
+        for (index, item) in spec.split(',').map(str::trim).enumerate() {
+            if item.is_empty() {
+                return Err(err(format!(
+                    "item {} is empty (write e.g. 1,15 or 1:xz,15:y)",
+                    index + 1
+                )));
+            }
             let (node, vars) = match item.split_once(':') {
-                Some((n, v)) => (n, VarMask::parse(v, layout)?),
+                Some((n, v)) => {
+                    let vars = VarMask::parse(v.trim(), layout).map_err(|e| match e {
+                        DynamicsError::Measure { reason, .. } => err(reason),
+                        other => other,
+                    })?;
+                    (n.trim(), vars)
+                }
                 None => (item, default_vars),
             };
-            let id: usize = node
-                .parse()
-                .map_err(|_| err(format!("`{node}` is not a node id (ids are 1-based integers)")))?;
-            if id == 0 {
-                return Err(err("node id 0 (ids are 1-based)".into()));
-            }
+            let id: usize = match node.parse() {
+                Ok(0) => return Err(err("node id 0 (ids are 1-based)".into())),
+                Ok(id) => id,
+                // All digits but beyond usize: out of range like any id above N.
+                Err(_) if !node.is_empty() && node.bytes().all(|b| b.is_ascii_digit()) => {
+                    return Err(err(format!(
+                        "node {node} is out of range (the graph has nodes 1..{})",
+                        layout.nodes()
+                    )));
+                }
+                Err(_) => {
+                    return Err(err(format!(
+                        "`{}` is not a node id (ids are 1-based integers)",
+                        shown(node)
+                    )));
+                }
+            };
             sensors.push(Sensor { node: id - 1, vars });
         }
         Self::from_sensors(sensors, layout, &|| spec.to_string())
@@ -288,6 +317,43 @@ mod tests {
         assert!(msg("a").contains("`a` is not a node id"));
         assert!(msg("1:w").contains("unknown variable `w`"));
         assert!(VarMask::parse("yy", &l).unwrap_err().to_string().contains("twice"));
+    }
+
+    #[test]
+    fn sensor_spec_messages_are_one_line_and_name_the_spec() {
+        let l = rossler(3);
+        let y = VarMask::single(1);
+        let msg = |s: &str| SensorSet::parse(s, y, &l).unwrap_err().to_string();
+        assert_eq!(msg(""), "sensors ``: no sensor given");
+        assert_eq!(msg("  "), "sensors `  `: no sensor given");
+        assert_eq!(
+            msg("1,,2"),
+            "sensors `1,,2`: item 2 is empty (write e.g. 1,15 or 1:xz,15:y)"
+        );
+        assert_eq!(
+            msg("1,2,"),
+            "sensors `1,2,`: item 3 is empty (write e.g. 1,15 or 1:xz,15:y)"
+        );
+        assert_eq!(
+            msg("1:q"),
+            "sensors `1:q`: unknown variable `q`; this model's variables are x, y, z"
+        );
+        assert_eq!(msg("1:"), "sensors `1:`: no variable given");
+        assert_eq!(
+            msg("99999999999999999999999"),
+            "sensors `99999999999999999999999`: node 99999999999999999999999 is out of range (the graph has nodes 1..3)"
+        );
+        assert_eq!(
+            msg("1\n2"),
+            "sensors `1\\n2`: `1\\n2` is not a node id (ids are 1-based integers)"
+        );
+        assert_eq!(
+            VarMask::parse("x\u{7}", &l).unwrap_err().to_string(),
+            "measure `x\\u{7}`: unknown variable `\\u{7}`; this model's variables are x, y, z"
+        );
+        // Whitespace around ids and letters is fine.
+        let set = SensorSet::parse(" 1 : xz , 3 ", y, &l).unwrap();
+        assert_eq!(set.label(&l), "1:xz,3:y");
     }
 
     #[test]
