@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use serde::{Deserialize, Serialize};
 
 /// Rank sensor sets of a dynamical network by how well a bootstrap particle
 /// filter, fed only those sensors' noisy measurements, reconstructs the whole
@@ -57,15 +58,20 @@ pub enum Command {
     /// Greedy forward selection of k sensors for networks too large to enumerate.
     #[command(allow_negative_numbers = true)]
     Greedy(crate::greedy::GreedyArgs),
+    /// Join the --out directories of `rank --shard I/N` runs into the single-run result.
+    Merge(crate::merge::MergeArgs),
+    /// Write a Slurm job array (one `rank --shard` per task) and its merge step.
+    #[command(allow_negative_numbers = true)]
+    Slurm(crate::slurm::SlurmArgs),
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
 pub enum DynamicsKind {
     Kuramoto,
     Rossler,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
 pub enum NormalizeKind {
     /// Each node's error by its own range Δx_i.
     PerNode,
@@ -73,7 +79,7 @@ pub enum NormalizeKind {
     Global,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
 pub enum ResampleKind {
     Systematic,
     Multinomial,
@@ -82,7 +88,7 @@ pub enum ResampleKind {
 }
 
 /// The model and its truth.
-#[derive(Debug, Clone, Args)]
+#[derive(Debug, Clone, Args, Serialize, Deserialize)]
 pub struct ModelArgs {
     /// Graph spec or edge-list file.
     #[arg(long, value_name = "SPEC", conflicts_with = "system")]
@@ -114,7 +120,7 @@ pub struct ModelArgs {
 }
 
 /// The particle filter and its Monte Carlo evaluation.
-#[derive(Debug, Clone, Args)]
+#[derive(Debug, Clone, Args, Serialize, Deserialize)]
 pub struct FilterArgs {
     /// Variables measured at each sensor node, e.g. y, xz, xyz (default: Kuramoto x, Rössler y).
     #[arg(long, value_name = "VARS")]
@@ -143,7 +149,7 @@ pub struct FilterArgs {
 }
 
 /// The part of the truth the observability measures use (rank, greedy, deltao).
-#[derive(Debug, Clone, Args)]
+#[derive(Debug, Clone, Args, Serialize, Deserialize)]
 pub struct WindowArgs {
     /// Seconds dropped before averaging δ_o and summing the Gramian (default: 20% of the horizon).
     #[arg(long)]
@@ -154,7 +160,7 @@ pub struct WindowArgs {
 }
 
 /// Adaptive Monte Carlo (racing), shared by rank and greedy.
-#[derive(Debug, Clone, Args)]
+#[derive(Debug, Clone, Args, Serialize, Deserialize)]
 pub struct RacingArgs {
     /// Racing: the best this many candidates always get the full --runs (default: rank 10, greedy 3).
     #[arg(long)]
@@ -171,7 +177,7 @@ pub struct RacingArgs {
 }
 
 /// Where results go and how the run looks.
-#[derive(Debug, Clone, Args)]
+#[derive(Debug, Clone, Args, Serialize, Deserialize)]
 pub struct OutputArgs {
     /// Worker threads (0 = every core); results do not depend on it.
     #[arg(long, default_value_t = 0)]
@@ -185,12 +191,24 @@ pub struct OutputArgs {
     /// Write the CSV table here (`-` = stdout, and no table).
     #[arg(long, value_name = "PATH")]
     pub csv: Option<PathBuf>,
-    /// Write result.json and result.csv into this directory.
+    /// Write result.json, result.csv, the plots, report.md and the checkpoint
+    /// progress.jsonl into this directory.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Continue the interrupted run whose --out was DIR, with the same settings:
+    /// what its progress.jsonl holds is not run again.
+    #[arg(long, value_name = "DIR", conflicts_with = "out")]
+    pub resume: Option<PathBuf>,
 }
 
-#[derive(Debug, Clone, Args)]
+impl OutputArgs {
+    /// The results directory: --out, or the --resume one.
+    pub fn dir(&self) -> Option<&std::path::Path> {
+        self.out.as_deref().or(self.resume.as_deref())
+    }
+}
+
+#[derive(Debug, Clone, Args, Serialize, Deserialize)]
 pub struct RankArgs {
     #[command(flatten)]
     pub model: ModelArgs,
@@ -213,6 +231,10 @@ pub struct RankArgs {
     pub window: WindowArgs,
     #[command(flatten)]
     pub racing: RacingArgs,
+    /// Evaluate only slice I of N of the candidate list (1 ≤ I ≤ N; needs
+    /// --fixed-runs); `sensor-search merge` joins the N slices' --out directories.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
     #[command(flatten)]
     pub output: OutputArgs,
 }

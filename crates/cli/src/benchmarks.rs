@@ -142,6 +142,11 @@ struct BenchmarksDocument {
 
 pub fn run(args: &BenchmarksArgs) -> Result<()> {
     let started = Instant::now();
+    if args.output.resume.is_some() {
+        return Err(input_error(
+            "benchmarks cannot --resume (it keeps no checkpoint); rerun it with --out",
+        ));
+    }
     let (source, text) = match &args.config {
         Some(path) => {
             let text = std::fs::read_to_string(path)
@@ -180,7 +185,7 @@ pub fn run(args: &BenchmarksArgs) -> Result<()> {
     };
     let json = output::json_bytes(&document)?;
     let csv = table_csv(&document.rows)?;
-    crate::setup::write_results(&args.output, &json, &csv)?;
+    crate::setup::write_results(&args.output, "result", &json, &csv)?;
     if crate::setup::stdout_taken(&args.output) {
         return Ok(());
     }

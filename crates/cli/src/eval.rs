@@ -6,9 +6,12 @@ use std::time::Instant;
 use anyhow::Result;
 use netobs_dynamics::SensorSet;
 use netobs_filter::{EtaScore, MonteCarlo, Ranges};
+use netobs_search::{Control, evaluate};
 use serde::Serialize;
 
 use crate::args::EvalArgs;
+use crate::checkpoint::{self, Header};
+use crate::interrupt;
 use crate::output::{self, cell, csv_number};
 use crate::plots;
 use crate::rank::{EtaRecord, GraphRecord, Timing};
@@ -32,6 +35,9 @@ struct EvalDocument<'a> {
     timing: Timing,
 }
 
+/// Runs per journal block: what an interrupt can cost at most, per worker.
+const BLOCK_RUNS: u64 = 10;
+
 pub fn run(args: &EvalArgs) -> Result<()> {
     let started = Instant::now();
     let model = setup::model_setup(&args.model)?;
@@ -46,10 +52,33 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let experiment = setup::experiment(&model, &filter)?;
     let ranges = Ranges::of(experiment.truth(), &layout, filter.normalization)?;
     let monte_carlo = MonteCarlo::new(args.output.threads)?;
-    let bar = output::progress_bar(filter.runs, args.output.quiet, "filter runs");
-    let outcomes = monte_carlo.evaluate(&experiment, std::slice::from_ref(&set), 0..filter.runs, &|| bar.inc(1));
-    bar.finish_and_clear();
-    let score = EtaScore::from_runs(&outcomes[0], &layout, &ranges);
+    let config = EvalConfig {
+        model: &model.record,
+        filter: &filter.record,
+    };
+    let header = Header::new(
+        "eval",
+        serde_json::json!({ "config": &config, "sensors": set.label(&layout) }),
+        serde_json::Value::Null,
+        None,
+    );
+    let checkpoint = checkpoint::for_output(&args.output, &header, &layout)?;
+    let bar = output::Bar(output::progress_bar(filter.runs, args.output.quiet, "filter runs"));
+    let control = Control {
+        progress: &bar,
+        journal: checkpoint::journal(&checkpoint),
+        stop: interrupt::flag(),
+    };
+    // Blocks of BLOCK_RUNS runs, so an interrupt keeps what finished.
+    let mut outcomes = Vec::with_capacity(filter.runs as usize);
+    for start in (0..filter.runs).step_by(BLOCK_RUNS as usize) {
+        let block = start..(start + BLOCK_RUNS).min(filter.runs);
+        let done = evaluate(&experiment, &monte_carlo, std::slice::from_ref(&set), block, control)
+            .map_err(|e| checkpoint::interrupted(e, &args.output))?;
+        outcomes.extend(done.into_iter().flatten());
+    }
+    bar.0.finish_and_clear();
+    let score = EtaScore::from_runs(&outcomes, &layout, &ranges);
     if score.diverged > 0 {
         output::warn(&format!(
             "{} of {} runs diverged and are left out of the medians",
@@ -59,10 +88,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
 
     let document = EvalDocument {
         eta: EtaRecord::of(&set, &score, &layout),
-        config: EvalConfig {
-            model: &model.record,
-            filter: &filter.record,
-        },
+        config,
         graph: GraphRecord::of(&model.graph),
         version: env!("CARGO_PKG_VERSION"),
         timing: Timing {
@@ -85,8 +111,8 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     });
     let parameter_name = parameter.map_or("parameter", |p| p.name);
     let csv = output::csv_bytes(&["node", parameter_name, "eta", "q1", "q3", "measured"], rows)?;
-    setup::write_results(&args.output, &output::json_bytes(&document)?, &csv)?;
-    if let Some(dir) = &args.output.out {
+    setup::write_results(&args.output, "result", &output::json_bytes(&document)?, &csv)?;
+    if let Some(dir) = args.output.dir() {
         let boxes: Vec<plots::NodeBox> = score
             .nodes
             .iter()
@@ -110,6 +136,9 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         );
         let svg = plots::node_boxplot(&title, &boxes, parameter.map(|p| (p.name, p.values)))?;
         output::write_to(&dir.join("boxplot.svg"), svg.as_bytes())?;
+    }
+    if let Some(checkpoint) = &checkpoint {
+        checkpoint.finish()?;
     }
     if setup::stdout_taken(&args.output) {
         return Ok(());

@@ -8,10 +8,14 @@ use anyhow::{Context, Result};
 use clap::Args;
 use netobs_dynamics::{SensorSet, StateLayout};
 use netobs_filter::{EtaScore, MonteCarlo, Ranges};
-use netobs_search::{Greedy, GreedySettings, HeuristicChoice, Heuristics, Objective, greedy, heuristic_set};
+use netobs_search::{
+    Control, Greedy, GreedySettings, HeuristicChoice, Heuristics, Objective, evaluate, greedy, heuristic_set,
+};
 use serde::Serialize;
 
 use crate::args::{FilterArgs, ModelArgs, OutputArgs, RacingArgs, WindowArgs};
+use crate::checkpoint::{self, Header};
+use crate::interrupt;
 use crate::output::{self, cell, csv_number};
 use crate::plots;
 use crate::rank::{GraphRecord, Timing, sensors_and_variables};
@@ -150,7 +154,31 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
         racing: if objective == Objective::Eta { racing } else { None },
         measure: filter.measure,
     };
-    let result = greedy(&experiment, &monte_carlo, &heuristics, scorer.as_ref(), settings, &bar)?;
+    let config = GreedyConfig {
+        model: &model.record,
+        filter: &filter.record,
+        k: args.k,
+        score: objective.measure(),
+        transient: with_observability.then_some(transient),
+        stride: with_observability.then_some(args.window.stride),
+        racing: settings.racing.map(RacingRecord::from),
+    };
+    let header = Header::new("greedy", serde_json::to_value(&config)?, serde_json::Value::Null, None);
+    let checkpoint = checkpoint::for_output(&args.output, &header, &layout)?;
+    let control = Control {
+        progress: &bar,
+        journal: checkpoint::journal(&checkpoint),
+        stop: interrupt::flag(),
+    };
+    let result = greedy(
+        &experiment,
+        &monte_carlo,
+        &heuristics,
+        scorer.as_ref(),
+        settings,
+        control,
+    )
+    .map_err(|e| checkpoint::interrupted(e, &args.output))?;
 
     // The heuristics' own sets, on the same experiment (common random numbers).
     let chosen = |which| SensorSet::new(&heuristic_set(&heuristics, n, args.k, which), filter.measure, &layout);
@@ -160,7 +188,8 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
     ];
     bar.0.set_length(bar.0.position() + compare.len() as u64 * runs);
     let ranges = Ranges::of(experiment.truth(), &layout, filter.normalization).context("cannot normalise η")?;
-    let outcomes = monte_carlo.evaluate(&experiment, &compare, 0..runs, &|| bar.0.inc(1));
+    let outcomes = evaluate(&experiment, &monte_carlo, &compare, 0..runs, control)
+        .map_err(|e| checkpoint::interrupted(e, &args.output))?;
     let etas: Vec<EtaScore> = outcomes
         .iter()
         .map(|o| EtaScore::from_runs(o, &layout, &ranges))
@@ -168,15 +197,7 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
     bar.0.finish_and_clear();
 
     let document = GreedyDocument {
-        config: GreedyConfig {
-            model: &model.record,
-            filter: &filter.record,
-            k: args.k,
-            score: objective.measure(),
-            transient: with_observability.then_some(transient),
-            stride: with_observability.then_some(args.window.stride),
-            racing: settings.racing.map(RacingRecord::from),
-        },
+        config,
         graph: GraphRecord::of(&model.graph),
         steps: step_records(&result, &layout, &heuristics),
         comparison: Comparison {
@@ -191,8 +212,8 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
     };
     let json = output::json_bytes(&document)?;
     let csv = greedy_csv(&document)?;
-    write_results(&args.output, &json, &csv)?;
-    if let Some(dir) = &args.output.out {
+    setup::write_results(&args.output, "greedy", &json, &csv)?;
+    if let Some(dir) = args.output.dir() {
         let points: Vec<plots::CountPoint> = result
             .steps
             .iter()
@@ -208,6 +229,9 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
             &dir.join("eta_vs_count.svg"),
             plots::eta_vs_count(&title, &series)?.as_bytes(),
         )?;
+    }
+    if let Some(checkpoint) = &checkpoint {
+        checkpoint.finish()?;
     }
     if !setup::stdout_taken(&args.output) {
         output::print(&table(&document))?;
@@ -239,22 +263,6 @@ fn step_records(result: &Greedy, layout: &StateLayout, heuristics: &Heuristics) 
             }
         })
         .collect()
-}
-
-/// `--json`, `--csv`, and `--out DIR` (greedy.json, greedy.csv).
-fn write_results(args: &OutputArgs, json: &[u8], csv: &[u8]) -> Result<()> {
-    if let Some(dir) = &args.out {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create directory `{}`", dir.display()))?;
-        output::write_to(&dir.join("greedy.json"), json)?;
-        output::write_to(&dir.join("greedy.csv"), csv)?;
-    }
-    if let Some(path) = &args.json {
-        output::write_to(path, json)?;
-    }
-    if let Some(path) = &args.csv {
-        output::write_to(path, csv)?;
-    }
-    Ok(())
 }
 
 fn join(v: &[usize]) -> String {

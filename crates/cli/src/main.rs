@@ -3,9 +3,12 @@
 
 mod args;
 mod benchmarks;
+mod checkpoint;
 mod deltao;
 mod eval;
 mod greedy;
+mod interrupt;
+mod merge;
 mod output;
 mod plots;
 mod rank;
@@ -13,6 +16,7 @@ mod report;
 mod run;
 mod setup;
 mod simulate;
+mod slurm;
 
 use std::process::ExitCode;
 
@@ -21,7 +25,9 @@ use clap::Parser;
 use args::{Cli, Command};
 
 fn main() -> ExitCode {
-    match dispatch(Cli::parse()) {
+    let cli = Cli::parse();
+    interrupt::install();
+    match dispatch(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             output::print_error(&e);
@@ -41,17 +47,24 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Greedy(args)) => greedy::run(&args),
         Some(Command::Run(args)) => run::run(&args),
         Some(Command::Report(args)) => report::run(&args),
+        Some(Command::Merge(args)) => merge::run(&args),
+        Some(Command::Slurm(args)) => slurm::run(&args),
         None => rank::run(&cli.rank),
     }
 }
 
-/// 2 for input the user can fix, 1 for failures at run time.
+/// 2 for input the user can fix, 1 for failures at run time, 130 after an interrupt.
 fn exit_code(e: &anyhow::Error) -> u8 {
+    if e.chain().any(|cause| cause.is::<interrupt::Interrupted>()) {
+        return interrupt::EXIT_CODE;
+    }
     let input = e.chain().any(|cause| {
         cause.is::<setup::InputError>()
             || cause.is::<netobs_topology::TopologyError>()
             || cause.is::<netobs_dynamics::DynamicsError>()
-            || cause.is::<netobs_search::SearchError>()
+            || cause
+                .downcast_ref::<netobs_search::SearchError>()
+                .is_some_and(|s| s.is_input_error())
             || cause
                 .downcast_ref::<netobs_observability::ObservabilityError>()
                 .is_some_and(|o| o.is_input_error())

@@ -101,3 +101,16 @@ pub fn csv_number(value: Option<f64>) -> String {
 pub fn print_error(e: &anyhow::Error) {
     let _ = writeln!(std::io::stderr().lock(), "error: {e:#}");
 }
+
+/// `word` as one shell word (quoted when it holds anything but safe characters).
+pub fn shell_quote(word: &str) -> String {
+    if !word.is_empty()
+        && word
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_./:=,+@%".contains(c))
+    {
+        word.to_string()
+    } else {
+        format!("'{}'", word.replace('\'', "'\\''"))
+    }
+}

@@ -7,11 +7,15 @@ use std::time::Instant;
 use anyhow::Result;
 use netobs_dynamics::{SensorSet, StateLayout};
 use netobs_filter::{EtaScore, MonteCarlo};
-use netobs_search::{Heuristics, RankCorrelation, RankSettings, RankedSet, Ranking, SizeRange, all_sets, rank_sets};
+use netobs_search::{
+    Control, Heuristics, RankCorrelation, RankSettings, RankedSet, Ranking, SizeRange, all_sets, rank_sets,
+};
 use netobs_topology::Graph;
 use serde::Serialize;
 
 use crate::args::RankArgs;
+use crate::checkpoint::{self, Header, ShardRecord};
+use crate::interrupt;
 use crate::output::{self, cell, csv_number};
 use crate::plots;
 use crate::setup::{self, FilterRecord, ModelRecord, RacingRecord, input_error};
@@ -110,6 +114,8 @@ impl From<&RankCorrelation> for CorrelationRecord {
 #[derive(Debug, Serialize)]
 struct RankDocument<'a> {
     config: RankConfig<'a>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    shard: Option<ShardRecord>,
     graph: GraphRecord,
     sets: Vec<SetRecord>,
     correlations: BTreeMap<&'static str, Option<CorrelationRecord>>,
@@ -182,6 +188,16 @@ fn set_record(ranked: &RankedSet, layout: &StateLayout) -> SetRecord {
 }
 
 pub fn run(args: &RankArgs) -> Result<()> {
+    execute(args, false)
+}
+
+/// The ranking whose every block is in the `--resume` journal (written by
+/// `merge`): computing any run is an error.
+pub fn run_recalled(args: &RankArgs) -> Result<()> {
+    execute(args, true)
+}
+
+fn execute(args: &RankArgs, recall_only: bool) -> Result<()> {
     let started = Instant::now();
     let model = setup::model_setup(&args.model)?;
     let filter = setup::filter_setup(&args.filter, &model.model)?;
@@ -199,19 +215,55 @@ pub fn run(args: &RankArgs) -> Result<()> {
     }
     setup::report_graph(&model.graph);
     let layout = model.model.layout();
-    let sets: Vec<SensorSet> = all_sets(n, sizes)
+    let all: Vec<SensorSet> = all_sets(n, sizes)
         .map(|nodes| SensorSet::new(&nodes, filter.measure, &layout))
         .collect::<Result<_, _>>()?;
     let objective = setup::objective(&args.score)?;
     let with_observability = args.observability || objective.needs_observability();
+    let transient = setup::transient(args.window.transient, &model)?;
+    let racing = setup::racing(&args.racing, 10)?;
+    let shard = args.shard.as_deref().map(|s| Shard::parse(s, all.len())).transpose()?;
+    if shard.is_some() && racing.is_some() {
+        return Err(input_error(
+            "--shard needs --fixed-runs: racing compares every candidate with every other, so a slice alone \
+             cannot reproduce it",
+        ));
+    }
+    let sets: Vec<SensorSet> = match shard {
+        Some(shard) => all[shard.range()].to_vec(),
+        None => all,
+    };
+    let config = RankConfig {
+        model: &model.record,
+        filter: &filter.record,
+        k: k_spec.to_string(),
+        bootstrap: args.bootstrap,
+        score: objective.measure(),
+        transient: with_observability.then_some(transient),
+        stride: with_observability.then_some(args.window.stride),
+        racing: racing.map(RacingRecord::from),
+    };
+    let header = Header::new(
+        "rank",
+        serde_json::to_value(&config)?,
+        serde_json::to_value(RankArgs {
+            shard: None,
+            output: checkpoint::without_output(),
+            ..args.clone()
+        })?,
+        shard.map(|s| s.record),
+    );
+    let checkpoint = checkpoint::for_output(&args.output, &header, &layout)?;
+    let checkpoint = match (checkpoint, recall_only) {
+        (Some(c), true) => Some(c.recall_only()),
+        (c, _) => c,
+    };
     let experiment = setup::experiment(&model, &filter)?;
     let monte_carlo = MonteCarlo::new(args.output.threads)?;
     let heuristics = Heuristics::new(&model.graph, model.model.node_parameter().map(|p| p.values));
-    let transient = setup::transient(args.window.transient, &model)?;
     let scorer = with_observability
         .then(|| setup::observability_scorer(&experiment, &model, transient, args.window.stride))
         .transpose()?;
-    let racing = setup::racing(&args.racing, 10)?;
     let bar = output::Bar(output::progress_bar(
         sets.len() as u64 * filter.runs,
         args.output.quiet,
@@ -224,6 +276,11 @@ pub fn run(args: &RankArgs) -> Result<()> {
         objective,
         racing,
     };
+    let control = Control {
+        progress: &bar,
+        journal: checkpoint::journal(&checkpoint),
+        stop: interrupt::flag(),
+    };
     let ranking = rank_sets(
         &experiment,
         &monte_carlo,
@@ -231,21 +288,14 @@ pub fn run(args: &RankArgs) -> Result<()> {
         scorer.as_ref(),
         sets,
         settings,
-        &bar,
-    )?;
+        control,
+    )
+    .map_err(|e| checkpoint::interrupted(e, &args.output))?;
     bar.0.finish_and_clear();
 
     let document = RankDocument {
-        config: RankConfig {
-            model: &model.record,
-            filter: &filter.record,
-            k: k_spec.to_string(),
-            bootstrap: args.bootstrap,
-            score: objective.measure(),
-            transient: with_observability.then_some(transient),
-            stride: with_observability.then_some(args.window.stride),
-            racing: racing.map(RacingRecord::from),
-        },
+        config,
+        shard: shard.map(|s| s.record),
         graph: GraphRecord::of(&model.graph),
         sets: ranking.sets.iter().map(|s| set_record(s, &layout)).collect(),
         correlations: ranking
@@ -261,8 +311,8 @@ pub fn run(args: &RankArgs) -> Result<()> {
     };
     let json = output::json_bytes(&document)?;
     let csv = ranking_csv(&document.sets)?;
-    setup::write_results(&args.output, &json, &csv)?;
-    if let Some(dir) = &args.output.out {
+    setup::write_results(&args.output, "result", &json, &csv)?;
+    if let Some(dir) = args.output.dir() {
         write_plots(
             dir,
             &ranking,
@@ -271,10 +321,52 @@ pub fn run(args: &RankArgs) -> Result<()> {
         )?;
         crate::report::write(dir, &serde_json::to_value(&document)?)?;
     }
+    if let Some(checkpoint) = &checkpoint {
+        checkpoint.finish()?;
+    }
     if !setup::stdout_taken(&args.output) {
         output::print(&table(&ranking, &layout, &document))?;
     }
     Ok(())
+}
+
+/// `--shard I/N`: the I-th of N contiguous slices of the candidate list.
+#[derive(Debug, Clone, Copy)]
+struct Shard {
+    record: ShardRecord,
+}
+
+impl Shard {
+    fn parse(spec: &str, candidates: usize) -> Result<Self> {
+        let bad = |why: &str| input_error(format!("--shard {spec}: {why}"));
+        let (i, n) = spec.split_once('/').ok_or_else(|| bad("expected I/N, e.g. 2/4"))?;
+        let parse = |v: &str| {
+            v.trim()
+                .parse::<usize>()
+                .map_err(|_| bad("I and N must be whole numbers"))
+        };
+        let (index, count) = (parse(i)?, parse(n)?);
+        if count == 0 || index == 0 || index > count {
+            return Err(bad("need 1 ≤ I ≤ N"));
+        }
+        Ok(Shard {
+            record: ShardRecord {
+                index,
+                count,
+                candidates,
+            },
+        })
+    }
+
+    /// Candidates ⌊(I−1)·M/N⌋ .. ⌊I·M/N⌋ of M.
+    fn range(self) -> std::ops::Range<usize> {
+        let ShardRecord {
+            index,
+            count,
+            candidates,
+        } = self.record;
+        (index - 1) * candidates / count..index * candidates / count
+    }
 }
 
 /// ranked.svg (η with IQR bars, best first), eta_vs_<measure>.svg per correlated

@@ -262,12 +262,13 @@ pub fn report_graph(graph: &Graph) {
     }
 }
 
-/// Writes the JSON and CSV results where `--json`, `--csv` and `--out` ask.
-pub fn write_results(args: &crate::args::OutputArgs, json: &[u8], csv: &[u8]) -> Result<()> {
-    if let Some(dir) = &args.out {
+/// Writes the JSON and CSV results where `--json`, `--csv` and `--out DIR` ask
+/// (DIR/STEM.json, DIR/STEM.csv).
+pub fn write_results(args: &crate::args::OutputArgs, stem: &str, json: &[u8], csv: &[u8]) -> Result<()> {
+    if let Some(dir) = args.dir() {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create directory `{}`", dir.display()))?;
-        crate::output::write_to(&dir.join("result.json"), json)?;
-        crate::output::write_to(&dir.join("result.csv"), csv)?;
+        crate::output::write_to(&dir.join(format!("{stem}.json")), json)?;
+        crate::output::write_to(&dir.join(format!("{stem}.csv")), csv)?;
     }
     if let Some(path) = &args.json {
         crate::output::write_to(path, json)?;

@@ -22,7 +22,7 @@ pub use error::FilterError;
 pub use experiment::{Experiment, RunOutcome};
 pub use filter::{ParticleFilter, StepOutcome};
 pub use lanes::Lanes;
-pub use montecarlo::MonteCarlo;
+pub use montecarlo::{MonteCarlo, Watch};
 pub use particles::Particles;
 pub use resample::Resampler;
 pub use score::{EtaScore, Normalization, Quartiles, Ranges, quantile_sorted};

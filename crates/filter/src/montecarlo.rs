@@ -46,26 +46,62 @@ impl MonteCarlo {
         runs: Range<u64>,
         done: &(dyn Fn() + Sync),
     ) -> Vec<Vec<RunOutcome>> {
-        let per_set = (runs.end - runs.start) as usize;
-        let items: Vec<(usize, u64)> = (0..sets.len())
-            .flat_map(|s| runs.clone().map(move |r| (s, r)))
-            .collect();
-        let flat: Vec<RunOutcome> = self.pool.install(|| {
-            items
-                .par_iter()
+        struct Count<'a>(&'a (dyn Fn() + Sync));
+        impl Watch for Count<'_> {
+            fn run_finished(&self) {
+                (self.0)()
+            }
+        }
+        self.evaluate_watched(experiment, sets, runs, &Count(done))
+            .into_iter()
+            .map(|set| set.expect("nothing asks this evaluation to stop"))
+            .collect()
+    }
+
+    /// Runs `runs` of every set, telling `watch` of every finished item and set and
+    /// starting no new item once it asks to stop. Returns each set's outcomes in
+    /// run order, `None` for sets not finished because of a stop.
+    pub fn evaluate_watched<F: VectorField>(
+        &self,
+        experiment: &Experiment<F>,
+        sets: &[SensorSet],
+        runs: Range<u64>,
+        watch: &dyn Watch,
+    ) -> Vec<Option<Vec<RunOutcome>>> {
+        self.pool.install(|| {
+            sets.par_iter()
                 .with_max_len(1)
-                .map(|&(s, r)| {
-                    let outcome = experiment.run(&sets[s], r);
-                    done();
-                    outcome
+                .enumerate()
+                .map(|(index, set)| {
+                    let outcomes = (0..(runs.end - runs.start) as usize)
+                        .into_par_iter()
+                        .with_max_len(1)
+                        .map(|i| {
+                            let r = runs.start + i as u64;
+                            if watch.stop_requested() {
+                                return None;
+                            }
+                            let outcome = experiment.run(set, r);
+                            watch.run_finished();
+                            Some(outcome)
+                        })
+                        .collect::<Option<Vec<RunOutcome>>>()?;
+                    watch.set_finished(index, &outcomes);
+                    Some(outcomes)
                 })
                 .collect()
-        });
-        let mut out = Vec::with_capacity(sets.len());
-        let mut it = flat.into_iter();
-        for _ in 0..sets.len() {
-            out.push(it.by_ref().take(per_set).collect());
-        }
-        out
+        })
+    }
+}
+
+/// What a long evaluation reports as work finishes, and asks before it starts more.
+pub trait Watch: Sync {
+    /// One (set, run) item finished.
+    fn run_finished(&self) {}
+    /// Every run of set `index` finished.
+    fn set_finished(&self, _index: usize, _outcomes: &[RunOutcome]) {}
+    /// True once no new item should start (an interrupt, or a failed checkpoint).
+    fn stop_requested(&self) -> bool {
+        false
     }
 }

@@ -12,9 +12,10 @@ use netobs_filter::{EtaScore, Experiment, MonteCarlo, Normalization, Ranges};
 use rayon::prelude::*;
 
 use crate::SearchError;
+use crate::evaluation::{Control, Progress, evaluate};
 use crate::heuristics::Heuristics;
 use crate::observability::ObservabilityScorer;
-use crate::racing::{Progress, Racing, race};
+use crate::racing::{Racing, race};
 use crate::rank::Objective;
 
 /// Settings of a greedy search besides the experiment.
@@ -196,6 +197,9 @@ impl Progress for StepProgress<'_> {
     fn advance(&self) {
         self.inner.advance();
     }
+    fn advance_by(&self, items: u64) {
+        self.inner.advance_by(items);
+    }
     fn set_total(&self, total: u64) {
         self.inner.set_total(self.before + total + self.after);
     }
@@ -210,8 +214,9 @@ pub fn greedy<F: VectorField>(
     heuristics: &Heuristics,
     observability: Option<&ObservabilityScorer<'_, F>>,
     settings: GreedySettings,
-    progress: &dyn Progress,
+    control: Control<'_>,
 ) -> Result<Greedy, SearchError> {
+    let progress = control.progress;
     let layout = experiment.layout();
     let n = layout.nodes();
     check_k(settings.k, n)?;
@@ -251,13 +256,14 @@ pub fn greedy<F: VectorField>(
             before: finished,
             after: (step + 1..settings.k).map(per_step).sum(),
         };
+        let step_control = control.with_progress(&sink);
         let scored: Vec<Candidate> = match objective {
             Objective::Eta => {
                 let outcomes = match settings.racing {
-                    Some(racing) => race(experiment, monte_carlo, &sets, runs, racing, &ranges, &sink),
+                    Some(racing) => race(experiment, monte_carlo, &sets, runs, racing, &ranges, step_control)?,
                     None => {
                         sink.set_total(sets.len() as u64 * runs);
-                        monte_carlo.evaluate(experiment, &sets, 0..runs, &|| sink.advance())
+                        evaluate(experiment, monte_carlo, &sets, 0..runs, step_control)?
                     }
                 };
                 let spent: u64 = outcomes.iter().map(|o| o.len() as u64).sum();
@@ -310,7 +316,7 @@ pub fn greedy<F: VectorField>(
             let values: Vec<Option<f64>> = scored.iter().map(|(v, _)| *v).collect();
             let best = best_index(&values, higher);
             sink.set_total(runs);
-            let outcomes = monte_carlo.evaluate(experiment, &sets[best..=best], 0..runs, &|| sink.advance());
+            let outcomes = evaluate(experiment, monte_carlo, &sets[best..=best], 0..runs, step_control)?;
             finished += runs;
             let eta = EtaScore::from_runs(&outcomes[0], layout, &ranges);
             let mut scored = scored;
@@ -347,8 +353,7 @@ pub fn greedy<F: VectorField>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use netobs_dynamics::{Frequencies, KuramotoParams, Model, TimeGrid};
-    use netobs_filter::{FilterParams, Resampler};
+    use crate::testing::experiment;
     use netobs_topology::Graph;
 
     #[test]
@@ -417,34 +422,6 @@ mod tests {
         assert_eq!(best_index(&[None, None], false), 0);
     }
 
-    fn experiment(graph: &str) -> (Experiment<Model>, Heuristics) {
-        let g = Graph::from_spec_str(graph).unwrap();
-        let model = Model::Kuramoto(
-            KuramotoParams {
-                coupling: 0.1,
-                frequencies: Frequencies::Reference,
-            }
-            .check(&g, 3)
-            .unwrap(),
-        );
-        let filter = FilterParams {
-            particles: 32,
-            threshold: 0.5,
-            resampler: Resampler::Systematic,
-            sigma_w: 0.1,
-            sigma_v: 0.1,
-        }
-        .check()
-        .unwrap();
-        let x0 = model.initial_state(3);
-        let grid = TimeGrid::new(10.0, 0.1).unwrap();
-        let h = Heuristics::new(&g, model.node_parameter().map(|p| p.values));
-        (
-            Experiment::new(model.clone(), model.layout(), &x0, grid, filter, 3).unwrap(),
-            h,
-        )
-    }
-
     #[test]
     fn eta_greedy_extends_the_set_each_step_and_is_thread_independent() {
         let (experiment, h) = experiment("chain5");
@@ -467,7 +444,7 @@ mod tests {
             &h,
             None,
             settings,
-            &crate::Silent,
+            crate::Control::unsupervised(),
         )
         .unwrap();
         let two = greedy(
@@ -476,7 +453,7 @@ mod tests {
             &h,
             None,
             settings,
-            &crate::Silent,
+            crate::Control::unsupervised(),
         )
         .unwrap();
         assert_eq!(one, two);
@@ -506,7 +483,7 @@ mod tests {
                 racing: None,
                 ..settings
             },
-            &crate::Silent,
+            crate::Control::unsupervised(),
         )
         .unwrap();
         assert_eq!(fixed.steps.iter().map(|s| s.runs).collect::<Vec<_>>(), vec![30, 24, 18]);
@@ -530,7 +507,7 @@ mod tests {
             &h,
             None,
             settings,
-            &crate::Silent,
+            crate::Control::unsupervised(),
         )
         .unwrap();
         assert_eq!(g.order(), vec![2, 0]);
@@ -544,7 +521,7 @@ mod tests {
                 &h,
                 None,
                 GreedySettings { k, ..settings },
-                &crate::Silent,
+                crate::Control::unsupervised(),
             )
         };
         assert!(bad(0).is_err());

@@ -4,17 +4,21 @@
 mod correlation;
 mod enumerate;
 mod error;
+mod evaluation;
 mod greedy;
 mod heuristics;
 mod observability;
 mod racing;
 mod rank;
+#[cfg(test)]
+mod testing;
 
 pub use correlation::{RankCorrelation, kendall, rank_correlation, ranks, spearman};
 pub use enumerate::{Combinations, SizeRange, all_sets, binomial};
 pub use error::SearchError;
+pub use evaluation::{Control, Journal, NoJournal, Progress, Silent, evaluate};
 pub use greedy::{Greedy, GreedySettings, GreedyStep, HeuristicChoice, greedy, heuristic_set};
 pub use heuristics::{HeuristicScores, Heuristics};
 pub use observability::{ObservabilityScorer, ObservabilityScores};
-pub use racing::{Progress, Racing, Silent, race};
+pub use racing::{Racing, race};
 pub use rank::{MEASURES, Objective, RankSettings, RankedSet, Ranking, ScoredSet, rank_scored, rank_sets};

@@ -14,23 +14,7 @@ use netobs_filter::{Experiment, MonteCarlo, Ranges, RunOutcome};
 use statrs::distribution::{ContinuousCDF, StudentsT};
 
 use crate::SearchError;
-
-/// Progress of a long evaluation, in (set, run) items.
-pub trait Progress: Sync {
-    /// One item finished.
-    fn advance(&self);
-    /// The total number of items changed (candidates were dropped).
-    fn set_total(&self, total: u64);
-}
-
-/// No progress reporting.
-#[derive(Debug, Clone, Copy)]
-pub struct Silent;
-
-impl Progress for Silent {
-    fn advance(&self) {}
-    fn set_total(&self, _: u64) {}
-}
+use crate::evaluation::{Control, evaluate};
 
 /// Racing settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -74,7 +58,9 @@ impl Racing {
 }
 
 /// Runs 0..`runs` on every set, racing them; returns each set's outcomes in run
-/// order (fewer than `runs` for dropped sets).
+/// order (fewer than `runs` for dropped sets). Every round's blocks go through
+/// the journal, and the eliminations depend only on the outcomes, so a resumed
+/// race replays the same decisions.
 pub fn race<F: VectorField>(
     experiment: &Experiment<F>,
     monte_carlo: &MonteCarlo,
@@ -82,8 +68,9 @@ pub fn race<F: VectorField>(
     runs: u64,
     racing: Racing,
     ranges: &Ranges,
-    progress: &dyn Progress,
-) -> Vec<Vec<RunOutcome>> {
+    control: Control<'_>,
+) -> Result<Vec<Vec<RunOutcome>>, SearchError> {
+    let progress = control.progress;
     let mut outcomes: Vec<Vec<RunOutcome>> = vec![Vec::new(); sets.len()];
     let mut alive: Vec<usize> = (0..sets.len()).collect();
     let mut finished_items = 0u64;
@@ -92,7 +79,7 @@ pub fn race<F: VectorField>(
     while done < runs {
         let next = (done + racing.round).min(runs);
         let batch: Vec<SensorSet> = alive.iter().map(|&i| sets[i].clone()).collect();
-        let results = monte_carlo.evaluate(experiment, &batch, done..next, &|| progress.advance());
+        let results = evaluate(experiment, monte_carlo, &batch, done..next, control)?;
         for (&i, r) in alive.iter().zip(results) {
             outcomes[i].extend(r);
         }
@@ -110,7 +97,7 @@ pub fn race<F: VectorField>(
             progress.set_total(finished_items + alive.len() as u64 * (runs - done));
         }
     }
-    outcomes
+    Ok(outcomes)
 }
 
 /// How many other candidates are, at `confidence`, better than candidate `c`.

@@ -9,9 +9,10 @@ use netobs_filter::{EtaScore, Experiment, MonteCarlo, Normalization, Ranges};
 
 use crate::SearchError;
 use crate::correlation::{RankCorrelation, rank_correlation};
+use crate::evaluation::{Control, evaluate};
 use crate::heuristics::{HeuristicScores, Heuristics};
 use crate::observability::{ObservabilityScorer, ObservabilityScores};
-use crate::racing::{Progress, Racing, race};
+use crate::racing::{Racing, race};
 
 /// Everything measured about one candidate.
 #[derive(Debug, Clone, PartialEq)]
@@ -160,7 +161,7 @@ pub fn rank_sets<F: VectorField>(
     observability: Option<&ObservabilityScorer<'_, F>>,
     sets: Vec<SensorSet>,
     settings: RankSettings,
-    progress: &dyn Progress,
+    control: Control<'_>,
 ) -> Result<Ranking, SearchError> {
     let ranges = Ranges::of(experiment.truth(), experiment.layout(), settings.normalization)?;
     let observed: Vec<Option<ObservabilityScores>> = match observability {
@@ -170,10 +171,10 @@ pub fn rank_sets<F: VectorField>(
         None => vec![None; sets.len()],
     };
     let outcomes = match settings.racing {
-        Some(racing) => race(experiment, monte_carlo, &sets, settings.runs, racing, &ranges, progress),
+        Some(racing) => race(experiment, monte_carlo, &sets, settings.runs, racing, &ranges, control)?,
         None => {
-            progress.set_total(sets.len() as u64 * settings.runs);
-            monte_carlo.evaluate(experiment, &sets, 0..settings.runs, &|| progress.advance())
+            control.progress.set_total(sets.len() as u64 * settings.runs);
+            evaluate(experiment, monte_carlo, &sets, 0..settings.runs, control)?
         }
     };
     let scored = sets

@@ -1,0 +1,432 @@
+//! `OUT/progress.jsonl`: the journal of a run's finished blocks, so that an
+//! interrupted run (Ctrl-C, SIGTERM, `kill -9`, a lost node) resumes where it
+//! stopped and ends with the same numbers as an uninterrupted one.
+//!
+//! Line 1 is a [`Header`]: the command, its resolved settings (`config`, compared
+//! on `--resume`), its arguments (for `merge`) and the shard. Every further line is
+//! a [`Block`] — the outcomes of runs a..b of one sensor set — written, flushed
+//! and fsync'd as the block finishes; a final `{"complete":true}` marks a run
+//! that finished. A torn last line (a kill mid-write) is dropped on resume.
+
+use std::collections::HashMap;
+use std::fs::{File, OpenOptions};
+use std::io::{BufRead, BufReader, Write};
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use anyhow::{Context, Result};
+use netobs_dynamics::{SensorSet, StateLayout};
+use netobs_filter::RunOutcome;
+use netobs_search::{Journal, NoJournal, SearchError};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use crate::args::OutputArgs;
+use crate::setup::input_error;
+
+/// The journal's file name inside a results directory.
+pub const FILE: &str = "progress.jsonl";
+
+/// Version of the line format; a journal of another format is refused.
+const FORMAT: u32 = 1;
+
+/// Line 1 of the journal.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    /// The line format ([`FORMAT`]).
+    pub netobs_progress: u32,
+    /// The version of sensor-search that wrote it.
+    pub version: String,
+    /// The subcommand (`rank`, `greedy`, `eval`).
+    pub command: String,
+    /// The resolved settings; a resume must match them exactly.
+    pub config: Value,
+    /// The command's arguments with the output options cleared (`merge` reruns them).
+    pub args: Value,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<ShardRecord>,
+}
+
+impl Header {
+    pub fn new(command: &str, config: Value, args: Value, shard: Option<ShardRecord>) -> Self {
+        Header {
+            netobs_progress: FORMAT,
+            version: env!("CARGO_PKG_VERSION").into(),
+            command: command.into(),
+            config,
+            args,
+            shard,
+        }
+    }
+}
+
+/// Which slice of the candidate list a shard evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ShardRecord {
+    /// 1-based.
+    pub index: usize,
+    pub count: usize,
+    /// Candidates in the whole list.
+    pub candidates: usize,
+}
+
+/// One finished block of runs.
+#[derive(Debug, Serialize, Deserialize)]
+struct Block {
+    /// The set's label (`1,15`, or `1:xz,15:y`).
+    set: String,
+    /// Runs `[a, b)`.
+    runs: [u64; 2],
+    outcomes: Vec<OutcomeRecord>,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct OutcomeRecord {
+    /// Bit patterns of the per-variable squared errors: exact, and safe for inf/NaN.
+    squared_error_bits: Vec<u64>,
+    steps: usize,
+    diverged: bool,
+    resamples: usize,
+}
+
+impl From<&RunOutcome> for OutcomeRecord {
+    fn from(o: &RunOutcome) -> Self {
+        OutcomeRecord {
+            squared_error_bits: o.squared_error.iter().map(|e| e.to_bits()).collect(),
+            steps: o.steps,
+            diverged: o.diverged,
+            resamples: o.resamples,
+        }
+    }
+}
+
+impl From<OutcomeRecord> for RunOutcome {
+    fn from(o: OutcomeRecord) -> Self {
+        RunOutcome {
+            squared_error: o.squared_error_bits.into_iter().map(f64::from_bits).collect(),
+            steps: o.steps,
+            diverged: o.diverged,
+            resamples: o.resamples,
+        }
+    }
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct Complete {
+    complete: bool,
+}
+
+type BlockKey = (String, u64, u64);
+
+/// What a journal file holds.
+#[derive(Debug)]
+pub struct Recorded {
+    pub header: Header,
+    blocks: HashMap<BlockKey, Vec<RunOutcome>>,
+    pub complete: bool,
+    /// Bytes up to the end of the last whole line.
+    whole_len: u64,
+}
+
+impl Recorded {
+    /// Reads `path`; a torn last line is ignored, any other bad line is an error.
+    pub fn read(path: &Path) -> Result<Self> {
+        let shown = path.display();
+        let file = File::open(path).with_context(|| format!("cannot read `{shown}`"))?;
+        let mut reader = BufReader::new(file);
+        let mut line = String::new();
+        let mut whole_len = 0u64;
+        let mut header: Option<Header> = None;
+        let mut blocks = HashMap::new();
+        let mut complete = false;
+        let mut number = 0usize;
+        loop {
+            line.clear();
+            let read = reader
+                .read_line(&mut line)
+                .with_context(|| format!("cannot read `{shown}`"))?;
+            if read == 0 {
+                break;
+            }
+            number += 1;
+            if !line.ends_with('\n') {
+                break; // torn by a kill mid-write: that block was never finished
+            }
+            whole_len += read as u64;
+            let text = line.trim_end();
+            let bad = |what: &str| input_error(format!("`{shown}` line {number}: {what}; not a netobs checkpoint?"));
+            match &header {
+                None => {
+                    let value: Value = serde_json::from_str(text).map_err(|_| bad("not JSON"))?;
+                    let format = value.get("netobs_progress").and_then(Value::as_u64);
+                    if format != Some(u64::from(FORMAT)) {
+                        return Err(input_error(format!(
+                            "`{shown}` was written by another version of sensor-search (checkpoint format {}, this one \
+                             reads {FORMAT}); rerun without --resume",
+                            format.map_or_else(|| "unknown".into(), |f| f.to_string())
+                        )));
+                    }
+                    header = Some(serde_json::from_value(value).map_err(|_| bad("malformed header"))?);
+                }
+                Some(_) if text.starts_with("{\"complete\"") => {
+                    let c: Complete = serde_json::from_str(text).map_err(|_| bad("malformed end mark"))?;
+                    complete = c.complete;
+                }
+                Some(_) => {
+                    let block: Block = serde_json::from_str(text).map_err(|_| bad("malformed block"))?;
+                    let outcomes = block.outcomes.into_iter().map(RunOutcome::from).collect();
+                    blocks.insert((block.set, block.runs[0], block.runs[1]), outcomes);
+                }
+            }
+        }
+        let header = header.ok_or_else(|| input_error(format!("`{shown}` is empty: nothing to resume")))?;
+        Ok(Recorded {
+            header,
+            blocks,
+            complete,
+            whole_len,
+        })
+    }
+
+    pub fn blocks(&self) -> usize {
+        self.blocks.len()
+    }
+}
+
+/// Refuses a resume whose settings differ from the recorded ones, naming the
+/// first setting that differs.
+pub fn check_same(recorded: &Header, current: &Header, what: &str) -> Result<()> {
+    if recorded.command != current.command {
+        return Err(input_error(format!(
+            "{what} holds a `{}` run, not `{}`",
+            recorded.command, current.command
+        )));
+    }
+    if let Some(difference) = first_difference(&recorded.config, &current.config, "") {
+        return Err(input_error(format!(
+            "{what} was run with different settings ({difference}); give the recorded settings or use a new --out"
+        )));
+    }
+    if recorded.shard != current.shard {
+        let show = |s: &Option<ShardRecord>| s.map_or_else(|| "none".into(), |s| format!("{}/{}", s.index, s.count));
+        return Err(input_error(format!(
+            "{what} holds shard {}, this run is shard {}",
+            show(&recorded.shard),
+            show(&current.shard)
+        )));
+    }
+    Ok(())
+}
+
+/// `key: recorded → current` for the first differing leaf, depth first.
+fn first_difference(recorded: &Value, current: &Value, path: &str) -> Option<String> {
+    match (recorded, current) {
+        (Value::Object(a), Value::Object(b)) => {
+            let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
+            keys.sort();
+            keys.dedup();
+            keys.into_iter().find_map(|k| {
+                let sub = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
+                first_difference(a.get(k).unwrap_or(&Value::Null), b.get(k).unwrap_or(&Value::Null), &sub)
+            })
+        }
+        (a, b) if a == b => None,
+        (a, b) => Some(format!("{path}: recorded {a}, now {b}")),
+    }
+}
+
+/// The journal of one run: blocks recalled from an earlier attempt, and the
+/// open file new blocks are appended to.
+#[derive(Debug)]
+pub struct Checkpoint {
+    path: PathBuf,
+    layout: StateLayout,
+    recalled: HashMap<BlockKey, Vec<RunOutcome>>,
+    file: Mutex<File>,
+    /// Refuse to record anything (merge: every block must come from a shard).
+    recall_only: bool,
+}
+
+impl Checkpoint {
+    /// Opens `dir/progress.jsonl` for a run described by `header`. With `resume`
+    /// the file must exist and match `header`; its blocks are recalled. Without,
+    /// an unfinished journal is refused (it would be lost) and any other is replaced.
+    pub fn open(dir: &Path, header: &Header, resume: bool, layout: &StateLayout) -> Result<Self> {
+        let path = dir.join(FILE);
+        let shown = dir.display();
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create directory `{shown}`"))?;
+        let (recalled, file) = if resume {
+            if !path.exists() {
+                return Err(input_error(format!(
+                    "--resume {shown}: no {FILE} there, nothing to resume"
+                )));
+            }
+            let recorded = Recorded::read(&path)?;
+            check_same(&recorded.header, header, &format!("--resume {shown}"))?;
+            let file = OpenOptions::new()
+                .write(true)
+                .open(&path)
+                .with_context(|| format!("cannot write `{}`", path.display()))?;
+            // Drop a torn last line and the end mark; new blocks follow the last whole one.
+            let keep = if recorded.complete {
+                recorded.whole_len - (serde_json::to_string(&Complete { complete: true })?.len() as u64 + 1)
+            } else {
+                recorded.whole_len
+            };
+            file.set_len(keep)
+                .with_context(|| format!("cannot write `{}`", path.display()))?;
+            (recorded.blocks, file)
+        } else {
+            if path.exists()
+                && let Ok(recorded) = Recorded::read(&path)
+                && !recorded.complete
+            {
+                return Err(input_error(format!(
+                    "{shown} holds an unfinished run ({} finished blocks in {FILE}); continue it with --resume {shown}, \
+                     or delete {FILE} to start over",
+                    recorded.blocks()
+                )));
+            }
+            let mut file = File::create(&path).with_context(|| format!("cannot write `{}`", path.display()))?;
+            writeln!(file, "{}", serde_json::to_string(header)?)
+                .and_then(|()| file.sync_data())
+                .with_context(|| format!("cannot write `{}`", path.display()))?;
+            (HashMap::new(), file)
+        };
+        let mut file = file;
+        use std::io::Seek;
+        file.seek(std::io::SeekFrom::End(0))
+            .with_context(|| format!("cannot write `{}`", path.display()))?;
+        Ok(Checkpoint {
+            path,
+            layout: layout.clone(),
+            recalled,
+            file: Mutex::new(file),
+            recall_only: false,
+        })
+    }
+
+    /// Every block must be recalled; recording one is an error.
+    pub fn recall_only(mut self) -> Self {
+        self.recall_only = true;
+        self
+    }
+
+    /// Marks the run finished.
+    pub fn finish(&self) -> Result<()> {
+        let line = serde_json::to_string(&Complete { complete: true })?;
+        self.append(&line)
+            .with_context(|| format!("cannot write `{}`", self.path.display()))
+    }
+
+    fn append(&self, line: &str) -> std::io::Result<()> {
+        let mut file = self
+            .file
+            .lock()
+            .map_err(|_| std::io::Error::other("journal lock poisoned"))?;
+        // One write per line, so a kill leaves at most a torn last line.
+        let mut bytes = Vec::with_capacity(line.len() + 1);
+        bytes.extend_from_slice(line.as_bytes());
+        bytes.push(b'\n');
+        file.write_all(&bytes)?;
+        file.flush()?;
+        file.sync_data()
+    }
+}
+
+impl Journal for Checkpoint {
+    fn recall(&self, set: &SensorSet, runs: Range<u64>) -> Option<Vec<RunOutcome>> {
+        self.recalled
+            .get(&(set.label(&self.layout), runs.start, runs.end))
+            .cloned()
+    }
+
+    fn record(&self, set: &SensorSet, runs: Range<u64>, outcomes: &[RunOutcome]) -> Result<(), String> {
+        let label = set.label(&self.layout);
+        if self.recall_only {
+            return Err(format!(
+                "no shard holds runs {}..{} of set {{{label}}}",
+                runs.start, runs.end
+            ));
+        }
+        let block = Block {
+            set: label,
+            runs: [runs.start, runs.end],
+            outcomes: outcomes.iter().map(OutcomeRecord::from).collect(),
+        };
+        let line = serde_json::to_string(&block).map_err(|e| e.to_string())?;
+        self.append(&line)
+            .map_err(|e| format!("cannot write `{}`: {e}", self.path.display()))
+    }
+}
+
+/// Writes a journal holding `header` and every block of `sources` (the merge of
+/// shards), for a `--resume` that then runs nothing.
+pub fn write_merged(dir: &Path, header: &Header, sources: &[Recorded]) -> Result<()> {
+    let path = dir.join(FILE);
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create directory `{}`", dir.display()))?;
+    let mut text = serde_json::to_string(header)?;
+    text.push('\n');
+    for source in sources {
+        let mut keys: Vec<&BlockKey> = source.blocks.keys().collect();
+        keys.sort();
+        for key in keys {
+            let block = Block {
+                set: key.0.clone(),
+                runs: [key.1, key.2],
+                outcomes: source.blocks[key].iter().map(OutcomeRecord::from).collect(),
+            };
+            text.push_str(&serde_json::to_string(&block)?);
+            text.push('\n');
+        }
+    }
+    crate::output::write_to(&path, text.as_bytes())
+}
+
+/// The journal of a command whose results go to `output.dir()` (none without a
+/// directory): resumed with `--resume`, fresh with `--out`.
+pub fn for_output(output: &OutputArgs, header: &Header, layout: &StateLayout) -> Result<Option<Checkpoint>> {
+    let Some(dir) = output.dir() else { return Ok(None) };
+    let checkpoint = Checkpoint::open(dir, header, output.resume.is_some(), layout)?;
+    if output.resume.is_some() {
+        crate::output::warn(&format!(
+            "resuming {}: {} finished blocks are not run again",
+            checkpoint.path.display(),
+            checkpoint.recalled.len()
+        ));
+    }
+    Ok(Some(checkpoint))
+}
+
+/// The search's interrupt as the command's (with the command that resumes it).
+pub fn interrupted(e: SearchError, output: &OutputArgs) -> anyhow::Error {
+    match e {
+        SearchError::Interrupted => crate::interrupt::Interrupted::new(output.dir()).into(),
+        other => other.into(),
+    }
+}
+
+/// The journal as the search's [`Journal`] (one that keeps nothing without a directory).
+pub fn journal(checkpoint: &Option<Checkpoint>) -> &dyn Journal {
+    match checkpoint {
+        Some(c) => c,
+        None => &NoJournal,
+    }
+}
+
+/// Output options as recorded in a header: cleared, as they do not change results.
+pub fn without_output() -> OutputArgs {
+    OutputArgs {
+        threads: 0,
+        quiet: false,
+        json: None,
+        csv: None,
+        out: None,
+        resume: None,
+    }
+}
