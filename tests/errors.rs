@@ -1,1 +1,602 @@
 //! Bad inputs and the one-line answers they get (docs/ERRORS.md, one test per row).
+//!
+//! Every row runs the built `sensor-search` in a fresh temporary directory (with
+//! the row's files written into it) and asserts the exit code (2 for input the
+//! user can fix, 1 for a runtime failure), that stderr is exactly one line
+//! starting `error: ` and naming the bad thing, and that `panicked at` never
+//! appears. Rows marked `#[ignore]` state what the binary does today and why that
+//! falls short; they pass once the CLI is fixed. At the end, proptest fuzzes the
+//! parsers that live only in the CLI (`--omega` lists) and the CLI paths of the
+//! others through the binary, with a modest case count.
+
+use std::process::Output;
+
+use assert_cmd::Command;
+use proptest::prelude::*;
+
+fn sensor_search() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_sensor-search"))
+}
+
+/// Settings that make any run that gets past the checks finish at once.
+const FAST: [&str; 8] = [
+    "--horizon",
+    "1",
+    "--particles",
+    "8",
+    "--runs",
+    "3",
+    "--quiet",
+    "--bootstrap",
+];
+const FAST_TAIL: &str = "10";
+/// The same for `eval` (which has no --bootstrap).
+const FAST_EVAL: [&str; 7] = ["--horizon", "1", "--particles", "8", "--runs", "3", "--quiet"];
+
+/// A rank of single sensors on a 3-node chain with `extra` appended.
+fn rank(extra: &[&'static str]) -> Vec<&'static str> {
+    let mut v = vec!["--graph", "chain3", "--k", "1"];
+    v.extend(FAST);
+    v.push(FAST_TAIL);
+    v.extend(extra);
+    v
+}
+
+/// An eval on a 5-node chain with `extra` appended.
+fn eval(extra: &[&'static str]) -> Vec<&'static str> {
+    let mut v = vec!["eval", "--graph", "chain5"];
+    v.extend(FAST_EVAL);
+    v.extend(extra);
+    v
+}
+
+/// A rank on `graph` (a spec, or a file written by the row) with `extra` appended.
+fn rank_on(graph: &'static str, extra: &[&'static str]) -> Vec<&'static str> {
+    let mut v = vec!["--graph", graph];
+    v.extend(FAST);
+    v.push(FAST_TAIL);
+    v.extend(extra);
+    v
+}
+
+/// `run FILE` with the results under the row's temporary directory.
+fn run(file: &'static str) -> Vec<&'static str> {
+    vec!["run", file, "--results", "results"]
+}
+
+/// What a row expects: exit code and one needle (alternatives split by `|`,
+/// compared case-insensitively) that the single stderr line must contain.
+fn check(row: &str, files: &[(&str, &[u8])], args: &[&str], code: i32, needle: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, content) in files {
+        let path = dir.path().join(name);
+        if let Some(dir) = name.strip_suffix('/') {
+            std::fs::create_dir_all(path.parent().unwrap().join(dir)).unwrap();
+        } else {
+            std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+            std::fs::write(&path, content).unwrap();
+        }
+    }
+    let out = sensor_search()
+        .args(args)
+        .current_dir(dir.path())
+        .timeout(std::time::Duration::from_secs(30))
+        .output()
+        .unwrap();
+    record(row, args, &out);
+    assert_answer(row, args, &out, code, needle);
+}
+
+/// With NETOBS_ERRORS_TABLE=FILE, appends `row <TAB> args <TAB> exit code <TAB>
+/// stderr` (JSON strings) to FILE: the raw material of docs/ERRORS.md.
+fn record(row: &str, args: &[&str], out: &Output) {
+    let Some(path) = std::env::var_os("NETOBS_ERRORS_TABLE") else {
+        return;
+    };
+    let line = format!(
+        "{}\t{}\t{}\t{}\n",
+        row,
+        serde_json::to_string(args).unwrap(),
+        out.status.code().map_or("signal".into(), |c| c.to_string()),
+        serde_json::to_string(&String::from_utf8_lossy(&out.stderr)).unwrap()
+    );
+    let mut file = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)
+        .unwrap();
+    std::io::Write::write_all(&mut file, line.as_bytes()).unwrap();
+}
+
+fn assert_answer(row: &str, args: &[&str], out: &Output, code: i32, needle: &str) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked at"), "row `{row}` ({args:?}) panicked:\n{err}");
+    assert_eq!(
+        out.status.code(),
+        Some(code),
+        "row `{row}` ({args:?}): exit code; stderr:\n{err}"
+    );
+    assert_eq!(
+        err.lines().count(),
+        1,
+        "row `{row}` ({args:?}): stderr is not one line:\n{err}"
+    );
+    assert!(
+        err.starts_with("error: ") && err.ends_with('\n'),
+        "row `{row}`: {err:?}"
+    );
+    let line = err.to_lowercase();
+    assert!(
+        needle.split('|').any(|n| line.contains(&n.to_lowercase())),
+        "row `{row}` ({args:?}): `{}` does not name `{needle}`",
+        err.trim_end()
+    );
+}
+
+/// `row!(name: ARGS => CODE, "needle")`, optionally with `files [(name, bytes), …]`
+/// (a name ending in `/` makes a directory) and attributes such as `#[ignore]`.
+macro_rules! row {
+    ($(#[$attr:meta])* $name:ident: files [$($file:expr),*] $args:expr => $code:expr, $needle:expr) => {
+        $(#[$attr])*
+        #[test]
+        fn $name() {
+            let files: &[(&str, &[u8])] = &[$($file),*];
+            check(stringify!($name), files, &$args, $code, $needle);
+        }
+    };
+    ($(#[$attr:meta])* $name:ident: $args:expr => $code:expr, $needle:expr) => {
+        row!($(#[$attr])* $name: files [] $args => $code, $needle);
+    };
+}
+
+// ---------------------------------------------------------------- graph specs
+row!(graph_unknown_kind: rank_on("tree5", &["--k", "1"]) => 2, "unknown graph kind `tree`");
+row!(graph_uppercase_kind: rank_on("Chain5", &["--k", "1"]) => 2, "unknown graph kind `Chain5`");
+row!(graph_chain0: rank_on("chain0", &["--k", "1"]) => 2, "`chain0`: a chain needs at least 1 node");
+row!(graph_ring_too_small: rank_on("ring2", &["--k", "1"]) => 2, "ring needs at least 3 nodes");
+row!(graph_er_p_above_1: rank_on("er:10:1.5:1", &["--k", "1"]) => 2, "p = 1.5 is outside [0, 1]");
+row!(graph_er_p_nan: rank_on("er:10:NaN:1", &["--k", "1"]) => 2, "p = NaN is outside [0, 1]");
+row!(graph_ba_m_not_below_n: rank_on("ba:10:10:1", &["--k", "1"]) => 2, "needs 1 ≤ m < N, got m = 10, N = 10");
+row!(graph_ws_odd_k: rank_on("ws:10:3:0.1:1", &["--k", "1"]) => 2, "even k with 2 ≤ k < N, got k = 3");
+row!(graph_grid_without_x: rank_on("grid3", &["--k", "1"]) => 2, "expected gridRxC");
+row!(graph_non_numeric_size: rank_on("chainx", &["--k", "1"]) => 2, "`x` is not a valid node count N");
+row!(graph_non_numeric_field: rank_on("er:ten:0.5:1", &["--k", "1"]) => 2, "`ten` is not a valid node count N");
+row!(graph_negative_seed: rank_on("er:10:0.5:-1", &["--k", "1"]) => 2, "`-1` is not a valid seed");
+row!(graph_missing_seed: rank_on("er:10:0.5:", &["--k", "1"]) => 2, "missing seed");
+row!(graph_wrong_field_count: rank_on("er:10:0.5", &["--k", "1"]) => 2, "found 3 fields");
+row!(graph_empty: rank_on("", &["--k", "1"]) => 2, "empty graph spec");
+row!(graph_too_many_nodes: rank_on("chain2000000", &["--k", "1"]) => 2, "more than 1000000 nodes");
+row!(graph_too_many_edges: rank_on("complete100000", &["--k", "1"]) => 2, "more than 10000000");
+row!(graph_with_newline: rank_on("tree\n5", &["--k", "1"]) => 2, "`tree\\n5`");
+
+// ---------------------------------------------------------------- edge lists
+row!(edges_bad_line: files [("g.txt", b"1 2\na b\n")] rank_on("g.txt", &["--k", "1"])
+    => 2, "edge list `g.txt` line 2: `a b` is not a pair of node ids");
+row!(edges_non_numeric: files [("g.txt", b"1 2\n2 x\n")] rank_on("g.txt", &["--k", "1"])
+    => 2, "line 2: `2 x` is not a pair of node ids (`x` is not a positive integer)");
+row!(edges_fraction: files [("g.txt", b"1 2\n2 3.5\n")] rank_on("g.txt", &["--k", "1"])
+    => 2, "`3.5` is not a positive integer");
+row!(edges_negative_id: files [("g.txt", b"1 -2\n")] rank_on("g.txt", &["--k", "1"])
+    => 2, "`-2` is not a positive integer");
+row!(edges_id_zero: files [("g.txt", b"1 2\n0 1\n")] rank_on("g.txt", &["--k", "1"])
+    => 2, "line 2: node id 0 (ids are 1-based)");
+row!(edges_three_fields: files [("g.txt", b"1 2 3\n")] rank_on("g.txt", &["--k", "1"])
+    => 2, "expected 2 fields `u v`, found 3");
+row!(edges_id_too_large: files [("g.txt", b"1 2000000\n")] rank_on("g.txt", &["--k", "1"])
+    => 2, "node id 2000000 exceeds the limit");
+row!(edges_carriage_return_inside_a_line: files [("g.txt", b"1 2\n1\r2 3\n")] rank_on("g.txt", &["--k", "1"])
+    => 2, "line 2: `1\\r2 3`");
+row!(edges_empty_file: files [("g.txt", b"")] rank_on("g.txt", &["--k", "1"])
+    => 2, "edge list `g.txt`: no edges");
+row!(edges_only_comments: files [("g.txt", b"# nothing\n\n")] rank_on("g.txt", &["--k", "1"])
+    => 2, "edge list `g.txt`: no edges");
+row!(edges_only_self_loops: files [("g.txt", b"1 1\n2 2\n")] rank_on("g.txt", &["--k", "1"])
+    => 2, "every edge is a self-loop");
+row!(edges_nonexistent_file: rank_on("nosuch.txt", &["--k", "1"]) => 2, "`nosuch.txt`");
+row!(
+    /// Today: "graph spec `nosuch.txt`: unknown graph kind `nosuch`; …" — it does
+    /// not say that no such file exists (crates/cli/src/setup.rs load_graph).
+    #[ignore = "cli: a missing edge-list file is reported as an unknown graph kind"]
+    edges_nonexistent_file_says_so: rank_on("nosuch.txt", &["--k", "1"]) => 2, "no such file|does not exist|not found"
+);
+row!(edges_directory: files [("adir/", b"")] rank_on("adir", &["--k", "1"]) => 2, "`adir`");
+row!(
+    /// Today: exit 1, "cannot read edge list `g.txt`: stream did not contain valid UTF-8".
+    #[ignore = "cli: a non-UTF-8 edge list is the user's input but exits 1"]
+    edges_not_utf8: files [("g.txt", b"\xff\xfe 1 2\n")] rank_on("g.txt", &["--k", "1"]) => 2, "g.txt"
+);
+
+// ---------------------------------------------------------------- configs (`run CONFIG`)
+const CONFIG_OK: &str = "command = \"rank\"\n[settings]\ngraph = \"chain3\"\nk = 1\nhorizon = 1\nparticles = 8\nruns = 3\nbootstrap = 10\nquiet = true\n";
+
+/// A rank config on chain3 with `extra` lines in `[settings]` (each row's bad
+/// value fails before a run would start, so the other settings can be left out).
+macro_rules! config {
+    ($extra:expr) => {
+        concat!(
+            "command = \"rank\"\n[settings]\ngraph = \"chain3\"\nquiet = true\n",
+            $extra
+        )
+        .as_bytes()
+    };
+}
+
+#[test]
+fn config_base_is_valid() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("c.toml"), CONFIG_OK).unwrap();
+    let out = sensor_search()
+        .args(run("c.toml"))
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+row!(config_unknown_setting: files [("c.toml", config!("particels = 8\n"))] run("c.toml")
+    => 2, "config `c.toml`: unexpected argument '--particels' found");
+row!(config_unknown_top_level_key: files [("c.toml", b"command = \"rank\"\ncolour = \"blue\"\n")] run("c.toml")
+    => 2, "unknown field `colour`");
+row!(config_unknown_command: files [("c.toml", b"command = \"frobnicate\"\n")] run("c.toml")
+    => 2, "command `frobnicate` is not one of");
+row!(config_wrong_type: files [("c.toml", config!("runs = \"many\"\n"))] run("c.toml")
+    => 2, "invalid value 'many' for '--runs <RUNS>'");
+row!(config_wrong_type_table: files [("c.toml", config!("horizon = { a = 1 }\n"))] run("c.toml")
+    => 2, "`horizon` must be a string, number, boolean or array");
+row!(config_wrong_type_date: files [("c.toml", config!("dt = 1979-05-27\n"))] run("c.toml")
+    => 2, "`dt` must be a string, number, boolean or array");
+row!(config_wrong_type_array_item: files [("c.toml", config!("omega = [1.0, \"x\", 3.0]\n"))] run("c.toml")
+    => 2, "--omega `1,x,3`: `x` is not a number");
+row!(
+    /// Today: "config `c.toml`: invalid type: integer `5`, expected a string" — no key.
+    #[ignore = "cli: toml's message() drops which key has the wrong type"]
+    config_wrong_type_command: files [("c.toml", b"command = 5\n")] run("c.toml") => 2, "command"
+);
+row!(
+    /// Today: "config `c.toml`: unexpected argument 'yes' found" — `quiet` is not named.
+    #[ignore = "cli: a non-boolean value for a switch becomes a stray argument"]
+    config_switch_given_a_string: files [("c.toml", config!("fixed_runs = \"yes\"\n"))] run("c.toml") => 2, "fixed_runs|fixed-runs"
+);
+row!(
+    /// Today: the error line is the rank command's about text ("Rank every sensor set …").
+    #[ignore = "cli: `help = true` in a config prints clap's help text as the error"]
+    config_help_key: files [("c.toml", config!("help = true\n"))] run("c.toml") => 2, "help"
+);
+row!(config_missing_command: files [("c.toml", b"[settings]\ngraph = \"chain3\"\n")] run("c.toml")
+    => 2, "missing field `command`");
+row!(config_empty_file: files [("c.toml", b"")] run("c.toml") => 2, "config `c.toml`: missing field `command`");
+row!(config_missing_graph: files [("c.toml", b"command = \"rank\"\n[settings]\nk = 1\n")] run("c.toml")
+    => 2, "--graph is required");
+row!(config_missing_k: files [("c.toml", b"command = \"rank\"\n[settings]\ngraph = \"chain3\"\n")] run("c.toml")
+    => 2, "--k is required");
+row!(config_missing_part_name: files [("c.toml", b"command = \"rank\"\n[[part]]\n[part.settings]\nomega = \"sorted\"\n")]
+    run("c.toml") => 2, "missing field `name`");
+row!(config_particles_zero: files [("c.toml", config!("particles = 0\n"))] run("c.toml")
+    => 2, "particles = 0: need at least one particle");
+row!(config_sigma_v_negative: files [("c.toml", config!("sigma_v = -0.5\n"))] run("c.toml")
+    => 2, "sigma_v = -0.5: must be a positive finite number");
+row!(config_runs_negative: files [("c.toml", config!("runs = -3\n"))] run("c.toml")
+    => 2, "invalid value '-3' for '--runs <RUNS>'");
+row!(config_k_too_large: files [("c.toml", config!("k = 7\n"))] run("c.toml") => 2, "k = 7 exceeds the 3 nodes");
+row!(config_horizon_nan: files [("c.toml", config!("horizon = nan\n"))] run("c.toml") => 2, "horizon = NaN: must be finite");
+row!(config_part_bad_value: files [("c.toml", config!("k = 1\n[[part]]\nname = \"a\"\n[part.settings]\nomega = \"weird\"\n"))]
+    run("c.toml") => 2, "--omega `weird`");
+row!(config_not_toml: files [("c.toml", b"this is [not toml\n")] run("c.toml") => 2, "config `c.toml`: ");
+row!(
+    /// Today: "config `c.toml`: duplicate key" — neither the key nor the line.
+    #[ignore = "cli: toml's message() drops the key and line of a TOML syntax error"]
+    config_duplicate_key: files [("c.toml", b"command = \"rank\"\ncommand = \"eval\"\n")] run("c.toml") => 2, "`command`|line 2"
+);
+row!(
+    /// Today: exit 1 ("cannot read config `nosuch.toml`: No such file or directory"),
+    /// while `benchmarks --config nosuch.toml` exits 2 for the same mistake.
+    #[ignore = "cli: a missing config file exits 1, unlike benchmarks --config"]
+    config_nonexistent: run("nosuch.toml") => 2, "nosuch.toml"
+);
+row!(
+    /// Today: exit 1, "cannot read config `cdir`: Is a directory (os error 21)".
+    #[ignore = "cli: a directory given as the config exits 1"]
+    config_directory: files [("cdir/", b"")] run("cdir") => 2, "cdir"
+);
+row!(
+    /// Today: exit 1, "cannot read config `c.toml`: stream did not contain valid UTF-8".
+    #[ignore = "cli: a non-UTF-8 config exits 1"]
+    config_not_utf8: files [("c.toml", b"\xff\xfe")] run("c.toml") => 2, "c.toml"
+);
+row!(benchmarks_config_nonexistent: ["benchmarks", "--config", "nosuch.toml"] => 2, "cannot read config `nosuch.toml`");
+row!(benchmarks_config_unknown_field: files [("b.toml", b"colour = 1\n")] ["benchmarks", "--config", "b.toml"]
+    => 2, "unknown field `colour`");
+
+// ---------------------------------------------------------------- numeric flags
+row!(horizon_nan: rank(&["--horizon", "NaN"]) => 2, "horizon = NaN: must be finite");
+row!(horizon_inf: rank(&["--horizon", "inf"]) => 2, "horizon = inf: must be finite");
+row!(horizon_negative: rank(&["--horizon", "-1"]) => 2, "horizon = -1: must be at least one step");
+row!(horizon_zero: rank(&["--horizon", "0"]) => 2, "horizon = 0: must be at least one step");
+row!(horizon_too_many_steps: rank(&["--horizon", "1e12"]) => 2, "horizon = 1000000000000: needs");
+row!(dt_nan: rank(&["--dt", "NaN"]) => 2, "dt = NaN: must be a positive finite number");
+row!(dt_inf: rank(&["--dt", "inf"]) => 2, "dt = inf: must be a positive finite number");
+row!(dt_negative: rank(&["--dt", "-0.1"]) => 2, "dt = -0.1: must be a positive finite number");
+row!(dt_zero: rank(&["--dt", "0"]) => 2, "dt = 0: must be a positive finite number");
+row!(particles_zero: rank(&["--particles", "0"]) => 2, "particles = 0: need at least one particle");
+row!(particles_too_many: rank(&["--particles", "18446744073709551615"]) => 2, "the limit is 10000000");
+row!(runs_zero: rank(&["--runs", "0"]) => 2, "--runs = 0: need at least one Monte Carlo run");
+row!(
+    /// Today: exit 101, "panicked at crates/cli/src/rank.rs:216:9: attempt to
+    /// multiply with overflow" (sets × runs for the progress bar); --runs has no limit.
+    #[ignore = "cli: --runs 18446744073709551615 panics (u64 overflow in rank.rs)"]
+    runs_too_many: rank(&["--runs", "18446744073709551615", "--fixed-runs"]) => 2, "runs"
+);
+row!(coupling_nan: rank(&["--coupling", "NaN"]) => 2, "coupling = NaN: must be finite");
+row!(coupling_inf: rank(&["--coupling", "inf"]) => 2, "coupling = inf: must be finite");
+row!(
+    /// Today: 6 lines, "unexpected argument '-i' found", usage, … (`--coupling=-inf` works).
+    #[ignore = "cli: clap reads `-inf` after a flag as a short option (allow_negative_numbers covers numbers only)"]
+    coupling_negative_inf: rank(&["--coupling", "-inf"]) => 2, "coupling"
+);
+row!(rossler_coupling_nan: rank(&["--dynamics", "rossler", "--coupling", "NaN"]) => 2, "coupling = NaN: must be finite");
+row!(sigma_w_nan: rank(&["--sigma-w", "NaN"]) => 2, "sigma_w = NaN: must be a positive finite number");
+row!(sigma_w_inf: rank(&["--sigma-w", "inf"]) => 2, "sigma_w = inf: must be a positive finite number");
+row!(sigma_w_negative: rank(&["--sigma-w", "-1"]) => 2, "sigma_w = -1: must be a positive finite number");
+row!(sigma_w_zero: rank(&["--sigma-w", "0"]) => 2, "sigma_w = 0: must be a positive finite number");
+row!(sigma_v_nan: rank(&["--sigma-v", "NaN"]) => 2, "sigma_v = NaN: must be a positive finite number");
+row!(sigma_v_inf: rank(&["--sigma-v", "inf"]) => 2, "sigma_v = inf: must be a positive finite number");
+row!(sigma_v_negative: rank(&["--sigma-v", "-1"]) => 2, "sigma_v = -1: must be a positive finite number");
+row!(sigma_v_zero: rank(&["--sigma-v", "0"]) => 2, "sigma_v = 0: must be a positive finite number");
+row!(threshold_nan: rank(&["--threshold", "NaN"]) => 2, "threshold = NaN: is a fraction of the particle count");
+row!(threshold_negative: rank(&["--threshold", "-1"]) => 2, "threshold = -1: is a fraction");
+row!(threshold_above_one: rank(&["--threshold", "2"]) => 2, "threshold = 2: is a fraction");
+row!(confidence_zero: rank(&["--confidence", "0"]) => 2, "confidence = 0: must lie strictly between 0 and 1");
+row!(confidence_one: rank(&["--confidence", "1"]) => 2, "confidence = 1: must lie strictly between 0 and 1");
+row!(confidence_nan: rank(&["--confidence", "NaN"]) => 2, "confidence = NaN: must lie strictly between 0 and 1");
+row!(round_zero: rank(&["--round", "0"]) => 2, "round = 0: a round needs at least 3 runs");
+row!(round_two: rank(&["--round", "2"]) => 2, "round = 2: a round needs at least 3 runs");
+row!(keep_zero: rank(&["--keep", "0"]) => 2, "keep = 0: must keep at least one set");
+row!(stride_zero: rank(&["--stride", "0", "--observability"]) => 2, "the stride must be at least 1");
+row!(transient_negative: rank(&["--transient", "-1"]) => 2, "--transient -1: must lie in [0, horizon = 1)");
+row!(transient_past_horizon: rank(&["--transient", "1"]) => 2, "--transient 1: must lie in [0, horizon = 1)");
+row!(transient_nan: rank(&["--transient", "NaN"]) => 2, "--transient NaN: must lie in [0, horizon = 1)");
+row!(
+    /// Today: exit 0; every confidence interval collapses to [ρ, ρ].
+    #[ignore = "cli: --bootstrap 0 is accepted and prints degenerate confidence intervals"]
+    bootstrap_zero: rank(&["--bootstrap", "0"]) => 2, "bootstrap"
+);
+row!(
+    /// Today: clap's 3 lines ("error: invalid value 'abc' for '--horizon <HORIZON>': invalid
+    /// float literal", a blank line, "For more information, try '--help'.").
+    #[ignore = "cli: clap's own errors add a blank line and a --help hint (main.rs uses Cli::parse)"]
+    horizon_not_a_number: rank(&["--horizon", "abc"]) => 2, "'abc' for '--horizon"
+);
+row!(
+    /// Today: 3 lines, "invalid value '-1' for '--particles <PARTICLES>': invalid digit found in string", …
+    #[ignore = "cli: clap's own errors add a blank line and a --help hint"]
+    particles_negative: rank(&["--particles", "-1"]) => 2, "'-1' for '--particles"
+);
+row!(
+    /// Today: 3 lines, "invalid value '-1' for '--runs <RUNS>': …", …
+    #[ignore = "cli: clap's own errors add a blank line and a --help hint"]
+    runs_negative: rank(&["--runs", "-1"]) => 2, "'-1' for '--runs"
+);
+row!(
+    /// Today: 3 lines, "invalid value '-1' for '--seed <SEED>': …", …
+    #[ignore = "cli: clap's own errors add a blank line and a --help hint"]
+    seed_negative: rank(&["--seed", "-1"]) => 2, "'-1' for '--seed"
+);
+row!(
+    /// Today: 4 lines ("invalid value 'foo' for '--dynamics <DYNAMICS>'", the possible values, …).
+    #[ignore = "cli: clap's own errors span several lines"]
+    dynamics_unknown: rank(&["--dynamics", "foo"]) => 2, "'foo' for '--dynamics"
+);
+row!(
+    /// Today: 5 lines ("unexpected argument '--particels' found", a tip, usage, …).
+    #[ignore = "cli: clap's own errors span several lines"]
+    flag_unknown: rank(&["--particels", "8"]) => 2, "--particels"
+);
+
+// ---------------------------------------------------------------- model choices
+row!(omega_wrong_count: rank(&["--omega", "1,2"]) => 2, "omega = 2 values: the graph has 3 nodes");
+row!(omega_nan: rank(&["--omega", "1,NaN,1"]) => 2, "omega = NaN: frequencies must be finite");
+row!(omega_inf: rank(&["--omega", "1,1,inf"]) => 2, "omega = inf: frequencies must be finite");
+row!(omega_not_a_number: rank(&["--omega", "1,x,1"]) => 2, "--omega `1,x,1`: `x` is not a number");
+row!(omega_unknown_word: rank(&["--omega", "weird"]) => 2, "--omega `weird`: `weird` is not a number");
+row!(omega_empty: rank(&["--omega", ""]) => 2, "--omega ``");
+row!(omega_trailing_comma: rank(&["--omega", "1,1,1,"]) => 2, "--omega `1,1,1,`: `` is not a number");
+row!(
+    /// Today: 2 lines, "--omega `1` + newline + `2`: `1` + newline + `2` is not a number …"
+    /// (crates/cli/src/setup.rs frequencies() prints the text unescaped).
+    #[ignore = "cli: user text in --omega errors is not escaped, so a newline splits the message"]
+    omega_with_newline: rank(&["--omega", "1\n2"]) => 2, "--omega"
+);
+row!(couple_unknown: rank(&["--dynamics", "rossler", "--couple", "w"]) => 2, "couple = w: expected one of x, y, z");
+row!(measure_unknown_variable: rank(&["--measure", "q"]) => 2, "measure `q`: unknown variable `q`");
+row!(measure_not_in_model: rank(&["--measure", "y"]) => 2, "unknown variable `y`; this model's variables are x");
+row!(measure_twice: rank(&["--dynamics", "rossler", "--measure", "yy"]) => 2, "measure `yy`: variable `y` given twice");
+row!(measure_empty: rank(&["--measure", ""]) => 2, "measure ``: no variable given");
+row!(score_unknown: rank(&["--score", "foo"]) => 2, "--score `foo`: expected one of");
+row!(system_unknown: ["eval", "--system", "foo", "--quiet"] => 2, "system = foo: expected one of rossler");
+row!(graph_missing: ["eval", "--sensors", "1"] => 2, "--graph is required");
+
+// ---------------------------------------------------------------- sensor specs
+row!(sensors_out_of_range: eval(&["--sensors", "9"]) => 2, "sensors `9`: node 9 is out of range (the graph has nodes 1..5)");
+row!(sensors_zero: eval(&["--sensors", "0"]) => 2, "sensors `0`: node id 0 (ids are 1-based)");
+row!(sensors_duplicate: eval(&["--sensors", "2,2"]) => 2, "sensors `2,2`: node 2 is given twice");
+row!(sensors_duplicate_with_variables: eval(&["--sensors", "1,1:x"]) => 2, "node 1 is given twice");
+row!(sensors_bad_variable: eval(&["--sensors", "1:q"]) => 2, "sensors `1:q`: unknown variable `q`");
+row!(sensors_variable_twice: eval(&["--dynamics", "rossler", "--sensors", "1:yy"]) => 2, "sensors `1:yy`: variable `y` given twice");
+row!(sensors_no_variable: eval(&["--sensors", "1:"]) => 2, "sensors `1:`: no variable given");
+row!(sensors_empty: eval(&["--sensors", ""]) => 2, "sensors ``: no sensor given");
+row!(sensors_blank: eval(&["--sensors", "  "]) => 2, "no sensor given");
+row!(sensors_empty_item: eval(&["--sensors", "1,,2"]) => 2, "sensors `1,,2`: item 2 is empty");
+row!(sensors_trailing_comma: eval(&["--sensors", "1,2,"]) => 2, "item 3 is empty");
+row!(sensors_not_a_number: eval(&["--sensors", "a"]) => 2, "`a` is not a node id");
+row!(sensors_negative: eval(&["--sensors", "-1"]) => 2, "`-1` is not a node id");
+row!(sensors_fraction: eval(&["--sensors", "1.5"]) => 2, "`1.5` is not a node id");
+row!(sensors_huge_id: eval(&["--sensors", "99999999999999999999"]) => 2, "node 99999999999999999999 is out of range");
+row!(sensors_newline: eval(&["--sensors", "1\n2"]) => 2, "sensors `1\\n2`");
+row!(sensors_missing: eval(&[]) => 2, "--sensors is required");
+row!(deltao_sensors_out_of_range: ["deltao", "--graph", "chain5", "--sensors", "9", "--horizon", "1"]
+    => 2, "node 9 is out of range");
+
+// ---------------------------------------------------------------- --k
+row!(k_zero: rank_on("chain5", &["--k", "0"]) => 2, "--k `0`: a sensor set needs at least one sensor");
+row!(k_above_nodes: rank_on("chain5", &["--k", "6"]) => 2, "--k `6`: k = 6 exceeds the 5 nodes");
+row!(k_range_above_nodes: rank_on("chain5", &["--k", "1..9"]) => 2, "k = 9 exceeds the 5 nodes");
+row!(k_empty_range: rank_on("chain5", &["--k", "3..2"]) => 2, "--k `3..2`: the range is empty (3 > 2)");
+row!(k_range_from_zero: rank_on("chain5", &["--k", "0..2"]) => 2, "needs at least one sensor");
+row!(k_not_a_number: rank_on("chain5", &["--k", "x"]) => 2, "--k `x`: `x` is not a set size");
+row!(k_empty: rank_on("chain5", &["--k", ""]) => 2, "--k ``: `` is not a set size");
+row!(k_open_range: rank_on("chain5", &["--k", "..3"]) => 2, "--k `..3`: `` is not a set size");
+row!(k_three_dots: rank_on("chain5", &["--k", "1...3"]) => 2, "`.3` is not a set size");
+row!(k_negative: rank_on("chain5", &["--k", "-1"]) => 2, "`-1` is not a set size");
+row!(k_huge: rank_on("chain5", &["--k", "99999999999999999999"]) => 2, "k = 99999999999999999999 exceeds the 5 nodes");
+row!(k_too_many_sets: rank_on("chain60", &["--k", "30"]) => 2, "118264581564861424 sensor sets on 60 nodes is too many");
+row!(k_count_beyond_u128: rank_on("chain200", &["--k", "100"]) => 2, "sensor sets on 200 nodes is too many");
+row!(k_missing: rank_on("chain5", &[]) => 2, "--k is required");
+row!(greedy_k_zero: ["greedy", "--graph", "chain5", "--k", "0", "--quiet"] => 2, "--k 0: greedy search chooses 1..5 sensors");
+row!(greedy_k_above_nodes: ["greedy", "--graph", "chain5", "--k", "9", "--quiet"] => 2, "--k 9: greedy search chooses 1..5");
+row!(
+    /// Today: 3 lines, "invalid value '1..2' for '--k <K>': invalid digit found in string", …
+    #[ignore = "cli: clap's own errors add a blank line and a --help hint"]
+    greedy_k_range: ["greedy", "--graph", "chain5", "--k", "1..2", "--quiet"] => 2, "'1..2' for '--k"
+);
+
+// ---------------------------------------------------------------- output
+row!(out_under_proc: rank(&["--out", "/proc/x"]) => 1, "cannot create directory `/proc/x`");
+row!(out_under_a_regular_file: files [("afile", b"")] rank(&["--out", "afile/sub"])
+    => 1, "cannot create directory `afile/sub`: not a directory");
+row!(out_is_a_regular_file: files [("afile", b"")] rank(&["--out", "afile"]) => 1, "cannot create directory `afile`");
+row!(json_under_a_regular_file: files [("afile", b"")] rank(&["--json", "afile/r.json"]) => 1, "cannot create directory `afile`");
+row!(csv_under_proc: rank(&["--csv", "/proc/x.csv"]) => 1, "cannot write `/proc/x.csv.tmp`");
+row!(eval_out_under_proc: eval(&["--sensors", "1", "--out", "/proc/x"]) => 1, "cannot create directory `/proc/x`");
+row!(greedy_out_under_proc: ["greedy", "--graph", "chain3", "--k", "1", "--horizon", "1", "--particles", "8", "--runs", "3", "--quiet", "--out", "/proc/x"]
+    => 1, "cannot create directory `/proc/x`");
+row!(simulate_csv_under_a_regular_file: files [("afile", b"")] ["simulate", "--graph", "chain3", "--horizon", "1", "--csv", "afile/x.csv"]
+    => 1, "cannot create directory `afile`");
+row!(run_results_under_a_regular_file: files [("afile", b""), ("c.toml", CONFIG_OK.as_bytes())]
+    ["run", "c.toml", "--results", "afile"] => 1, "cannot create directory `afile");
+
+// ---------------------------------------------------------------- `report DIR`
+/// A result.json as an older sensor-search might have written it: other field
+/// names, no `version` this binary writes.
+const OLD_RESULT: &[u8] =
+    br#"{"version": "0.0.1", "config": {"graph": "chain3"}, "sets": [{"rank": 1, "nodes": [1], "eta_median": 0.1}]}"#;
+
+row!(report_not_json: files [("r/result.json", b"not json{")] ["report", "r"] => 2, "`r/result.json` is not JSON");
+row!(report_not_a_rank_result: files [("r/result.json", br#"{"node": [], "eta": 0.1}"#)] ["report", "r"]
+    => 2, "result.json has no `sets`: is it a rank result?");
+row!(report_json_array: files [("r/result.json", b"[1, 2]")] ["report", "r"] => 2, "result.json has no `sets`");
+row!(
+    /// Today: exit 0, and report.md is written with `-` and `?` in every cell.
+    #[ignore = "cli: report does not check the version or schema of result.json"]
+    report_older_version: files [("r/result.json", OLD_RESULT)] ["report", "r"] => 2, "version|0.0.1"
+);
+row!(
+    /// Today: exit 1, "cannot read `r/result.json`: No such file or directory (os error 2)".
+    #[ignore = "cli: a directory without result.json is the user's input but exits 1"]
+    report_not_a_results_dir: files [("r/", b"")] ["report", "r"] => 2, "r/result.json"
+);
+row!(
+    /// Today: exit 1, "cannot read `nosuch/result.json`: No such file or directory (os error 2)".
+    #[ignore = "cli: a missing results directory exits 1"]
+    report_nonexistent_dir: ["report", "nosuch"] => 2, "nosuch"
+);
+
+// ---------------------------------------------------------------- fuzzing through the binary
+
+/// Cases of each property below (docs/ERRORS.md adds them up). Each case runs the
+/// binary once, so the count is modest.
+const BINARY_CASES: u32 = 128;
+
+fn binary_config() -> ProptestConfig {
+    ProptestConfig {
+        cases: BINARY_CASES,
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    }
+}
+
+/// Runs the binary on `args`: no panic, exit 0 or 2, and a failure is one line.
+fn answers(args: &[String]) -> Result<Output, TestCaseError> {
+    let out = sensor_search()
+        .args(args)
+        .timeout(std::time::Duration::from_secs(30))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    prop_assert!(!err.contains("panicked at"), "{args:?} panicked: {err}");
+    match out.status.code() {
+        Some(0) => {}
+        Some(2) => {
+            prop_assert_eq!(err.lines().count(), 1, "{:?}: not one line: {}", args, err);
+            prop_assert!(err.starts_with("error: "), "{err}");
+        }
+        other => prop_assert!(false, "{args:?}: exit {other:?}: {err}"),
+    }
+    Ok(out)
+}
+
+fn words(args: &[&str]) -> Vec<String> {
+    args.iter().map(|s| s.to_string()).collect()
+}
+
+/// `--omega` lists near the grammar: numbers, words, blanks and junk, 0–5 items.
+fn omega_text() -> impl Strategy<Value = String> {
+    let item = prop_oneof![
+        (-3.0..3.0_f64).prop_map(|v| v.to_string()),
+        proptest::sample::select(vec![
+            "NaN",
+            "inf",
+            "-inf",
+            "1e400",
+            "",
+            " 1 ",
+            "x",
+            "1,",
+            "0x1",
+            "reference"
+        ])
+        .prop_map(String::from),
+        "[0-9a-z.+ -]{0,4}",
+    ];
+    prop_oneof![
+        4 => proptest::collection::vec(item, 0..5).prop_map(|v| v.join(",")),
+        1 => proptest::sample::select(vec!["reference", "sorted", "unimodal", "random"]).prop_map(String::from),
+        // Control characters are left out: the CLI does not escape them yet (see
+        // the ignored row omega_with_newline).
+        1 => "[^\\p{Cc}\\p{Zl}\\p{Zp}]{0,8}",
+    ]
+}
+
+proptest! {
+    #![proptest_config(binary_config())]
+
+    /// `--omega` (parsed only in the CLI): a trajectory, or one line naming omega.
+    #[test]
+    fn omega_lists_get_an_answer(omega in omega_text()) {
+        let mut args = words(&["simulate", "--graph", "chain3", "--horizon", "0.2", "--csv", "-", "--omega"]);
+        args.push(omega.clone());
+        let out = answers(&args)?;
+        if out.status.code() == Some(2) {
+            let err = String::from_utf8_lossy(&out.stderr);
+            prop_assert!(err.contains("omega"), "{omega:?}: {err}");
+        }
+    }
+
+    /// `--sensors`, `--k` and `--graph` through the CLI: an answer, never a panic.
+    #[test]
+    fn specs_get_an_answer(
+        sensors in "[0-9,:xyz ]{0,6}",
+        k in "[0-9.a= ]{0,5}",
+        graph in prop_oneof![
+            "(chain|ring|star)[0-9]?|grid[0-3]x[0-3]?|er:[0-9]:[0-9.]{0,3}:[0-9]|ba:[0-9]:[0-9]:[0-9]?|ws:[0-9]:[0-9]:[0-9.]{0,3}:[0-9]",
+            proptest::sample::select(vec!["chain3", "ring4", "star3", "grid2x2"]).prop_map(String::from),
+        ],
+    ) {
+        let fast = ["--horizon", "0.2", "--particles", "8", "--runs", "3", "--quiet"];
+        let mut eval = words(&["eval", "--graph", &graph, "--sensors", &sensors]);
+        eval.extend(words(&fast));
+        answers(&eval)?;
+        let mut rank = words(&["--graph", &graph, "--k", &k, "--bootstrap", "10", "--json", "-"]);
+        rank.extend(words(&fast));
+        answers(&rank)?;
+    }
+}
