@@ -46,14 +46,27 @@ impl Resampler {
         match self {
             Resampler::Systematic => {
                 let u: f64 = rng.random::<f64>();
-                walk(weights, ancestors, |i| (i as f64 + u) / n as f64);
+                let positions = &mut scratch[..n];
+                for (i, slot) in positions.iter_mut().enumerate() {
+                    *slot = (i as f64 + u) / n as f64;
+                }
+                let positions = &*positions;
+                // (i + u)/n < c ⟺ i < c·n − u in exact arithmetic.
+                walk_counting(weights, ancestors, positions, |c| (c * n as f64 - u).ceil());
             }
             Resampler::Stratified => {
-                let us = &mut scratch[..n];
-                for (i, slot) in us.iter_mut().enumerate() {
+                let positions = &mut scratch[..n];
+                for (i, slot) in positions.iter_mut().enumerate() {
                     *slot = (i as f64 + rng.random::<f64>()) / n as f64;
                 }
-                walk(weights, ancestors, |i| us[i]);
+                let positions = &*positions;
+                // Position i lies in [i/n, (i+1)/n): all below ⌊c·n⌋ are below c,
+                // the one at ⌊c·n⌋ may be, none above.
+                walk_counting(weights, ancestors, positions, |c| {
+                    let below = (c * n as f64).floor();
+                    let at = (below.max(0.0) as usize).min(n - 1);
+                    below + f64::from(u8::from(positions[at] < c))
+                });
             }
             Resampler::Multinomial => {
                 let us = &mut scratch[..n];
@@ -78,6 +91,41 @@ fn walk(weights: &[f64], ancestors: &mut [usize], position: impl Fn(usize) -> f6
             cumulative += weights[p];
         }
         *a = p;
+    }
+}
+
+/// The same ancestors as [`walk`] for non-negative weights, without its
+/// data-dependent branches: with c_p = Σ_{q≤p} W̄_q (summed in the same order,
+/// so the same bits) and j_p the number of positions below c_p, ancestor i is
+/// the number of p < last with j_p ≤ i. `guess(c_p)` estimates j_p (any value
+/// works; a good one makes the exact correction below a predictable no-op).
+/// Positions must be non-decreasing.
+fn walk_counting(weights: &[f64], ancestors: &mut [usize], positions: &[f64], guess: impl Fn(f64) -> f64) {
+    let n = ancestors.len();
+    if n == 0 {
+        return;
+    }
+    ancestors.fill(0);
+    let mut cumulative = weights[0];
+    for &w in &weights[1..] {
+        let c = cumulative;
+        // Saturating conversion: NaN and negative guesses give 0.
+        let mut j = (guess(c) as usize).min(n);
+        while j > 0 && positions[j - 1] >= c {
+            j -= 1;
+        }
+        while j < n && positions[j] < c {
+            j += 1;
+        }
+        if j < n {
+            ancestors[j] += 1;
+        }
+        cumulative += w;
+    }
+    let mut below = 0;
+    for a in ancestors.iter_mut() {
+        below += *a;
+        *a = below;
     }
 }
 
@@ -203,6 +251,61 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// Weights that stress the comparisons: zeros, exact multiples of 1/N (ties
+    /// between cumulative sums and positions), one dominant particle, tiny ones.
+    fn awkward_weights(len: usize, seed: u64) -> Vec<f64> {
+        let mut rng = seeded(seed);
+        let raw: Vec<f64> = match seed % 4 {
+            0 => (0..len).map(|_| f64::from(rng.random_range(0..3u8))).collect(),
+            1 => (0..len).map(|p| if p % 7 == 3 { 1.0 } else { 0.0 }).collect(),
+            2 => (0..len).map(|_| rng.random::<f64>().powi(40)).collect(),
+            _ => (0..len).map(|p| if p == len / 2 { 1.0 } else { 1e-300 }).collect(),
+        };
+        let s: f64 = raw.iter().sum();
+        if s == 0.0 {
+            return vec![1.0 / len as f64; len];
+        }
+        raw.iter().map(|r| r / s).collect()
+    }
+
+    /// The counting walk gives exactly the ancestors of the plain inverse-CDF walk.
+    #[test]
+    fn counting_walk_equals_the_plain_walk() {
+        for seed in 0..400u64 {
+            let len = [1, 2, 7, 37, 500][seed as usize % 5];
+            let n = [1, 3, 50, 500, 37][(seed / 5) as usize % 5];
+            let w = if seed % 3 == 0 {
+                weights(len, seed)
+            } else {
+                awkward_weights(len, seed)
+            };
+            for scheme in [Resampler::Systematic, Resampler::Stratified] {
+                let mut rng = seeded(seed + 1000);
+                let mut replay = rng.clone();
+                let mut fast = vec![0; n];
+                let mut scratch = vec![0.0; len + n];
+                scheme.resample(&w, &mut fast, &mut scratch, &mut rng);
+                let positions: Vec<f64> = if scheme == Resampler::Systematic {
+                    let u: f64 = replay.random::<f64>();
+                    (0..n).map(|i| (i as f64 + u) / n as f64).collect()
+                } else {
+                    (0..n).map(|i| (i as f64 + replay.random::<f64>()) / n as f64).collect()
+                };
+                let mut plain = vec![0; n];
+                walk(&w, &mut plain, |i| positions[i]);
+                assert_eq!(fast, plain, "{scheme:?} seed {seed} len {len} n {n}");
+            }
+        }
+        // Positions exactly on cumulative sums: 4 particles of weight 1/4, N = 8, u = 0.
+        let mut plain = vec![0; 8];
+        walk(&[0.25; 4], &mut plain, |i| i as f64 / 8.0);
+        let mut fast = vec![0; 8];
+        let positions: Vec<f64> = (0..8).map(|i| i as f64 / 8.0).collect();
+        walk_counting(&[0.25; 4], &mut fast, &positions, |c| (c * 8.0).ceil());
+        assert_eq!(fast, plain);
+        assert_eq!(fast, [0, 0, 1, 1, 2, 2, 3, 3]);
     }
 
     #[test]
