@@ -194,29 +194,24 @@ impl Recorded {
     }
 }
 
-/// Refuses a resume whose settings differ from the recorded ones, naming the
-/// first setting that differs.
-pub fn check_same(recorded: &Header, current: &Header, what: &str) -> Result<()> {
+/// Why `current` cannot continue the run `recorded` describes (names the first
+/// setting that differs), or `None` when they are the same run.
+pub fn difference(recorded: &Header, current: &Header) -> Option<String> {
     if recorded.command != current.command {
-        return Err(input_error(format!(
-            "{what} holds a `{}` run, not `{}`",
-            recorded.command, current.command
-        )));
+        return Some(format!("a `{}` run, not `{}`", recorded.command, current.command));
     }
     if let Some(difference) = first_difference(&recorded.config, &current.config, "") {
-        return Err(input_error(format!(
-            "{what} was run with different settings ({difference}); give the recorded settings or use a new --out"
-        )));
+        return Some(format!("different settings: {difference}"));
     }
     if recorded.shard != current.shard {
         let show = |s: &Option<ShardRecord>| s.map_or_else(|| "none".into(), |s| format!("{}/{}", s.index, s.count));
-        return Err(input_error(format!(
-            "{what} holds shard {}, this run is shard {}",
+        return Some(format!(
+            "shard {} recorded, this run is shard {}",
             show(&recorded.shard),
             show(&current.shard)
-        )));
+        ));
     }
-    Ok(())
+    None
 }
 
 /// `key: recorded → current` for the first differing leaf, depth first.
@@ -236,7 +231,7 @@ fn first_difference(recorded: &Value, current: &Value, path: &str) -> Option<Str
             })
         }
         (a, b) if a == b => None,
-        (a, b) => Some(format!("{path}: recorded {a}, now {b}")),
+        (a, b) => Some(format!("{path} recorded {a}, now {b}")),
     }
 }
 
@@ -267,7 +262,11 @@ impl Checkpoint {
                 )));
             }
             let recorded = Recorded::read(&path)?;
-            check_same(&recorded.header, header, &format!("--resume {shown}"))?;
+            if let Some(why) = difference(&recorded.header, header) {
+                return Err(input_error(format!(
+                    "--resume {shown}: {why}; give the recorded settings or use a new --out"
+                )));
+            }
             let file = OpenOptions::new()
                 .write(true)
                 .open(&path)

@@ -75,8 +75,12 @@ pub fn run(args: &MergeArgs) -> Result<()> {
             shard: None,
             ..h.clone()
         };
-        checkpoint::check_same(&unsharded(&first.header), &unsharded(header), &format!("{shown}"))
-            .map_err(|e| input_error(format!("{e:#} (compared with {})", first_dir.display())))?;
+        if let Some(why) = checkpoint::difference(&unsharded(&first.header), &unsharded(header)) {
+            return Err(input_error(format!(
+                "{shown} is not a shard of the ranking in {}: {why}",
+                first_dir.display()
+            )));
+        }
         if header.args != first.header.args {
             return Err(input_error(format!(
                 "{shown} and {} were started with different arguments",

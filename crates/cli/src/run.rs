@@ -24,6 +24,10 @@ pub struct RunArgs {
     /// Results go to DIR/NAME (NAME: the config's `name`, else its file stem).
     #[arg(long, value_name = "DIR", default_value = "results")]
     pub results: PathBuf,
+    /// Continue an interrupted run: parts that left a checkpoint (rank, greedy,
+    /// eval) resume from it, the others run again.
+    #[arg(long)]
+    pub resume: bool,
     /// Flags that override the config, after `--` (e.g. `-- --runs 20 --quiet`).
     #[arg(last = true)]
     pub overrides: Vec<String>,
@@ -49,6 +53,9 @@ struct Part {
 }
 
 const COMMANDS: [&str; 5] = ["rank", "eval", "greedy", "deltao", "benchmarks"];
+
+/// Commands that keep a checkpoint in their --out directory.
+const RESUMABLE: [&str; 3] = ["rank", "eval", "greedy"];
 
 pub fn run(args: &RunArgs) -> Result<()> {
     let path = args.config.display().to_string();
@@ -104,7 +111,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
         for (key, value) in &settings {
             argv.extend(flag(key, value).map_err(|e| input_error(format!("config `{path}`: {e}")))?);
         }
-        argv.push("--out".into());
+        let resumable = RESUMABLE.contains(&file.command.as_str()) && out.join(crate::checkpoint::FILE).is_file();
+        argv.push(if args.resume && resumable { "--resume" } else { "--out" }.into());
         argv.push(out.display().to_string());
         argv.extend(args.overrides.iter().cloned());
         crate::dispatch(parse(&argv, &path, part)?)?;

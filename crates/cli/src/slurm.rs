@@ -44,15 +44,7 @@ pub struct SlurmArgs {
 }
 
 /// Flags the scripts set themselves.
-const RESERVED: [&str; 7] = [
-    "--out",
-    "--resume",
-    "--shard",
-    "--json",
-    "--csv",
-    "--threads",
-    "--quiet",
-];
+const RESERVED: [&str; 6] = ["--out", "--resume", "--shard", "--json", "--csv", "--threads"];
 
 pub fn run(args: &SlurmArgs) -> Result<()> {
     if args.shards == 0 {
@@ -113,7 +105,7 @@ pub fn run(args: &SlurmArgs) -> Result<()> {
     crate::output::write_to(&submit, scripts.submit().as_bytes())?;
     crate::output::print(&format!(
         "wrote {0}/shards.sbatch (array 1-{1}), {0}/merge.sbatch and {0}/submit.sh\nsubmit with: sh {2}\n\
-         the merged ranking lands in {0}/merged/",
+         the merged ranking lands in {0}/merged/\n",
         dir.display(),
         args.shards,
         submit.display()
