@@ -41,6 +41,7 @@ impl Resampler {
     /// Writes `ancestors.len()` indices drawn from the normalised `weights`
     /// (Σ = 1) in ascending order. `scratch` must hold `weights.len() +
     /// ancestors.len()` values; nothing is allocated.
+    #[inline(always)]
     pub fn resample<R: Rng>(self, weights: &[f64], ancestors: &mut [usize], scratch: &mut [f64], rng: &mut R) {
         let n = ancestors.len();
         match self {
@@ -100,6 +101,7 @@ fn walk(weights: &[f64], ancestors: &mut [usize], position: impl Fn(usize) -> f6
 /// the number of p < last with j_p ≤ i. `guess(c_p)` estimates j_p (any value
 /// works; a good one makes the exact correction below a predictable no-op).
 /// Positions must be non-decreasing.
+#[inline(always)]
 fn walk_counting(weights: &[f64], ancestors: &mut [usize], positions: &[f64], guess: impl Fn(f64) -> f64) {
     let n = ancestors.len();
     if n == 0 {
