@@ -699,3 +699,50 @@ fn run_executes_every_part_of_a_config_and_flags_override_it() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8(out.stderr).unwrap().contains("setings"));
 }
+
+#[test]
+fn runs_that_diverge_are_counted_warned_about_and_never_nan() {
+    // Rössler at dt 0.2 with σ_w = 5: every particle leaves to infinity.
+    let forced = [
+        "--graph",
+        "chain3",
+        "--dynamics",
+        "rossler",
+        "--dt",
+        "0.2",
+        "--sigma-w",
+        "5",
+        "--particles",
+        "32",
+        "--runs",
+        "4",
+        "--horizon",
+        "40",
+        "--quiet",
+    ];
+    for command in [
+        &["eval", "--sensors", "1"][..],
+        &["rank", "--k", "1", "--fixed-runs"][..],
+    ] {
+        let out = sensor_search()
+            .args(command)
+            .args(forced)
+            .args(["--json", "-"])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let text = String::from_utf8(out.stdout).unwrap();
+        assert!(!text.contains("NaN") && !text.contains("inf"), "{text}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains("diverge"), "{command:?}: {stderr}");
+        let v: Value = serde_json::from_str(&text).unwrap();
+        let records: Vec<&Value> = match v.get("sets") {
+            Some(sets) => sets.as_array().unwrap().iter().collect(),
+            None => vec![&v],
+        };
+        for r in records {
+            assert_eq!(r["diverged"], 4, "{r}");
+            assert!(r["eta"].is_null(), "no η from diverged runs: {r}");
+        }
+    }
+}

@@ -292,6 +292,7 @@ fn execute(args: &RankArgs, recall_only: bool) -> Result<()> {
     )
     .map_err(|e| checkpoint::interrupted(e, &args.output))?;
     bar.0.finish_and_clear();
+    warn_divergence(&ranking);
 
     let document = RankDocument {
         config,
@@ -328,6 +329,23 @@ fn execute(args: &RankArgs, recall_only: bool) -> Result<()> {
         output::print(&table(&ranking, &layout, &document))?;
     }
     Ok(())
+}
+
+/// A warning when more than a tenth of some set's runs diverged (they are left
+/// out of its medians; a set whose every run diverged has no η and ranks last).
+fn warn_divergence(ranking: &Ranking) {
+    let many = |s: &&RankedSet| 10 * s.scored.eta.diverged > s.scored.eta.runs;
+    let sets: Vec<&RankedSet> = ranking.sets.iter().filter(many).collect();
+    if let Some(worst) = sets.iter().max_by_key(|s| s.scored.eta.diverged) {
+        output::warn(&format!(
+            "{} of {} sets lost more than 10% of their runs to divergence (left out of their medians; up to {} of {} \
+             runs); see the diverged column",
+            sets.len(),
+            ranking.sets.len(),
+            worst.scored.eta.diverged,
+            worst.scored.eta.runs
+        ));
+    }
 }
 
 /// `--shard I/N`: the I-th of N contiguous slices of the candidate list.
