@@ -34,6 +34,11 @@ pub struct GreedyArgs {
     /// path-length or mismatch; η of every chosen set is always reported.
     #[arg(long, value_name = "SCORE", default_value = "eta")]
     pub score: String,
+    /// Score at each step only the M unused nodes that lower the total path length
+    /// most (a pre-screen for large graphs; it leans toward the path-length
+    /// conjecture). Default: every unused node.
+    #[arg(long, value_name = "M")]
+    pub shortlist: Option<usize>,
     #[command(flatten)]
     pub window: WindowArgs,
     #[command(flatten)]
@@ -50,6 +55,7 @@ struct GreedyConfig<'a> {
     filter: &'a FilterRecord,
     k: usize,
     score: &'static str,
+    shortlist: Option<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
     transient: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -130,6 +136,9 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
     }
     let objective = setup::objective(&args.score)?;
     let racing = setup::racing(&args.racing, 3)?;
+    if args.shortlist == Some(0) {
+        return Err(input_error("--shortlist 0: each step needs at least one candidate"));
+    }
     setup::report_graph(&model.graph);
     let layout = model.model.layout();
     let with_observability = objective.needs_observability();
@@ -142,7 +151,9 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
         .transpose()?;
     let runs = filter.runs;
     let estimate: u64 = match objective {
-        Objective::Eta => (0..args.k).map(|s| (n - s) as u64 * runs).sum(),
+        Objective::Eta => (0..args.k)
+            .map(|s| (n - s).min(args.shortlist.unwrap_or(n)) as u64 * runs)
+            .sum(),
         _ => args.k as u64 * runs,
     } + 2 * runs;
     let bar = output::Bar(output::progress_bar(estimate, args.output.quiet, "filter runs"));
@@ -153,12 +164,14 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
         objective,
         racing: if objective == Objective::Eta { racing } else { None },
         measure: filter.measure,
+        shortlist: args.shortlist,
     };
     let config = GreedyConfig {
         model: &model.record,
         filter: &filter.record,
         k: args.k,
         score: objective.measure(),
+        shortlist: args.shortlist,
         transient: with_observability.then_some(transient),
         stride: with_observability.then_some(args.window.stride),
         racing: settings.racing.map(RacingRecord::from),

@@ -32,6 +32,28 @@ pub struct GreedySettings {
     pub racing: Option<Racing>,
     /// The variables every sensor measures.
     pub measure: VarMask,
+    /// Score at each step only this many unused nodes: those whose addition
+    /// lowers the total path length most (a topological pre-screen for large
+    /// graphs; it leans toward the path-length conjecture). `None`: every node.
+    pub shortlist: Option<usize>,
+}
+
+/// The `m` unused nodes whose addition to `current` gives the lowest total path
+/// length (undefined counts as worst, ties to the smaller id), ascending.
+fn path_length_shortlist(heuristics: &Heuristics, current: &[usize], unused: Vec<usize>, m: usize) -> Vec<usize> {
+    if unused.len() <= m {
+        return unused;
+    }
+    let cost = |v: usize| {
+        let mut c = current.to_vec();
+        c.push(v);
+        heuristics.score(&c).path_length.unwrap_or(f64::INFINITY)
+    };
+    let mut ranked: Vec<(f64, usize)> = unused.into_iter().map(|v| (cost(v), v)).collect();
+    ranked.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut chosen: Vec<usize> = ranked.into_iter().take(m).map(|(_, v)| v).collect();
+    chosen.sort_unstable();
+    chosen
 }
 
 /// One addition of the greedy search.
@@ -118,19 +140,22 @@ struct Pick<X> {
 /// A candidate's value and, for those that have it, η with the step's runs.
 type Candidate = (Option<f64>, Option<(EtaScore, u64)>);
 
-/// Forward selection of `k` out of `n` nodes. `score` gets the candidate node sets
-/// of one step (current ∪ {v} for every unused v, v ascending; each sorted) and
-/// returns a value per candidate plus per-candidate data; the best value wins.
+/// Forward selection of `k` out of `n` nodes. `screen` picks, from the current set
+/// and the unused nodes (ascending), the nodes worth scoring (ascending). `score`
+/// gets the candidate node sets of one step (current ∪ {v} for every screened v;
+/// each sorted) and returns a value per candidate plus per-candidate data; the
+/// best value wins.
 fn forward<X>(
     n: usize,
     k: usize,
     higher_is_better: bool,
+    screen: impl Fn(&[usize], Vec<usize>) -> Vec<usize>,
     mut score: impl FnMut(&[Vec<usize>]) -> Result<Vec<(Option<f64>, X)>, SearchError>,
 ) -> Result<Vec<Pick<X>>, SearchError> {
     let mut current: Vec<usize> = Vec::with_capacity(k);
     let mut steps = Vec::with_capacity(k);
     for _ in 0..k.min(n) {
-        let unused: Vec<usize> = (0..n).filter(|v| !current.contains(v)).collect();
+        let unused = screen(&current, (0..n).filter(|v| !current.contains(v)).collect());
         let candidates: Vec<Vec<usize>> = unused
             .iter()
             .map(|&v| {
@@ -165,12 +190,18 @@ pub fn heuristic_set(heuristics: &Heuristics, n: usize, k: usize, which: Heurist
     let k = k.min(n);
     match which {
         HeuristicChoice::PathLength => {
-            let steps = forward(n, k, false, |candidates| {
-                Ok(candidates
-                    .iter()
-                    .map(|c| (heuristics.score(c).path_length, ()))
-                    .collect())
-            })
+            let steps = forward(
+                n,
+                k,
+                false,
+                |_, unused| unused,
+                |candidates| {
+                    Ok(candidates
+                        .iter()
+                        .map(|c| (heuristics.score(c).path_length, ()))
+                        .collect())
+                },
+            )
             .expect("the path-length score never fails");
             steps.last().map(|s| s.nodes.clone()).unwrap_or_default()
         }
@@ -243,13 +274,17 @@ pub fn greedy<F: VectorField>(
     let make_set = |nodes: &[usize]| SensorSet::new(nodes, settings.measure, layout);
     // Items (set, run) of the steps still to come, for the progress total.
     let per_step = |step: usize| match objective {
-        Objective::Eta => (n - step) as u64 * runs,
+        Objective::Eta => (n - step).min(settings.shortlist.unwrap_or(n)) as u64 * runs,
         _ => runs,
     };
     let mut finished = 0u64;
     let mut step = 0usize;
     let higher = matches!(objective, Objective::DeltaO | Objective::Gramian);
-    let raw = forward(n, settings.k, higher, |candidates| {
+    let screen = |current: &[usize], unused: Vec<usize>| match settings.shortlist {
+        Some(m) => path_length_shortlist(heuristics, current, unused, m),
+        None => unused,
+    };
+    let raw = forward(n, settings.k, higher, screen, |candidates| {
         let sets: Vec<SensorSet> = candidates.iter().map(|c| make_set(c)).collect::<Result<_, _>>()?;
         let sink = StepProgress {
             inner: progress,
@@ -390,13 +425,19 @@ mod tests {
         // Each node has a cost; a set costs the sum: greedy adds nodes by ascending cost.
         let cost = [5.0, 1.0, 4.0, 2.0, 3.0];
         let mut seen = Vec::new();
-        let steps = forward(5, 4, false, |candidates| {
-            seen.push(candidates.len());
-            Ok(candidates
-                .iter()
-                .map(|c| (Some(c.iter().map(|&v| cost[v]).sum::<f64>()), ()))
-                .collect())
-        })
+        let steps = forward(
+            5,
+            4,
+            false,
+            |_, unused| unused,
+            |candidates| {
+                seen.push(candidates.len());
+                Ok(candidates
+                    .iter()
+                    .map(|c| (Some(c.iter().map(|&v| cost[v]).sum::<f64>()), ()))
+                    .collect())
+            },
+        )
         .unwrap();
         let order: Vec<usize> = steps.iter().map(|s| s.added).collect();
         assert_eq!(order, vec![1, 3, 4, 2]);
@@ -405,12 +446,18 @@ mod tests {
         assert_eq!(steps[1].nodes, vec![1, 3]);
         assert_eq!(steps[3].value, Some(1.0 + 2.0 + 3.0 + 4.0));
         // Maximising picks the opposite order.
-        let steps = forward(5, 2, true, |candidates| {
-            Ok(candidates
-                .iter()
-                .map(|c| (Some(c.iter().map(|&v| cost[v]).sum::<f64>()), ()))
-                .collect())
-        })
+        let steps = forward(
+            5,
+            2,
+            true,
+            |_, unused| unused,
+            |candidates| {
+                Ok(candidates
+                    .iter()
+                    .map(|c| (Some(c.iter().map(|&v| cost[v]).sum::<f64>()), ()))
+                    .collect())
+            },
+        )
         .unwrap();
         assert_eq!(steps.iter().map(|s| s.added).collect::<Vec<_>>(), vec![0, 2]);
     }
@@ -420,6 +467,38 @@ mod tests {
         assert_eq!(best_index(&[None, Some(3.0), Some(2.0), Some(2.0)], false), 2);
         assert_eq!(best_index(&[None, Some(3.0), Some(2.0)], true), 1);
         assert_eq!(best_index(&[None, None], false), 0);
+    }
+
+    #[test]
+    fn the_shortlist_keeps_the_nodes_that_lower_the_path_length_most() {
+        let g = Graph::from_spec_str("chain7").unwrap();
+        let h = Heuristics::new(&g, None);
+        // Alone: node 3 totals 12, nodes 2 and 4 total 13; the smaller id breaks the tie.
+        assert_eq!(path_length_shortlist(&h, &[], (0..7).collect(), 2), vec![2, 3]);
+        assert_eq!(path_length_shortlist(&h, &[], (0..7).collect(), 3), vec![2, 3, 4]);
+        // Beside node 3, nodes 0, 1, 5, 6 all total 8 (the smaller ids win); 2 and 4 total 9.
+        assert_eq!(path_length_shortlist(&h, &[3], vec![0, 1, 2, 4, 5, 6], 2), vec![0, 1]);
+        assert_eq!(path_length_shortlist(&h, &[3], vec![0, 6], 5), vec![0, 6]);
+    }
+
+    #[test]
+    fn a_shortlisted_greedy_scores_only_the_shortlist() {
+        let (experiment, h) = experiment("chain7");
+        let layout = experiment.layout().clone();
+        let settings = GreedySettings {
+            k: 2,
+            runs: 3,
+            normalization: Normalization::PerNode,
+            objective: Objective::Eta,
+            racing: None,
+            measure: VarMask::all(&layout),
+            shortlist: Some(3),
+        };
+        let mc = MonteCarlo::new(1).unwrap();
+        let g = greedy(&experiment, &mc, &h, None, settings, crate::Control::unsupervised()).unwrap();
+        assert!(g.steps.iter().all(|s| s.candidates == 3));
+        assert_eq!(g.steps[0].runs, 9, "3 candidates × 3 runs");
+        assert!([2, 3, 4].contains(&g.steps[0].added));
     }
 
     #[test]
@@ -437,6 +516,7 @@ mod tests {
                 round: 3,
             }),
             measure: VarMask::all(&layout),
+            shortlist: None,
         };
         let one = greedy(
             &experiment,
@@ -500,6 +580,7 @@ mod tests {
             objective: Objective::PathLength,
             racing: None,
             measure: VarMask::all(&layout),
+            shortlist: None,
         };
         let g = greedy(
             &experiment,
