@@ -16,7 +16,8 @@
 #      temporary directory (SMOKE_KEEP=1 keeps it).
 #
 # Needs root. The binary is $SENSOR_SEARCH, else target/release/sensor-search
-# (built with `cargo build --release -p netobs-cli` when missing).
+# (built with `cargo build --release -p netobs-cli` when missing or older than
+# the sources; about 3.5 minutes from scratch on 2 cores).
 # Run: bash tests/slurm/smoke.sh
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -149,8 +150,9 @@ if [ -n "${SENSOR_SEARCH:-}" ]; then
   [ -x "$BIN" ] || fail "SENSOR_SEARCH=$BIN is not an executable"
 else
   BIN=$ROOT/target/release/sensor-search
-  if [ ! -x "$BIN" ]; then
-    log "building $BIN (cargo build --release -p netobs-cli)"
+  if [ ! -x "$BIN" ] ||
+    [ -n "$(find crates Cargo.toml Cargo.lock -newer "$BIN" \( -name '*.rs' -o -name 'Cargo.*' \) -print -quit)" ]; then
+    log "building $BIN (missing or older than the sources): cargo build --release -p netobs-cli"
     cargo build --release -p netobs-cli --quiet || fail "cargo build failed"
   fi
 fi
@@ -314,8 +316,11 @@ for f in shards.sbatch merge.sbatch submit.sh; do
   cat "$JOB/$f"
 done
 echo "----"
-log "submitting: bash $JOB/submit.sh"
-if ! (cd "$JOB" && bash ./submit.sh) >"$TMP/log/submit.out" 2>&1; then
+# Run submit.sh as its #! line says (it need not be executable).
+read -r -a interp < <(sed -n '1s/^#![[:space:]]*//p' "$JOB/submit.sh")
+[ ${#interp[@]} -gt 0 ] || interp=(sh)
+log "submitting: ${interp[*]} $JOB/submit.sh"
+if ! (cd "$JOB" && "${interp[@]}" ./submit.sh) >"$TMP/log/submit.out" 2>&1; then
   cat "$TMP/log/submit.out"
   fail "submit.sh failed"
 fi
@@ -385,6 +390,27 @@ for line in list(difflib.unified_diff(local.split("\n"), merged.split("\n"),
 sys.exit(1)
 PY
 log "result.json: merged == local (timing aside)"
+
+# The work really was split: every shard ranked a non-empty slice, the slices
+# are disjoint and together they are the local run's candidate list.
+python3 - "$LOCAL/result.json" "$JOB"/shard-*/result.json <<'PY' || fail "the shards did not split the candidate list"
+import json, sys
+
+def sets(path):
+    return [(tuple(s["sensors"]), tuple(s.get("variables", []))) for s in json.load(open(path))["sets"]]
+
+local, shards = sets(sys.argv[1]), [sets(p) for p in sys.argv[2:]]
+seen = [s for shard in shards for s in shard]
+print(f"shards: {len(shards)} slices of {[len(s) for s in shards]} sets; local run: {len(local)} sets")
+if len(shards) < 2 or any(not s for s in shards):
+    sys.exit("a shard ranked no set")
+if len(seen) != len(set(seen)):
+    sys.exit("a set was ranked by two shards")
+if set(seen) != set(local):
+    sys.exit("the shards' sets are not the local run's sets")
+PY
+[ "$(find "$JOB" -maxdepth 2 -path '*/shard-*/result.json' | wc -l)" -eq "$SHARDS" ] ||
+  fail "expected $SHARDS shard result.json files"
 
 if [ -f "$LOCAL/result.csv" ]; then
   if head -n 1 "$LOCAL/result.csv" | grep -qiE 'timing|wall|seconds'; then
