@@ -87,14 +87,19 @@ impl Particles {
             for block in self.noise.chunks_exact_mut(BLOCK) {
                 normals.fill_block(block.try_into().expect("BLOCK-sized chunk"));
             }
-            for v in 0..self.dim {
-                let at = v * stride + start;
-                let noise = &self.noise[v * LANES..(v + 1) * LANES];
-                let x = self.batch[v];
-                let rate = self.batch_rate[v];
+            // Every input read into registers before the one store: the buffers
+            // are heap blocks the compiler cannot prove disjoint, and this order
+            // lets it vectorise the lane loop anyway.
+            let noise = self.noise.chunks_exact(LANES);
+            for (v, ((x, rate), noise)) in self.batch.iter().zip(&self.batch_rate).zip(noise).enumerate() {
+                let (x, rate) = (x.0, rate.0);
+                let noise: [f64; LANES] = noise.try_into().expect("LANES-sized chunk");
+                let mut next = [0.0; LANES];
                 for l in 0..LANES {
-                    self.states[at + l] = x.0[l] + dt * rate.0[l] + sigma_w * noise[l];
+                    next[l] = x[l] + dt * rate[l] + sigma_w * noise[l];
                 }
+                let at = v * stride + start;
+                self.states[at..at + LANES].copy_from_slice(&next);
             }
         }
     }
