@@ -95,14 +95,16 @@ impl<'m, F: VectorField> ParticleFilter<'m, F> {
             }
         }
         self.particles.state_sums(&mut self.sums);
-        for p in 0..n {
-            if !self.sums[p].is_finite() {
-                self.log_weights[p] = f64::NEG_INFINITY;
-                self.particles.reset_particle(p, 0.0);
+        if !lanes::all_finite(&self.sums[..n]) {
+            for p in 0..n {
+                if !self.sums[p].is_finite() {
+                    self.log_weights[p] = f64::NEG_INFINITY;
+                    self.particles.reset_particle(p, 0.0);
+                }
             }
         }
 
-        let max = self.log_weights.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let max = lanes::max(&self.log_weights);
         if max == f64::NEG_INFINITY {
             return StepOutcome::Diverged;
         }

@@ -227,6 +227,32 @@ pub fn sum(a: &[f64]) -> f64 {
     acc.iter().sum::<f64>() + tail
 }
 
+/// The largest value, NaNs ignored as by [`f64::max`] (−∞ for an empty or
+/// all-NaN slice), with `LANES` interleaved running maxima so it vectorises.
+/// The maximum of a set does not depend on the order it is taken in, so this is
+/// the same value a sequential fold gives (up to the sign of a zero maximum).
+#[inline(always)]
+pub fn max(a: &[f64]) -> f64 {
+    let mut acc = [f64::NEG_INFINITY; LANES];
+    let chunks = a.chunks_exact(LANES);
+    let tail = chunks.remainder().iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    for x in chunks {
+        for l in 0..LANES {
+            acc[l] = acc[l].max(x[l]);
+        }
+    }
+    acc.iter().copied().fold(tail, f64::max)
+}
+
+/// Whether every value is finite, without an early exit (so it vectorises).
+#[inline(always)]
+pub fn all_finite(a: &[f64]) -> bool {
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    a.iter()
+        .fold(0u64, |bad, x| bad | u64::from(x.to_bits() & EXPONENT == EXPONENT))
+        == 0
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -282,6 +308,25 @@ mod tests {
         let plain: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
         assert!((dot(&a, &b) - plain).abs() < 1e-14);
         assert!((sum(&a) - a.iter().sum::<f64>()).abs() < 1e-14);
+    }
+
+    #[test]
+    fn max_and_all_finite_agree_with_sequential_folds() {
+        for len in [0, 1, 7, 8, 9, 37, 500] {
+            let mut a: Vec<f64> = (0..len).map(|i| ((i * 7919) % 97) as f64 * -0.5).collect();
+            let seq = a.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            assert_eq!(max(&a).to_bits(), seq.to_bits(), "len {len}");
+            assert!(all_finite(&a));
+            if len > 0 {
+                a[len / 2] = f64::NEG_INFINITY;
+                assert!(!all_finite(&a));
+                a[len / 2] = f64::NAN;
+                assert!(!all_finite(&a));
+                let seq = a.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                assert_eq!(max(&a).to_bits(), seq.to_bits(), "len {len} with a NaN");
+            }
+        }
+        assert_eq!(max(&[f64::NEG_INFINITY; 20]), f64::NEG_INFINITY);
     }
 
     #[test]
