@@ -549,6 +549,8 @@ pub fn eta_vs_count(title: &str, series: &[(String, Vec<CountPoint>)]) -> anyhow
 }
 
 /// Scatter of η (y) against a measure (x), with the rank correlations in the title.
+/// An axis whose values are all positive and span at least two decades is drawn
+/// on a log scale (δ_o and the Gramian often span many).
 pub fn scatter(
     measure: &str,
     points: &[(f64, f64)],
@@ -579,8 +581,8 @@ pub fn scatter(
     if pts.is_empty() {
         return no_data(&title, WIDTH, HEIGHT);
     }
-    let (x0, x1) = padded_range(pts.iter().map(|p| p.0)).unwrap_or((0.0, 1.0));
-    let (y0, y1) = padded_range(pts.iter().map(|p| p.1)).unwrap_or((0.0, 1.0));
+    let x = ScatterAxis::of(pts.iter().map(|p| p.0));
+    let y = ScatterAxis::of(pts.iter().map(|p| p.1));
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (WIDTH, HEIGHT)).into_drawing_area();
@@ -591,28 +593,102 @@ pub fn scatter(
             .margin_right(25)
             .x_label_area_size(50)
             .y_label_area_size(80)
-            .build_cartesian_2d(x0..x1, y0..y1)?;
-        chart
-            .configure_mesh()
-            .x_labels(10)
+            .build_cartesian_2d(x.range.0..x.range.1, y.range.0..y.range.1)?;
+        let mut mesh = chart.configure_mesh();
+        mesh.x_labels(10)
             .x_label_formatter(&fmt_num)
             .y_labels(8)
             .y_label_formatter(&fmt_num)
-            .x_desc(measure)
-            .y_desc(ETA_LABEL)
+            .x_desc(x.describe(measure))
+            .y_desc(y.describe(ETA_LABEL))
             .axis_desc_style((FONT, AXIS))
             .label_style((FONT, LABEL))
             .bold_line_style(BLACK.mix(0.12))
-            .light_line_style(TRANSPARENT)
-            .draw()?;
+            .light_line_style(TRANSPARENT);
+        // On a log axis plotters would label log10 values; draw 1-2-5 ticks ourselves.
+        if x.ticks.is_some() {
+            mesh.x_labels(0).x_label_formatter(&|_| String::new()).disable_x_mesh();
+        }
+        if y.ticks.is_some() {
+            mesh.y_labels(0).y_label_formatter(&|_| String::new()).disable_y_mesh();
+        }
+        mesh.draw()?;
+        let grid = BLACK.mix(0.12);
+        if let Some(ticks) = &x.ticks {
+            let style = TextStyle::from((FONT, LABEL).into_font()).pos(Pos::new(HPos::Center, VPos::Top));
+            for &v in ticks {
+                let at = v.log10();
+                chart.draw_series(std::iter::once(PathElement::new(
+                    vec![(at, y.range.0), (at, y.range.1)],
+                    grid,
+                )))?;
+                let (px, py) = chart.backend_coord(&(at, y.range.0));
+                root.draw(&PathElement::new(vec![(px, py), (px, py + 5)], BLACK))?;
+                root.draw(&Text::new(fmt_num(&v), (px, py + 8), style.clone()))?;
+            }
+        }
+        if let Some(ticks) = &y.ticks {
+            let style = TextStyle::from((FONT, LABEL).into_font()).pos(Pos::new(HPos::Right, VPos::Center));
+            for &v in ticks {
+                let at = v.log10();
+                chart.draw_series(std::iter::once(PathElement::new(
+                    vec![(x.range.0, at), (x.range.1, at)],
+                    grid,
+                )))?;
+                let (px, py) = chart.backend_coord(&(x.range.0, at));
+                root.draw(&PathElement::new(vec![(px - 5, py), (px, py)], BLACK))?;
+                root.draw(&Text::new(fmt_num(&v), (px - 8, py), style.clone()))?;
+            }
+        }
         let radius = if pts.len() <= 200 { 4 } else { 2 };
         chart.draw_series(
             pts.iter()
-                .map(|&p| Circle::new(p, radius, COLOURS[0].mix(0.6).filled())),
+                .map(|&(px, py)| Circle::new((x.place(px), y.place(py)), radius, COLOURS[0].mix(0.6).filled())),
         )?;
         root.present()?;
     }
     Ok(svg)
+}
+
+/// One axis of a scatter: linear, or log10 (values drawn at log10 v, with ticks
+/// at 1-2-5 × 10^k) when every value is positive and they span ≥ 2 decades.
+struct ScatterAxis {
+    /// The drawn range (in log10 units on a log axis).
+    range: (f64, f64),
+    /// Tick values of a log axis; `None` for a linear one.
+    ticks: Option<Vec<f64>>,
+}
+
+impl ScatterAxis {
+    fn of(values: impl Iterator<Item = f64> + Clone) -> Self {
+        let positive = values.clone().all(|v| v > 0.0);
+        if positive
+            && let Some((lo, hi)) = finite_min_max(values.clone())
+            && hi / lo >= 100.0
+            && let Some((a, b)) = log_range(values.clone())
+        {
+            return ScatterAxis {
+                range: (a.log10(), b.log10()),
+                ticks: Some(log_ticks(a, b)),
+            };
+        }
+        ScatterAxis {
+            range: padded_range(values).unwrap_or((0.0, 1.0)),
+            ticks: None,
+        }
+    }
+
+    fn place(&self, v: f64) -> f64 {
+        if self.ticks.is_some() { v.log10() } else { v }
+    }
+
+    fn describe(&self, name: &str) -> String {
+        if self.ticks.is_some() {
+            format!("{name}, log scale")
+        } else {
+            name.to_string()
+        }
+    }
 }
 
 fn legend<'a, X, Y>(
@@ -831,6 +907,19 @@ mod tests {
         for text in ["mean path length", "Spearman ρ = 0.812", "Kendall τ = 0.640", ETA_LABEL] {
             assert!(svg.contains(text), "missing {text}");
         }
+        assert!(!svg.contains("log scale"), "0 … 4.9 is linear");
+        // δ_o over six decades: a log x axis with ticks at powers of ten, η (one decade) stays linear.
+        let pts: Vec<(f64, f64)> = (0..7).map(|i| (10f64.powi(-i), 0.001 * (1.0 + i as f64))).collect();
+        let svg = scatter("delta_o", &pts, Some(-0.9), None).unwrap();
+        well_formed(&svg);
+        assert!(svg.contains("delta_o, log scale"));
+        assert!(!svg.contains(&format!("{ETA_LABEL}, log scale")));
+        for tick in ["1.0e-5", "0.001", "0.1"] {
+            assert!(svg.contains(&format!("\n{tick}\n")), "missing tick {tick}");
+        }
+        // A value at or below zero keeps the axis linear.
+        let mixed = [(0.0, 0.001), (1e-6, 0.002), (1.0, 0.003)];
+        assert!(!scatter("delta_o", &mixed, None, None).unwrap().contains("log scale"));
     }
 
     #[test]
