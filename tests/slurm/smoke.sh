@@ -153,7 +153,18 @@ else
   if [ ! -x "$BIN" ] ||
     [ -n "$(find crates Cargo.toml Cargo.lock -newer "$BIN" \( -name '*.rs' -o -name 'Cargo.*' \) -print -quit)" ]; then
     log "building $BIN (missing or older than the sources): cargo build --release -p netobs-cli"
-    cargo build --release -p netobs-cli --quiet || fail "cargo build failed"
+    # Once more on failure: cargo's first rustc probe has been seen failing
+    # transiently on this machine kind ("failed to run `rustc` to learn about
+    # target-specific information", NUL bytes on the probe's stdin).
+    buildlog=$(mktemp /tmp/smoke-build.XXXXXX)
+    if ! cargo build --release -p netobs-cli --quiet </dev/null >"$buildlog" 2>&1; then
+      log "cargo build failed ($(grep -m1 '^error' "$buildlog" || echo '?')); retrying once"
+      if ! cargo build --release -p netobs-cli --quiet </dev/null; then
+        rm -f "$buildlog"
+        fail "cargo build failed"
+      fi
+    fi
+    rm -f "$buildlog"
   fi
 fi
 BIN=$(cd "$(dirname "$BIN")" && pwd)/$(basename "$BIN")
