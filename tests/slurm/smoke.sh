@@ -116,6 +116,9 @@ trap 'exit 141' PIPE
 trap 'exit 143' TERM
 
 [ "$(id -u)" -eq 0 ] || fail "must run as root (installs packages, starts munged/slurmctld/slurmd)"
+# Everything below (cargo's rustc probes, the daemons) reads /dev/null; a
+# regular file there (left by a rename onto it) feeds them stale bytes.
+[ -c /dev/null ] || fail "/dev/null is not a character device (restore: mknod -m 666 /dev/null.new c 1 3 && mv -f /dev/null.new /dev/null)"
 
 # ---------------------------------------------------------------- packages
 need=()
@@ -153,18 +156,7 @@ else
   if [ ! -x "$BIN" ] ||
     [ -n "$(find crates Cargo.toml Cargo.lock -newer "$BIN" \( -name '*.rs' -o -name 'Cargo.*' \) -print -quit)" ]; then
     log "building $BIN (missing or older than the sources): cargo build --release -p netobs-cli"
-    # Once more on failure: cargo's first rustc probe has been seen failing
-    # transiently on this machine kind ("failed to run `rustc` to learn about
-    # target-specific information", NUL bytes on the probe's stdin).
-    buildlog=$(mktemp /tmp/smoke-build.XXXXXX)
-    if ! cargo build --release -p netobs-cli --quiet </dev/null >"$buildlog" 2>&1; then
-      log "cargo build failed ($(grep -m1 '^error' "$buildlog" || echo '?')); retrying once"
-      if ! cargo build --release -p netobs-cli --quiet </dev/null; then
-        rm -f "$buildlog"
-        fail "cargo build failed"
-      fi
-    fi
-    rm -f "$buildlog"
+    cargo build --release -p netobs-cli --quiet || fail "cargo build failed"
   fi
 fi
 BIN=$(cd "$(dirname "$BIN")" && pwd)/$(basename "$BIN")
