@@ -4,10 +4,10 @@
 //! the row's files written into it) and asserts the exit code (2 for input the
 //! user can fix, 1 for a runtime failure), that stderr is exactly one line
 //! starting `error: ` and naming the bad thing, and that `panicked at` never
-//! appears. Rows marked `#[ignore]` state what the binary does today and why that
-//! falls short; they pass once the CLI is fixed. At the end, proptest fuzzes the
-//! parsers that live only in the CLI (`--omega` lists) and the CLI paths of the
-//! others through the binary, with a modest case count.
+//! appears. A row the CLI gets wrong is kept as `#[ignore = "cli: …"]`, with what
+//! the binary does today, until the CLI is fixed (no row is ignored now). At the
+//! end, proptest fuzzes the parsers that live only in the CLI (`--omega` lists)
+//! and the CLI paths of the others through the binary, with a modest case count.
 
 use std::process::Output;
 
@@ -193,18 +193,13 @@ row!(edges_only_comments: files [("g.txt", b"# nothing\n\n")] rank_on("g.txt", &
 row!(edges_only_self_loops: files [("g.txt", b"1 1\n2 2\n")] rank_on("g.txt", &["--k", "1"])
     => 2, "every edge is a self-loop");
 row!(edges_nonexistent_file: rank_on("nosuch.txt", &["--k", "1"]) => 2, "`nosuch.txt`");
-row!(
-    /// Today: "graph spec `nosuch.txt`: unknown graph kind `nosuch`; …" — it does
-    /// not say that no such file exists (crates/cli/src/setup.rs load_graph).
-    #[ignore = "cli: a missing edge-list file is reported as an unknown graph kind"]
-    edges_nonexistent_file_says_so: rank_on("nosuch.txt", &["--k", "1"]) => 2, "no such file|does not exist|not found"
-);
-row!(edges_directory: files [("adir/", b"")] rank_on("adir", &["--k", "1"]) => 2, "`adir`");
-row!(
-    /// Today: exit 1, "cannot read edge list `g.txt`: stream did not contain valid UTF-8".
-    #[ignore = "cli: a non-UTF-8 edge list is the user's input but exits 1"]
-    edges_not_utf8: files [("g.txt", b"\xff\xfe 1 2\n")] rank_on("g.txt", &["--k", "1"]) => 2, "g.txt"
-);
+row!(edges_nonexistent_file_says_so: rank_on("nosuch.txt", &["--k", "1"])
+    => 2, "edge list `nosuch.txt` does not exist (and it is not a graph spec");
+row!(edges_missing_in_a_directory: rank_on("data/g.txt", &["--k", "1"]) => 2, "edge list `data/g.txt` does not exist");
+row!(edges_no_extension_is_a_spec: rank_on("nosuch", &["--k", "1"]) => 2, "graph spec `nosuch`: unknown graph kind");
+row!(edges_directory: files [("adir/", b"")] rank_on("adir", &["--k", "1"]) => 2, "edge list `adir` is a directory, not a file");
+row!(edges_not_utf8: files [("g.txt", b"\xff\xfe 1 2\n")] rank_on("g.txt", &["--k", "1"])
+    => 2, "edge list `g.txt` is not UTF-8 text (invalid byte at offset 0)");
 
 // ---------------------------------------------------------------- configs (`run CONFIG`)
 const CONFIG_OK: &str = "command = \"rank\"\n[settings]\ngraph = \"chain3\"\nk = 1\nhorizon = 1\nparticles = 8\nruns = 3\nbootstrap = 10\nquiet = true\n";
@@ -247,21 +242,16 @@ row!(config_wrong_type_date: files [("c.toml", config!("dt = 1979-05-27\n"))] ru
     => 2, "`dt` must be a string, number, boolean or array");
 row!(config_wrong_type_array_item: files [("c.toml", config!("omega = [1.0, \"x\", 3.0]\n"))] run("c.toml")
     => 2, "--omega `1,x,3`: `x` is not a number");
-row!(
-    /// Today: "config `c.toml`: invalid type: integer `5`, expected a string" — no key.
-    #[ignore = "cli: toml's message() drops which key has the wrong type"]
-    config_wrong_type_command: files [("c.toml", b"command = 5\n")] run("c.toml") => 2, "command"
-);
-row!(
-    /// Today: "config `c.toml`: unexpected argument 'yes' found" — `quiet` is not named.
-    #[ignore = "cli: a non-boolean value for a switch becomes a stray argument"]
-    config_switch_given_a_string: files [("c.toml", config!("fixed_runs = \"yes\"\n"))] run("c.toml") => 2, "fixed_runs|fixed-runs"
-);
-row!(
-    /// Today: the error line is the rank command's about text ("Rank every sensor set …").
-    #[ignore = "cli: `help = true` in a config prints clap's help text as the error"]
-    config_help_key: files [("c.toml", config!("help = true\n"))] run("c.toml") => 2, "help"
-);
+row!(config_wrong_type_command: files [("c.toml", b"command = 5\n")] run("c.toml")
+    => 2, "config `c.toml` line 1: `command`: invalid type: integer `5`, expected a string");
+row!(config_switch_given_a_string: files [("c.toml", config!("fixed_runs = \"yes\"\n"))] run("c.toml")
+    => 2, "config `c.toml`: `fixed_runs` is a switch: it must be true or false, not \"yes\"");
+row!(config_setting_given_a_boolean: files [("c.toml", config!("runs = true\n"))] run("c.toml")
+    => 2, "config `c.toml`: `runs` takes a value, not true");
+row!(config_help_key: files [("c.toml", config!("help = true\n"))] run("c.toml")
+    => 2, "config `c.toml`: `help` is not a setting");
+row!(config_help_override: files [("c.toml", CONFIG_OK.as_bytes())] ["run", "c.toml", "--results", "results", "--", "--help"]
+    => 2, "config `c.toml`: `help` (or --help) asks for the help text");
 row!(config_missing_command: files [("c.toml", b"[settings]\ngraph = \"chain3\"\n")] run("c.toml")
     => 2, "missing field `command`");
 row!(config_empty_file: files [("c.toml", b"")] run("c.toml") => 2, "config `c.toml`: missing field `command`");
@@ -281,28 +271,18 @@ row!(config_k_too_large: files [("c.toml", config!("k = 7\n"))] run("c.toml") =>
 row!(config_horizon_nan: files [("c.toml", config!("horizon = nan\n"))] run("c.toml") => 2, "horizon = NaN: must be finite");
 row!(config_part_bad_value: files [("c.toml", config!("k = 1\n[[part]]\nname = \"a\"\n[part.settings]\nomega = \"weird\"\n"))]
     run("c.toml") => 2, "--omega `weird`");
-row!(config_not_toml: files [("c.toml", b"this is [not toml\n")] run("c.toml") => 2, "config `c.toml`: ");
-row!(
-    /// Today: "config `c.toml`: duplicate key" — neither the key nor the line.
-    #[ignore = "cli: toml's message() drops the key and line of a TOML syntax error"]
-    config_duplicate_key: files [("c.toml", b"command = \"rank\"\ncommand = \"eval\"\n")] run("c.toml") => 2, "`command`|line 2"
-);
-row!(
-    /// Today: exit 1 ("cannot read config `nosuch.toml`: No such file or directory"),
-    /// while `benchmarks --config nosuch.toml` exits 2 for the same mistake.
-    #[ignore = "cli: a missing config file exits 1, unlike benchmarks --config"]
-    config_nonexistent: run("nosuch.toml") => 2, "nosuch.toml"
-);
-row!(
-    /// Today: exit 1, "cannot read config `cdir`: Is a directory (os error 21)".
-    #[ignore = "cli: a directory given as the config exits 1"]
-    config_directory: files [("cdir/", b"")] run("cdir") => 2, "cdir"
-);
-row!(
-    /// Today: exit 1, "cannot read config `c.toml`: stream did not contain valid UTF-8".
-    #[ignore = "cli: a non-UTF-8 config exits 1"]
-    config_not_utf8: files [("c.toml", b"\xff\xfe")] run("c.toml") => 2, "c.toml"
-);
+row!(config_not_toml: files [("c.toml", b"this is [not toml\n")] run("c.toml")
+    => 2, "config `c.toml` line 1: key with no value, expected `=`");
+row!(config_duplicate_key: files [("c.toml", b"command = \"rank\"\ncommand = \"eval\"\n")] run("c.toml")
+    => 2, "config `c.toml` line 2: duplicate key `command`");
+row!(config_duplicate_setting: files [("c.toml", config!("runs = 3\nruns = 4\n"))] run("c.toml")
+    => 2, "config `c.toml` line 6: duplicate key `runs`");
+row!(config_unclosed_string: files [("c.toml", config!("omega = \"sorted\n"))] run("c.toml")
+    => 2, "config `c.toml` line 5: invalid basic string");
+row!(config_nonexistent: run("nosuch.toml") => 2, "config `nosuch.toml` does not exist");
+row!(config_directory: files [("cdir/", b"")] run("cdir") => 2, "config `cdir` is a directory, not a file");
+row!(config_not_utf8: files [("c.toml", b"\xff\xfe")] run("c.toml")
+    => 2, "config `c.toml` is not UTF-8 text (invalid byte at offset 0)");
 row!(benchmarks_config_nonexistent: ["benchmarks", "--config", "nosuch.toml"] => 2, "cannot read config `nosuch.toml`");
 row!(benchmarks_config_unknown_field: files [("b.toml", b"colour = 1\n")] ["benchmarks", "--config", "b.toml"]
     => 2, "unknown field `colour`");
@@ -320,19 +300,18 @@ row!(dt_zero: rank(&["--dt", "0"]) => 2, "dt = 0: must be a positive finite numb
 row!(particles_zero: rank(&["--particles", "0"]) => 2, "particles = 0: need at least one particle");
 row!(particles_too_many: rank(&["--particles", "18446744073709551615"]) => 2, "the limit is 10000000");
 row!(runs_zero: rank(&["--runs", "0"]) => 2, "--runs = 0: need at least one Monte Carlo run");
-row!(
-    /// Today: exit 101, "panicked at crates/cli/src/rank.rs:216:9: attempt to
-    /// multiply with overflow" (sets × runs for the progress bar); --runs has no limit.
-    #[ignore = "cli: --runs 18446744073709551615 panics (u64 overflow in rank.rs)"]
-    runs_too_many: rank(&["--runs", "18446744073709551615", "--fixed-runs"]) => 2, "runs"
-);
+row!(runs_too_many: rank(&["--runs", "18446744073709551615", "--fixed-runs"])
+    => 2, "--runs = 18446744073709551615: the limit is 1000000 Monte Carlo runs per set");
+row!(runs_above_limit: rank(&["--runs", "1000001"]) => 2, "--runs = 1000001: the limit is 1000000");
+row!(greedy_runs_too_many: ["greedy", "--graph", "chain3", "--k", "1", "--quiet", "--runs", "18446744073709551615"]
+    => 2, "--runs = 18446744073709551615: the limit is 1000000");
+row!(benchmarks_runs_too_many: ["benchmarks", "--quiet", "--runs", "18446744073709551615"]
+    => 2, "--runs = 18446744073709551615: the limit is 1000000");
 row!(coupling_nan: rank(&["--coupling", "NaN"]) => 2, "coupling = NaN: must be finite");
 row!(coupling_inf: rank(&["--coupling", "inf"]) => 2, "coupling = inf: must be finite");
-row!(
-    /// Today: 6 lines, "unexpected argument '-i' found", usage, … (`--coupling=-inf` works).
-    #[ignore = "cli: clap reads `-inf` after a flag as a short option (allow_negative_numbers covers numbers only)"]
-    coupling_negative_inf: rank(&["--coupling", "-inf"]) => 2, "coupling"
-);
+row!(coupling_negative_inf: rank(&["--coupling", "-inf"]) => 2, "coupling = -inf: must be finite");
+row!(coupling_missing_value: rank(&["--coupling", "--quiet"])
+    => 2, "invalid value '--quiet' for '--coupling <COUPLING>': invalid float literal");
 row!(rossler_coupling_nan: rank(&["--dynamics", "rossler", "--coupling", "NaN"]) => 2, "coupling = NaN: must be finite");
 row!(sigma_w_nan: rank(&["--sigma-w", "NaN"]) => 2, "sigma_w = NaN: must be a positive finite number");
 row!(sigma_w_inf: rank(&["--sigma-w", "inf"]) => 2, "sigma_w = inf: must be a positive finite number");
@@ -355,42 +334,25 @@ row!(stride_zero: rank(&["--stride", "0", "--observability"]) => 2, "the stride 
 row!(transient_negative: rank(&["--transient", "-1"]) => 2, "--transient -1: must lie in [0, horizon = 1)");
 row!(transient_past_horizon: rank(&["--transient", "1"]) => 2, "--transient 1: must lie in [0, horizon = 1)");
 row!(transient_nan: rank(&["--transient", "NaN"]) => 2, "--transient NaN: must lie in [0, horizon = 1)");
-row!(
-    /// Today: exit 0; every confidence interval collapses to [ρ, ρ].
-    #[ignore = "cli: --bootstrap 0 is accepted and prints degenerate confidence intervals"]
-    bootstrap_zero: rank(&["--bootstrap", "0"]) => 2, "bootstrap"
-);
-row!(
-    /// Today: clap's 3 lines ("error: invalid value 'abc' for '--horizon <HORIZON>': invalid
-    /// float literal", a blank line, "For more information, try '--help'.").
-    #[ignore = "cli: clap's own errors add a blank line and a --help hint (main.rs uses Cli::parse)"]
-    horizon_not_a_number: rank(&["--horizon", "abc"]) => 2, "'abc' for '--horizon"
-);
-row!(
-    /// Today: 3 lines, "invalid value '-1' for '--particles <PARTICLES>': invalid digit found in string", …
-    #[ignore = "cli: clap's own errors add a blank line and a --help hint"]
-    particles_negative: rank(&["--particles", "-1"]) => 2, "'-1' for '--particles"
-);
-row!(
-    /// Today: 3 lines, "invalid value '-1' for '--runs <RUNS>': …", …
-    #[ignore = "cli: clap's own errors add a blank line and a --help hint"]
-    runs_negative: rank(&["--runs", "-1"]) => 2, "'-1' for '--runs"
-);
-row!(
-    /// Today: 3 lines, "invalid value '-1' for '--seed <SEED>': …", …
-    #[ignore = "cli: clap's own errors add a blank line and a --help hint"]
-    seed_negative: rank(&["--seed", "-1"]) => 2, "'-1' for '--seed"
-);
-row!(
-    /// Today: 4 lines ("invalid value 'foo' for '--dynamics <DYNAMICS>'", the possible values, …).
-    #[ignore = "cli: clap's own errors span several lines"]
-    dynamics_unknown: rank(&["--dynamics", "foo"]) => 2, "'foo' for '--dynamics"
-);
-row!(
-    /// Today: 5 lines ("unexpected argument '--particels' found", a tip, usage, …).
-    #[ignore = "cli: clap's own errors span several lines"]
-    flag_unknown: rank(&["--particels", "8"]) => 2, "--particels"
-);
+row!(bootstrap_zero: rank(&["--bootstrap", "0"])
+    => 2, "--bootstrap 0: the confidence intervals need 10 to 1000000 bootstrap replicates");
+row!(bootstrap_too_few: rank(&["--bootstrap", "9"]) => 2, "--bootstrap 9: the confidence intervals need 10 to");
+row!(bootstrap_too_many: rank(&["--bootstrap", "18446744073709551615"])
+    => 2, "--bootstrap 18446744073709551615: the confidence intervals need");
+row!(horizon_not_a_number: rank(&["--horizon", "abc"])
+    => 2, "invalid value 'abc' for '--horizon <HORIZON>': invalid float literal");
+row!(particles_negative: rank(&["--particles", "-1"])
+    => 2, "invalid value '-1' for '--particles <PARTICLES>': invalid digit found in string");
+row!(particles_with_newline: rank(&["--particles", "1\n2"]) => 2, "invalid value '1\\n2' for '--particles");
+row!(runs_negative: rank(&["--runs", "-1"]) => 2, "invalid value '-1' for '--runs <RUNS>'");
+row!(seed_negative: rank(&["--seed", "-1"]) => 2, "invalid value '-1' for '--seed <SEED>'");
+row!(dynamics_unknown: rank(&["--dynamics", "foo"])
+    => 2, "invalid value 'foo' for '--dynamics <DYNAMICS>' [possible values: kuramoto, rossler]");
+row!(flag_unknown: rank(&["--particels", "8"])
+    => 2, "unexpected argument '--particels' found (tip: a similar argument exists: '--particles')");
+row!(subcommand_unknown: ["frobnicate"] => 2, "unrecognized subcommand 'frobnicate'");
+row!(graph_and_system: ["eval", "--graph", "chain3", "--system", "rossler"]
+    => 2, "the argument '--graph <SPEC>' cannot be used with '--system <NAME>'");
 
 // ---------------------------------------------------------------- model choices
 row!(omega_wrong_count: rank(&["--omega", "1,2"]) => 2, "omega = 2 values: the graph has 3 nodes");
@@ -400,12 +362,7 @@ row!(omega_not_a_number: rank(&["--omega", "1,x,1"]) => 2, "--omega `1,x,1`: `x`
 row!(omega_unknown_word: rank(&["--omega", "weird"]) => 2, "--omega `weird`: `weird` is not a number");
 row!(omega_empty: rank(&["--omega", ""]) => 2, "--omega ``");
 row!(omega_trailing_comma: rank(&["--omega", "1,1,1,"]) => 2, "--omega `1,1,1,`: `` is not a number");
-row!(
-    /// Today: 2 lines, "--omega `1` + newline + `2`: `1` + newline + `2` is not a number …"
-    /// (crates/cli/src/setup.rs frequencies() prints the text unescaped).
-    #[ignore = "cli: user text in --omega errors is not escaped, so a newline splits the message"]
-    omega_with_newline: rank(&["--omega", "1\n2"]) => 2, "--omega"
-);
+row!(omega_with_newline: rank(&["--omega", "1\n2"]) => 2, "--omega `1\\n2`: `1\\n2` is not a number");
 row!(couple_unknown: rank(&["--dynamics", "rossler", "--couple", "w"]) => 2, "couple = w: expected one of x, y, z");
 row!(measure_unknown_variable: rank(&["--measure", "q"]) => 2, "measure `q`: unknown variable `q`");
 row!(measure_not_in_model: rank(&["--measure", "y"]) => 2, "unknown variable `y`; this model's variables are x");
@@ -449,15 +406,13 @@ row!(k_three_dots: rank_on("chain5", &["--k", "1...3"]) => 2, "`.3` is not a set
 row!(k_negative: rank_on("chain5", &["--k", "-1"]) => 2, "`-1` is not a set size");
 row!(k_huge: rank_on("chain5", &["--k", "99999999999999999999"]) => 2, "k = 99999999999999999999 exceeds the 5 nodes");
 row!(k_too_many_sets: rank_on("chain60", &["--k", "30"]) => 2, "118264581564861424 sensor sets on 60 nodes is too many");
-row!(k_count_beyond_u128: rank_on("chain200", &["--k", "100"]) => 2, "sensor sets on 200 nodes is too many");
+row!(k_count_beyond_u128: rank_on("chain200", &["--k", "100"])
+    => 2, "--k 100: more than 10^38 sensor sets on 200 nodes is too many to enumerate");
 row!(k_missing: rank_on("chain5", &[]) => 2, "--k is required");
 row!(greedy_k_zero: ["greedy", "--graph", "chain5", "--k", "0", "--quiet"] => 2, "--k 0: greedy search chooses 1..5 sensors");
 row!(greedy_k_above_nodes: ["greedy", "--graph", "chain5", "--k", "9", "--quiet"] => 2, "--k 9: greedy search chooses 1..5");
-row!(
-    /// Today: 3 lines, "invalid value '1..2' for '--k <K>': invalid digit found in string", …
-    #[ignore = "cli: clap's own errors add a blank line and a --help hint"]
-    greedy_k_range: ["greedy", "--graph", "chain5", "--k", "1..2", "--quiet"] => 2, "'1..2' for '--k"
-);
+row!(greedy_k_range: ["greedy", "--graph", "chain5", "--k", "1..2", "--quiet"]
+    => 2, "invalid value '1..2' for '--k <K>': invalid digit found in string");
 
 // ---------------------------------------------------------------- output
 row!(out_under_proc: rank(&["--out", "/proc/x"]) => 1, "cannot create directory `/proc/x`");
@@ -474,6 +429,79 @@ row!(simulate_csv_under_a_regular_file: files [("afile", b"")] ["simulate", "--g
 row!(run_results_under_a_regular_file: files [("afile", b""), ("c.toml", CONFIG_OK.as_bytes())]
     ["run", "c.toml", "--results", "afile"] => 1, "cannot create directory `afile");
 
+row!(
+    /// With the default settings (horizon 500, 100 runs, 105 sets) the work would take
+    /// minutes; the 30 s timeout shows that --out is checked before it starts.
+    out_checked_before_the_work: ["--graph", "chain15", "--k", "2", "--quiet", "--out", "/proc/x"]
+        => 1, "cannot create directory `/proc/x`"
+);
+row!(eval_out_checked_before_the_work: ["eval", "--graph", "chain15", "--sensors", "1", "--quiet", "--out", "/proc/x"]
+    => 1, "cannot create directory `/proc/x`");
+row!(json_is_a_directory: files [("adir/", b"")] rank(&["--json", "adir"]) => 2, "cannot write `adir`: it is a directory");
+
+// ---------------------------------------------------------------- checkpoints, shards, merge, slurm
+/// A journal's header line (crates/cli/src/checkpoint.rs) for a rank run whose
+/// recorded settings are empty, so that any real run differs from it.
+macro_rules! progress {
+    ($command:literal, $shard:literal, $tail:literal) => {
+        concat!(
+            r#"{"netobs_progress":1,"version":"0.1.0","command":""#,
+            $command,
+            r#"","config":{},"args":{}"#,
+            $shard,
+            "}\n",
+            $tail
+        )
+        .as_bytes()
+    };
+}
+const UNFINISHED: &[u8] = progress!("rank", "", "");
+const FINISHED: &[u8] = progress!("rank", "", "{\"complete\":true}\n");
+const SHARD_1_OF_2: &[u8] = progress!(
+    "rank",
+    r#","shard":{"index":1,"count":2,"candidates":3}"#,
+    "{\"complete\":true}\n"
+);
+const SHARD_1_OF_2_UNFINISHED: &[u8] = progress!("rank", r#","shard":{"index":1,"count":2,"candidates":3}"#, "");
+
+row!(resume_without_progress: files [("r/", b"")] rank(&["--resume", "r"])
+    => 2, "--resume r: no progress.jsonl there, nothing to resume");
+row!(resume_different_settings: files [("r/progress.jsonl", UNFINISHED)] rank(&["--resume", "r"])
+    => 2, "--resume r: different settings: ");
+row!(resume_another_command: files [("r/progress.jsonl", progress!("greedy", "", ""))] rank(&["--resume", "r"])
+    => 2, "--resume r: a `greedy` run, not `rank`");
+row!(resume_another_format: files [("r/progress.jsonl", b"{\"netobs_progress\":0}\n")] rank(&["--resume", "r"])
+    => 2, "`r/progress.jsonl` was written by another version of sensor-search (checkpoint format 0, this one reads 1)");
+row!(resume_not_a_checkpoint: files [("r/progress.jsonl", b"not json\n")] rank(&["--resume", "r"])
+    => 2, "`r/progress.jsonl` line 1: not JSON; not a netobs checkpoint?");
+row!(resume_and_out: rank(&["--out", "a", "--resume", "b"]) => 2, "cannot be used with");
+row!(out_over_an_unfinished_run: files [("r/progress.jsonl", UNFINISHED)] rank(&["--out", "r"])
+    => 2, "r holds an unfinished run (0 finished blocks in progress.jsonl); continue it with --resume r");
+row!(shard_zero: rank(&["--fixed-runs", "--shard", "0/2"]) => 2, "--shard 0/2: need 1 ≤ I ≤ N");
+row!(shard_above_count: rank(&["--fixed-runs", "--shard", "3/2"]) => 2, "--shard 3/2: need 1 ≤ I ≤ N");
+row!(shard_not_numbers: rank(&["--fixed-runs", "--shard", "a/b"]) => 2, "--shard a/b: I and N must be whole numbers");
+row!(shard_without_slash: rank(&["--fixed-runs", "--shard", "2"]) => 2, "--shard 2: expected I/N");
+row!(shard_without_fixed_runs: rank(&["--shard", "1/2"]) => 2, "--shard needs --fixed-runs");
+row!(merge_not_a_shard: files [("a/progress.jsonl", FINISHED)] ["merge", "a", "--out", "m"]
+    => 2, "a is not a shard (ran without --shard)");
+row!(merge_no_checkpoint: files [("a/", b"")] ["merge", "a", "--out", "m"]
+    => 2, "a: no progress.jsonl there; not the --out directory of a `rank --shard` run");
+row!(merge_missing_shard: files [("s1/progress.jsonl", SHARD_1_OF_2)] ["merge", "s1", "--out", "m"]
+    => 2, "shards missing: 2/2");
+row!(merge_duplicate_shard: files [("s1/progress.jsonl", SHARD_1_OF_2), ("s1b/progress.jsonl", SHARD_1_OF_2)]
+    ["merge", "s1", "s1b", "--out", "m"] => 2, "s1 and s1b are both shard 1/2");
+row!(merge_unfinished_shard: files [("s1/progress.jsonl", SHARD_1_OF_2_UNFINISHED)] ["merge", "s1", "--out", "m"]
+    => 2, "shard 1/2 in s1 is unfinished (0 blocks)");
+row!(merge_without_out: ["merge", "a"] => 2, "the following required arguments were not provided: --out <DIR>");
+row!(slurm_zero_shards: ["slurm", "--shards", "0", "--", "--graph", "chain3", "--k", "1"]
+    => 2, "--shards 0: need at least one shard");
+row!(slurm_reserved_flag: ["slurm", "--shards", "2", "--", "--out", "x"]
+    => 2, "--out is set by the generated scripts; leave it out of the rank arguments");
+row!(slurm_bad_rank_args: ["slurm", "--shards", "2", "--", "--particels", "8"]
+    => 2, "rank arguments: unexpected argument '--particels' found");
+row!(benchmarks_resume: files [("r/", b"")] ["benchmarks", "--resume", "r"]
+    => 2, "benchmarks cannot --resume (it keeps no checkpoint)");
+
 // ---------------------------------------------------------------- `report DIR`
 /// A result.json as an older sensor-search might have written it: other field
 /// names, no `version` this binary writes.
@@ -484,21 +512,14 @@ row!(report_not_json: files [("r/result.json", b"not json{")] ["report", "r"] =>
 row!(report_not_a_rank_result: files [("r/result.json", br#"{"node": [], "eta": 0.1}"#)] ["report", "r"]
     => 2, "result.json has no `sets`: is it a rank result?");
 row!(report_json_array: files [("r/result.json", b"[1, 2]")] ["report", "r"] => 2, "result.json has no `sets`");
-row!(
-    /// Today: exit 0, and report.md is written with `-` and `?` in every cell.
-    #[ignore = "cli: report does not check the version or schema of result.json"]
-    report_older_version: files [("r/result.json", OLD_RESULT)] ["report", "r"] => 2, "version|0.0.1"
-);
-row!(
-    /// Today: exit 1, "cannot read `r/result.json`: No such file or directory (os error 2)".
-    #[ignore = "cli: a directory without result.json is the user's input but exits 1"]
-    report_not_a_results_dir: files [("r/", b"")] ["report", "r"] => 2, "r/result.json"
-);
-row!(
-    /// Today: exit 1, "cannot read `nosuch/result.json`: No such file or directory (os error 2)".
-    #[ignore = "cli: a missing results directory exits 1"]
-    report_nonexistent_dir: ["report", "nosuch"] => 2, "nosuch"
-);
+row!(report_older_version: files [("r/result.json", OLD_RESULT)] ["report", "r"]
+    => 2, "`r/result.json` was written by sensor-search 0.0.1 in another format (no `graph` object)");
+row!(report_no_version: files [("r/result.json", br#"{"sets": []}"#)] ["report", "r"]
+    => 2, "written by a program that records no `version` in another format");
+row!(report_not_a_results_dir: files [("r/", b"")] ["report", "r"]
+    => 2, "`r/result.json` does not exist: is `r` the --out directory of a ranking?");
+row!(report_nonexistent_dir: ["report", "nosuch"] => 2, "`nosuch` does not exist");
+row!(report_a_file: files [("afile", b"")] ["report", "afile"] => 2, "`afile` is not a directory");
 
 // ---------------------------------------------------------------- fuzzing through the binary
 
@@ -560,9 +581,9 @@ fn omega_text() -> impl Strategy<Value = String> {
     prop_oneof![
         4 => proptest::collection::vec(item, 0..5).prop_map(|v| v.join(",")),
         1 => proptest::sample::select(vec!["reference", "sorted", "unimodal", "random"]).prop_map(String::from),
-        // Control characters are left out: the CLI does not escape them yet (see
-        // the ignored row omega_with_newline).
-        1 => "[^\\p{Cc}\\p{Zl}\\p{Zp}]{0,8}",
+        // Any text but NUL (no argument can hold it): control characters and line
+        // separators are escaped in the message.
+        1 => "[^\\x00]{0,8}",
     ]
 }
 

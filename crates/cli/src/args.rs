@@ -100,7 +100,9 @@ pub struct ModelArgs {
     #[arg(long, value_enum, default_value_t = DynamicsKind::Kuramoto)]
     pub dynamics: DynamicsKind,
     /// Coupling strength ρ.
-    #[arg(long, default_value_t = 0.1)]
+    // allow_negative_numbers covers digits only: `-inf` must not read as `-i`, so
+    // the model's check can say that it is not finite.
+    #[arg(long, default_value_t = 0.1, allow_hyphen_values = true)]
     pub coupling: f64,
     /// Rössler: the variable that carries the coupling.
     #[arg(long, value_name = "x|y|z", default_value = "y")]

@@ -25,7 +25,10 @@ use clap::Parser;
 use args::{Cli, Command};
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return clap_exit(&e),
+    };
     interrupt::install();
     match dispatch(cli) {
         Ok(()) => ExitCode::SUCCESS,
@@ -36,20 +39,56 @@ fn main() -> ExitCode {
     }
 }
 
-/// Runs the parsed command line (`run` parses its config into these too).
+/// `--help` and `--version` print as clap prints them (exit 0); any other clap
+/// error is one line, `error: …`, with exit code 2.
+fn clap_exit(e: &clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    match e.kind() {
+        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            let _ = e.print();
+            ExitCode::SUCCESS
+        }
+        _ => {
+            output::print_error(&anyhow::anyhow!(setup::clap_message(e)));
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// Runs the parsed command line (`run` parses its config into these too). The
+/// checks that must come before any work (an unwritable output, `--bootstrap`,
+/// `--runs` of benchmarks) run here, for every command that has them.
 pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Some(Command::Rank(args)) => rank::run(&args),
-        Some(Command::Eval(args)) => eval::run(&args),
+        Some(Command::Rank(args)) => {
+            setup::preflight_rank(&args)?;
+            rank::run(&args)
+        }
+        Some(Command::Eval(args)) => {
+            setup::check_output(&args.output)?;
+            eval::run(&args)
+        }
         Some(Command::Simulate(args)) => simulate::run(&args),
         Some(Command::Deltao(args)) => deltao::run(&args),
-        Some(Command::Benchmarks(args)) => benchmarks::run(&args),
-        Some(Command::Greedy(args)) => greedy::run(&args),
+        Some(Command::Benchmarks(args)) => {
+            if let Some(runs) = args.runs.filter(|&r| r > setup::MAX_RUNS) {
+                setup::check_runs(runs)?;
+            }
+            setup::check_output(&args.output)?;
+            benchmarks::run(&args)
+        }
+        Some(Command::Greedy(args)) => {
+            setup::check_output(&args.output)?;
+            greedy::run(&args)
+        }
         Some(Command::Run(args)) => run::run(&args),
         Some(Command::Report(args)) => report::run(&args),
         Some(Command::Merge(args)) => merge::run(&args),
         Some(Command::Slurm(args)) => slurm::run(&args),
-        None => rank::run(&cli.rank),
+        None => {
+            setup::preflight_rank(&cli.rank)?;
+            rank::run(&cli.rank)
+        }
     }
 }
 

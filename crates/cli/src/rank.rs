@@ -209,8 +209,14 @@ fn execute(args: &RankArgs, recall_only: bool) -> Result<()> {
     let sizes = SizeRange::parse(k_spec, n)?;
     let count = sizes.count(n);
     if count > MAX_SETS {
+        // The count saturates at u128::MAX (about 3.4·10^38).
+        let shown = if count == u128::MAX {
+            "more than 10^38".to_string()
+        } else {
+            count.to_string()
+        };
         return Err(input_error(format!(
-            "--k {k_spec}: {count} sensor sets on {n} nodes is too many to enumerate (limit {MAX_SETS})"
+            "--k {k_spec}: {shown} sensor sets on {n} nodes is too many to enumerate (limit {MAX_SETS})"
         )));
     }
     setup::report_graph(&model.graph);
@@ -265,7 +271,7 @@ fn execute(args: &RankArgs, recall_only: bool) -> Result<()> {
         .then(|| setup::observability_scorer(&experiment, &model, transient, args.window.stride))
         .transpose()?;
     let bar = output::Bar(output::progress_bar(
-        sets.len() as u64 * filter.runs,
+        (sets.len() as u64).saturating_mul(filter.runs),
         args.output.quiet,
         "filter runs",
     ));
@@ -587,7 +593,7 @@ fn table(ranking: &Ranking, layout: &StateLayout, doc: &RankDocument<'_>) -> Str
             r.keep,
             r.confidence,
             runs_done,
-            ranking.sets.len() as u64 * c.filter.runs
+            (ranking.sets.len() as u64).saturating_mul(c.filter.runs)
         ),
         None => String::new(),
     };

@@ -11,7 +11,7 @@ use clap::Args;
 use serde_json::Value;
 
 use crate::output;
-use crate::setup::input_error;
+use crate::setup::{input_error, shown};
 
 #[derive(Debug, Clone, Args)]
 pub struct ReportArgs {
@@ -20,11 +20,75 @@ pub struct ReportArgs {
 }
 
 pub fn run(args: &ReportArgs) -> Result<()> {
+    let dir = shown(&args.dir.display().to_string());
+    if !args.dir.exists() {
+        return Err(input_error(format!(
+            "`{dir}` does not exist (give the --out directory of a ranking)"
+        )));
+    }
+    if !args.dir.is_dir() {
+        return Err(input_error(format!(
+            "`{dir}` is not a directory (give the --out directory of a ranking)"
+        )));
+    }
     let path = args.dir.join("result.json");
-    let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read `{}`", path.display()))?;
+    let shown_path = shown(&path.display().to_string());
+    if !path.exists() {
+        return Err(input_error(format!(
+            "`{shown_path}` does not exist: is `{dir}` the --out directory of a ranking?"
+        )));
+    }
+    let text = std::fs::read(&path).with_context(|| format!("cannot read `{shown_path}`"))?;
     let doc: Value =
-        serde_json::from_str(&text).map_err(|e| input_error(format!("`{}` is not JSON: {e}", path.display())))?;
+        serde_json::from_slice(&text).map_err(|e| input_error(format!("`{shown_path}` is not JSON: {e}")))?;
+    check_schema(&doc, &shown_path)?;
     write(&args.dir, &doc)
+}
+
+/// The fields `write` reads, so that a result.json of another version or of
+/// another program is refused instead of becoming a report of `-` and `?`.
+fn check_schema(doc: &Value, path: &str) -> Result<()> {
+    let Some(sets) = doc["sets"].as_array() else {
+        return Ok(()); // `write` says that this is no rank result
+    };
+    let ours = env!("CARGO_PKG_VERSION");
+    let written_by = match doc["version"].as_str() {
+        Some(v) => format!("sensor-search {}", shown(v)),
+        None => "a program that records no `version`".into(),
+    };
+    let refuse = |missing: String| {
+        input_error(format!(
+            "`{path}` was written by {written_by} in another format ({missing}); this is sensor-search {ours}: \
+             rerun the ranking to report on it"
+        ))
+    };
+    if !doc["version"].is_string() {
+        return Err(refuse("no `version`".into()));
+    }
+    for key in ["config", "graph"] {
+        if !doc[key].is_object() {
+            return Err(refuse(format!("no `{key}` object")));
+        }
+    }
+    for key in ["k", "dynamics", "runs"] {
+        if doc["config"].get(key).is_none() {
+            return Err(refuse(format!("no `config.{key}`")));
+        }
+    }
+    if !doc["graph"]["spec"].is_string() {
+        return Err(refuse("no `graph.spec`".into()));
+    }
+    for (i, set) in sets.iter().enumerate() {
+        for key in ["rank", "sensors", "eta", "eta_q1", "eta_q3", "runs"] {
+            if set.get(key).is_none() {
+                return Err(refuse(format!("set {} has no `{key}`", i + 1)));
+            }
+        }
+        if !set["sensors"].is_array() {
+            return Err(refuse(format!("set {} has no `sensors` list", i + 1)));
+        }
+    }
+    Ok(())
 }
 
 /// Writes DIR/report.md for the ranking document `doc`.

@@ -10,12 +10,12 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Args, Parser};
 use serde::Deserialize;
 
 use crate::args::Cli;
-use crate::setup::input_error;
+use crate::setup::{input_error, shown};
 
 #[derive(Debug, Clone, Args)]
 pub struct RunArgs {
@@ -59,7 +59,7 @@ const RESUMABLE: [&str; 3] = ["rank", "eval", "greedy"];
 
 pub fn run(args: &RunArgs) -> Result<()> {
     let path = args.config.display().to_string();
-    let text = std::fs::read_to_string(&args.config).with_context(|| format!("cannot read config `{path}`"))?;
+    let text = crate::setup::read_input(&args.config, "config")?;
     let name_of = |file_name: Option<&str>| {
         file_name.map(str::to_string).unwrap_or_else(|| {
             args.config
@@ -80,8 +80,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         argv.extend(args.overrides.iter().cloned());
         return crate::dispatch(parse(&argv, &path, None)?);
     }
-    let file: ExperimentFile =
-        toml::from_str(&text).map_err(|e| input_error(format!("config `{path}`: {}", e.message().trim())))?;
+    let file: ExperimentFile = toml::from_str(&text).map_err(|e| toml_error(&path, &text, &e))?;
     if !COMMANDS.contains(&file.command.as_str()) {
         return Err(input_error(format!(
             "config `{path}`: command `{}` is not one of {}",
@@ -109,7 +108,13 @@ pub fn run(args: &RunArgs) -> Result<()> {
         }
         let mut argv = vec!["sensor-search".to_string(), file.command.clone()];
         for (key, value) in &settings {
-            argv.extend(flag(key, value).map_err(|e| input_error(format!("config `{path}`: {e}")))?);
+            let words = flag(subcommand(&file.command), key, value).map_err(|e| {
+                input_error(format!(
+                    "config `{path}`{}: {e}",
+                    part.map_or(String::new(), |p| format!(" part `{}`", shown(p)))
+                ))
+            })?;
+            argv.extend(words);
         }
         let resumable = RESUMABLE.contains(&file.command.as_str()) && out.join(crate::checkpoint::FILE).is_file();
         argv.push(if args.resume && resumable { "--resume" } else { "--out" }.into());
@@ -120,31 +125,105 @@ pub fn run(args: &RunArgs) -> Result<()> {
     Ok(())
 }
 
-/// Parses the words a config became; clap's first error line names the problem.
+/// A TOML or schema error with the line it is on and, when toml's message
+/// leaves it out, the key: "config `x.toml` line 3: duplicate key `runs`".
+fn toml_error(path: &str, text: &str, e: &toml::de::Error) -> anyhow::Error {
+    let message = shown(e.message().trim());
+    // A missing field's span is the table it is missing from: no line to give.
+    let Some(span) = e
+        .span()
+        .filter(|s| s.start <= s.end && s.end <= text.len() && !message.starts_with("missing field"))
+    else {
+        return input_error(format!("config `{path}`: {message}"));
+    };
+    let line = text[..span.start].matches('\n').count() + 1;
+    let line_start = text[..span.start].rfind('\n').map_or(0, |i| i + 1);
+    let line_end = text[span.start..].find('\n').map_or(text.len(), |i| span.start + i);
+    let before = &text[line_start..span.start];
+    let spanned = &text[span.clone()];
+    let after = text[span.end.min(line_end).max(span.start)..line_end].trim_start();
+    // The span is the key itself (`runs = 1` twice), or a value after `key =`.
+    let key = if spanned.trim().is_empty() || spanned.contains('\n') {
+        None
+    } else if before.contains('=') {
+        before.split('=').next().map(str::trim).filter(|k| !k.is_empty())
+    } else if after.starts_with('=') || after.starts_with('.') {
+        Some(spanned.trim())
+    } else {
+        None
+    };
+    let text = match key.map(shown) {
+        Some(key) if message.contains(&format!("`{key}`")) => message,
+        Some(key) if !before.contains('=') => format!("{message} `{key}`"),
+        Some(key) => format!("`{key}`: {message}"),
+        None => message,
+    };
+    input_error(format!("config `{path}` line {line}: {text}"))
+}
+
+/// The clap definition of `command` (one of [`COMMANDS`]).
+fn subcommand(command: &str) -> Option<clap::Command> {
+    use clap::CommandFactory;
+    Cli::command().find_subcommand(command).cloned()
+}
+
+/// Parses the words a config became; clap's error, as one line, names the problem.
 fn parse(argv: &[String], path: &str, part: Option<&str>) -> Result<Cli> {
     Cli::try_parse_from(argv).map_err(|e| {
-        let message = e.to_string();
-        let first = message
-            .lines()
-            .next()
-            .unwrap_or("invalid settings")
-            .trim_start_matches("error: ");
+        use clap::error::ErrorKind;
+        let what = match e.kind() {
+            ErrorKind::DisplayHelp | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+                "`help` (or --help) asks for the help text, which a config cannot show; remove it".to_string()
+            }
+            ErrorKind::DisplayVersion => {
+                "`version` (or --version) asks for the version, which a config cannot show; remove it".to_string()
+            }
+            _ => crate::setup::clap_message(&e),
+        };
         input_error(format!(
-            "config `{path}`{}: {first}",
-            part.map_or(String::new(), |p| format!(" part `{p}`"))
+            "config `{path}`{}: {what}",
+            part.map_or(String::new(), |p| format!(" part `{}`", shown(p)))
         ))
     })
 }
 
 /// `key = value` as command-line words: `--key value`, `--flag` for true,
-/// nothing for false, comma-joined arrays.
-fn flag(key: &str, value: &toml::Value) -> Result<Vec<String>, String> {
-    let name = format!("--{}", key.replace('_', "-"));
+/// nothing for false, comma-joined arrays. `command` (the subcommand's clap
+/// definition) tells switches, which take only true or false, from settings.
+fn flag(command: Option<clap::Command>, key: &str, value: &toml::Value) -> Result<Vec<String>, String> {
+    let long = key.replace('_', "-");
+    let name = format!("--{long}");
+    let shown_key = shown(key);
+    if matches!(long.as_str(), "help" | "version") {
+        return Err(format!(
+            "`{shown_key}` is not a setting (it asks for the {long} text, which a config cannot show); remove it"
+        ));
+    }
+    let takes_value = command.as_ref().and_then(|c| {
+        c.get_arguments()
+            .find(|a| a.get_long() == Some(long.as_str()))
+            .map(|a| a.get_action().takes_values())
+    });
+    match (takes_value, value) {
+        (Some(false), toml::Value::Boolean(_)) | (None, _) => {}
+        (Some(false), other) => {
+            return Err(format!(
+                "`{shown_key}` is a switch: it must be true or false, not {}",
+                shown(&other.to_string())
+            ));
+        }
+        (Some(true), toml::Value::Boolean(b)) => {
+            return Err(format!("`{shown_key}` takes a value, not {b}"));
+        }
+        (Some(true), _) => {}
+    }
     let scalar = |v: &toml::Value| match v {
         toml::Value::String(s) => Ok(s.clone()),
         toml::Value::Integer(i) => Ok(i.to_string()),
         toml::Value::Float(f) => Ok(f.to_string()),
-        _ => Err(format!("`{key}` must be a string, number, boolean or array of those")),
+        _ => Err(format!(
+            "`{shown_key}` must be a string, number, boolean or array of those"
+        )),
     };
     Ok(match value {
         toml::Value::Boolean(true) => vec![name],

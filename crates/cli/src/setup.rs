@@ -30,15 +30,69 @@ pub fn input_error(msg: impl Into<String>) -> anyhow::Error {
     InputError(msg.into()).into()
 }
 
+/// User text as it appears inside a message: control characters and line
+/// separators escaped (`\n`, `\r`, `\u{2028}`, …), so a message stays one line.
+pub fn shown(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        if c.is_control() || matches!(c, '\u{2028}' | '\u{2029}') {
+            out.extend(c.escape_debug());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// The text of a file the user named (`what` says which: `config`, `edge list`).
+/// A missing file, a directory or text that is not UTF-8 is an input error (exit
+/// 2); any other failure to read is a runtime error (exit 1).
+pub fn read_input(path: &Path, what: &str) -> Result<String> {
+    let name = shown(&path.display().to_string());
+    if path.is_dir() {
+        return Err(input_error(format!("{what} `{name}` is a directory, not a file")));
+    }
+    let bytes = match std::fs::read(path) {
+        Ok(bytes) => bytes,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(input_error(format!("{what} `{name}` does not exist")));
+        }
+        Err(e) => return Err(anyhow::Error::new(e).context(format!("cannot read {what} `{name}`"))),
+    };
+    String::from_utf8(bytes).map_err(|e| {
+        input_error(format!(
+            "{what} `{name}` is not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        ))
+    })
+}
+
+/// Whether a `--graph` value that is no graph spec looks like a file name (it has
+/// a directory part or an alphabetic extension), so a missing file says so.
+fn looks_like_a_path(spec: &str) -> bool {
+    let path = Path::new(spec);
+    spec.contains(['/', '\\'])
+        || (!spec.contains(':')
+            && path
+                .extension()
+                .and_then(|e| e.to_str())
+                .is_some_and(|e| !e.is_empty() && e.chars().all(|c| c.is_ascii_alphabetic())))
+}
+
 /// A generator spec, or else the path of an edge-list file.
 pub fn load_graph(spec: &str) -> Result<Graph> {
     match GraphSpec::parse(spec) {
         Ok(parsed) => Ok(parsed.build()),
         Err(spec_error) => {
             let path = Path::new(spec);
-            if path.is_file() {
-                let text = std::fs::read_to_string(path).with_context(|| format!("cannot read edge list `{spec}`"))?;
+            if path.exists() {
+                let text = read_input(path, "edge list")?;
                 Ok(Graph::from_edge_list(spec, &text)?)
+            } else if looks_like_a_path(spec) {
+                Err(input_error(format!(
+                    "edge list `{}` does not exist (and it is not a graph spec such as chain15 or er:N:p:seed)",
+                    shown(spec)
+                )))
             } else {
                 Err(spec_error.into())
             }
@@ -57,7 +111,9 @@ fn frequencies(choice: &str) -> Result<Frequencies> {
                 .map(|v| {
                     v.trim().parse::<f64>().map_err(|_| {
                         input_error(format!(
-                            "--omega `{choice}`: `{v}` is not a number (give reference, sorted, unimodal, random or v1,v2,…)"
+                            "--omega `{}`: `{}` is not a number (give reference, sorted, unimodal, random or v1,v2,…)",
+                            shown(choice),
+                            shown(v)
                         ))
                     })
                 })
@@ -192,9 +248,7 @@ pub fn filter_setup(args: &FilterArgs, model: &Model) -> Result<FilterSetup> {
         _ => "y".into(),
     });
     let measure = VarMask::parse(&measure_spec, &layout)?;
-    if args.runs == 0 {
-        return Err(input_error("--runs = 0: need at least one Monte Carlo run"));
-    }
+    check_runs(args.runs)?;
     let resampler = match args.resample {
         ResampleKind::Systematic => Resampler::Systematic,
         ResampleKind::Multinomial => Resampler::Multinomial,
@@ -368,4 +422,135 @@ pub fn observability_scorer<'a>(
         stride,
         model.record.seed,
     )?)
+}
+
+/// The most Monte Carlo runs per set (`--runs`): far beyond any study's 100, and
+/// small enough that runs × sets never overflows a counter.
+pub const MAX_RUNS: u64 = 1_000_000;
+
+/// `--runs`: at least one, at most [`MAX_RUNS`].
+pub fn check_runs(runs: u64) -> Result<()> {
+    if runs == 0 {
+        return Err(input_error("--runs = 0: need at least one Monte Carlo run"));
+    }
+    if runs > MAX_RUNS {
+        return Err(input_error(format!(
+            "--runs = {runs}: the limit is {MAX_RUNS} Monte Carlo runs per set"
+        )));
+    }
+    Ok(())
+}
+
+/// The fewest and most bootstrap replicates (`--bootstrap`) a 95% interval is
+/// computed from: fewer than 10 put the 2.5% and 97.5% points on the extremes
+/// of a handful of draws (0 collapses every interval to [ρ, ρ]).
+pub const BOOTSTRAP_REPLICATES: std::ops::RangeInclusive<usize> = 10..=1_000_000;
+
+/// `--bootstrap` within [`BOOTSTRAP_REPLICATES`].
+pub fn check_bootstrap(bootstrap: usize) -> Result<()> {
+    if BOOTSTRAP_REPLICATES.contains(&bootstrap) {
+        Ok(())
+    } else {
+        Err(input_error(format!(
+            "--bootstrap {bootstrap}: the confidence intervals need {} to {} bootstrap replicates (default 1000)",
+            BOOTSTRAP_REPLICATES.start(),
+            BOOTSTRAP_REPLICATES.end()
+        )))
+    }
+}
+
+/// The checks of `rank` that come before any work: the bootstrap count, then
+/// that every output can be written.
+pub fn preflight_rank(args: &crate::args::RankArgs) -> Result<()> {
+    check_bootstrap(args.bootstrap)?;
+    check_output(&args.output)
+}
+
+/// Finds an unwritable `--out`, `--json` or `--csv` before the work starts, not
+/// after it (when the results would be lost): creates the directory (or the
+/// file's), writes a probe file where the results will go and removes it. A
+/// `--resume` directory that does not exist is left to the command's own check.
+pub fn check_output(args: &crate::args::OutputArgs) -> Result<()> {
+    if let Some(dir) = &args.out {
+        probe_dir(dir)?;
+    }
+    if let Some(dir) = args.resume.as_ref().filter(|d| d.is_dir()) {
+        probe_dir(dir)?;
+    }
+    for path in [&args.json, &args.csv]
+        .into_iter()
+        .flatten()
+        .filter(|p| !crate::output::is_stdout(p))
+    {
+        if path.is_dir() {
+            return Err(input_error(format!(
+                "cannot write `{}`: it is a directory",
+                path.display()
+            )));
+        }
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).with_context(|| format!("cannot create directory `{}`", dir.display()))?;
+        }
+        // The temporary file `output::write_to` renames into place.
+        let mut tmp = path.as_os_str().to_owned();
+        tmp.push(".tmp");
+        probe(Path::new(&tmp))?;
+    }
+    Ok(())
+}
+
+fn probe_dir(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create directory `{}`", dir.display()))?;
+    probe(&dir.join(format!(".sensor-search-probe-{}.tmp", std::process::id())))
+}
+
+fn probe(path: &Path) -> Result<()> {
+    std::fs::write(path, b"").with_context(|| format!("cannot write `{}`", path.display()))?;
+    std::fs::remove_file(path).with_context(|| format!("cannot remove `{}`", path.display()))
+}
+
+/// clap's error as one line, without `error: `: its first line, the indented
+/// lines that belong to it (possible values, missing arguments) and its tips;
+/// the usage block and the `--help` hint are left out, user text is escaped.
+pub fn clap_message(e: &clap::Error) -> String {
+    use clap::error::{ContextKind, ContextValue};
+    let mut text = e.to_string();
+    for kind in [ContextKind::InvalidValue, ContextKind::InvalidArg] {
+        if let Some(ContextValue::String(raw)) = e.get(kind) {
+            let escaped = shown(raw);
+            if &escaped != raw {
+                text = text.replace(raw.as_str(), &escaped);
+            }
+        }
+    }
+    let mut lines = text.lines();
+    let mut message = lines
+        .next()
+        .unwrap_or("invalid arguments")
+        .trim_start_matches("error: ")
+        .trim_end()
+        .to_string();
+    let (mut attached, mut tips) = (Vec::new(), Vec::new());
+    let mut first_block = true;
+    for line in lines {
+        let line = line.trim();
+        if line.is_empty() {
+            first_block = false;
+        } else if line.starts_with("Usage:") || line.starts_with("For more information") {
+            break;
+        } else if let Some(tip) = line.strip_prefix("tip:") {
+            tips.push(tip.trim().to_string());
+        } else if first_block {
+            attached.push(line.to_string());
+        }
+    }
+    if !attached.is_empty() {
+        // A list after a colon (missing arguments) is joined by commas.
+        let joiner = if message.ends_with(':') { ", " } else { " " };
+        message = format!("{message} {}", attached.join(joiner));
+    }
+    if !tips.is_empty() {
+        message = format!("{message} (tip: {})", tips.join("; "));
+    }
+    shown(&message)
 }
