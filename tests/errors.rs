@@ -499,6 +499,20 @@ row!(slurm_reserved_flag: ["slurm", "--shards", "2", "--", "--out", "x"]
     => 2, "--out is set by the generated scripts; leave it out of the rank arguments");
 row!(slurm_bad_rank_args: ["slurm", "--shards", "2", "--", "--particels", "8"]
     => 2, "rank arguments: unexpected argument '--particels' found");
+/// A benchmarks config whose `runs` times its 3 rows overflows u64.
+const BENCHMARKS_HUGE_RUNS: &[u8] = b"particles = 8\nruns = 9223372036854775807\nhorizon = 1.0\ntransient = 0.2\n\
+stride = 10\nseed = 0\nthreshold = 0.5\nresample = \"systematic\"\n\
+[[row]]\nsystem = \"rossler\"\nvariable = \"x\"\nprocess_variance = 0.01\nmeasurement_variance = 0.5\n\
+[[row]]\nsystem = \"rossler\"\nvariable = \"y\"\nprocess_variance = 0.01\nmeasurement_variance = 0.5\n\
+[[row]]\nsystem = \"rossler\"\nvariable = \"z\"\nprocess_variance = 0.01\nmeasurement_variance = 0.5\n";
+row!(
+    /// Today: exit 101, "panicked at crates/cli/src/benchmarks.rs:160:36: attempt to multiply
+    /// with overflow" (rows × runs for the progress bar); the config's `runs` has no limit
+    /// (`--runs` has: benchmarks_runs_too_many).
+    #[ignore = "cli: a huge `runs` in a benchmarks config overflows rows × runs in benchmarks.rs"]
+    benchmarks_config_runs_too_many: files [("b.toml", BENCHMARKS_HUGE_RUNS)] ["benchmarks", "--config", "b.toml", "--quiet"]
+        => 2, "runs"
+);
 row!(benchmarks_resume: files [("r/", b"")] ["benchmarks", "--resume", "r"]
     => 2, "benchmarks cannot --resume (it keeps no checkpoint)");
 
