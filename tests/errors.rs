@@ -506,10 +506,7 @@ stride = 10\nseed = 0\nthreshold = 0.5\nresample = \"systematic\"\n\
 [[row]]\nsystem = \"rossler\"\nvariable = \"y\"\nprocess_variance = 0.01\nmeasurement_variance = 0.5\n\
 [[row]]\nsystem = \"rossler\"\nvariable = \"z\"\nprocess_variance = 0.01\nmeasurement_variance = 0.5\n";
 row!(
-    /// Today: exit 101, "panicked at crates/cli/src/benchmarks.rs:160:36: attempt to multiply
-    /// with overflow" (rows × runs for the progress bar); the config's `runs` has no limit
-    /// (`--runs` has: benchmarks_runs_too_many).
-    #[ignore = "cli: a huge `runs` in a benchmarks config overflows rows × runs in benchmarks.rs"]
+    /// A config's `runs` has the same limit as `--runs` (it once overflowed rows × runs).
     benchmarks_config_runs_too_many: files [("b.toml", BENCHMARKS_HUGE_RUNS)] ["benchmarks", "--config", "b.toml", "--quiet"]
         => 2, "runs"
 );

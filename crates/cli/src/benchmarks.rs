@@ -157,7 +157,11 @@ pub fn run(args: &BenchmarksArgs) -> Result<()> {
     };
     let (config, rows) = plan(args, source, &text)?;
     let monte_carlo = MonteCarlo::new(args.output.threads)?;
-    let bar = output::progress_bar(rows.len() as u64 * config.runs, args.output.quiet, "filter runs");
+    let bar = output::progress_bar(
+        (rows.len() as u64).saturating_mul(config.runs),
+        args.output.quiet,
+        "filter runs",
+    );
     let mut records = Vec::with_capacity(rows.len());
     for row in &rows {
         let name = row.system.name();
@@ -224,10 +228,11 @@ fn plan(args: &BenchmarksArgs, source: String, text: &str) -> Result<(ConfigReco
             name("particles")
         )));
     }
-    if runs == 0 {
+    if runs == 0 || runs > crate::setup::MAX_RUNS {
         return Err(input_error(format!(
-            "{} = 0: need at least one Monte Carlo run",
-            name("runs")
+            "{} = {runs}: need 1 to {} Monte Carlo runs",
+            name("runs"),
+            crate::setup::MAX_RUNS
         )));
     }
     if !(horizon.is_finite() && horizon > 0.0) {
