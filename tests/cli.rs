@@ -615,6 +615,27 @@ fn greedy_by_path_length_writes_json_and_csv_into_the_output_directory() {
     assert!(csv.starts_with("method,step,added,sensors,eta"));
     let svg = std::fs::read_to_string(dir.join("eta_vs_count.svg")).unwrap();
     assert!(svg.contains("number of sensors") && !svg.contains("NaN"));
+    // report.md: the additions in order and the heuristics' sets beside the greedy one.
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    let added: Vec<String> = json["steps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| format!("| {} | {} |", s["step"], s["added"]))
+        .collect();
+    for needle in added.iter().map(String::as_str).chain([
+        "## The order of the additions",
+        "| greedy p-median (path length) |",
+        "| top-k closeness |",
+        "[eta_vs_count.svg](eta_vs_count.svg)",
+    ]) {
+        assert!(report.contains(needle), "report.md lacks {needle}:\n{report}");
+    }
+    // `report DIR` rebuilds the same file from greedy.json.
+    std::fs::remove_file(dir.join("report.md")).unwrap();
+    let again = sensor_search().arg("report").arg(&dir).output().unwrap();
+    assert!(again.status.success(), "{}", String::from_utf8_lossy(&again.stderr));
+    assert_eq!(std::fs::read_to_string(dir.join("report.md")).unwrap(), report);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -745,4 +766,19 @@ fn runs_that_diverge_are_counted_warned_about_and_never_nan() {
             assert!(r["eta"].is_null(), "no η from diverged runs: {r}");
         }
     }
+}
+
+#[cfg(unix)]
+#[test]
+fn a_device_given_as_output_is_written_in_place_not_replaced() {
+    // `--json /dev/null` once renamed a temporary file onto /dev/null.
+    let out = sensor_search()
+        .args(SMALL)
+        .args(["--k", "1", "--quiet", "--json", "/dev/null", "--csv", "/dev/null"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    use std::os::unix::fs::FileTypeExt;
+    let kind = std::fs::metadata("/dev/null").unwrap().file_type();
+    assert!(kind.is_char_device(), "/dev/null is no longer a device");
 }

@@ -242,6 +242,7 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
             &dir.join("eta_vs_count.svg"),
             plots::eta_vs_count(&title, &series)?.as_bytes(),
         )?;
+        crate::report::write_greedy(dir, &serde_json::to_value(&document)?)?;
     }
     if let Some(checkpoint) = &checkpoint {
         checkpoint.finish()?;

@@ -27,11 +27,20 @@ pub fn warn(text: &str) {
     let _ = writeln!(std::io::stderr().lock(), "warning: {text}");
 }
 
+/// True for an existing path that is neither a regular file nor a directory
+/// (`/dev/null`, a FIFO, `/dev/stdout`): written in place, never renamed onto.
+pub fn is_device(path: &Path) -> bool {
+    std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir())
+}
+
 /// Writes `bytes` to `path` (`-` = stdout) via a temporary file and a rename, so a
-/// reader never sees half a file.
+/// reader never sees half a file; a device or FIFO is written directly.
 pub fn write_to(path: &Path, bytes: &[u8]) -> Result<()> {
     if is_stdout(path) {
         return print(std::str::from_utf8(bytes).context("output is not UTF-8")?);
+    }
+    if is_device(path) {
+        return std::fs::write(path, bytes).with_context(|| format!("cannot write `{}`", path.display()));
     }
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create directory `{}`", dir.display()))?;

@@ -14,7 +14,7 @@ use netobs_topology::Graph;
 use serde::Serialize;
 
 use crate::args::RankArgs;
-use crate::checkpoint::{self, Header, ShardRecord};
+use crate::checkpoint::{self, Checkpoint, Header, ShardRecord};
 use crate::interrupt;
 use crate::output::{self, cell, csv_number};
 use crate::plots;
@@ -259,10 +259,10 @@ fn execute(args: &RankArgs, recall_only: bool) -> Result<()> {
         })?,
         shard.map(|s| s.record),
     );
-    let checkpoint = checkpoint::for_output(&args.output, &header, &layout)?;
-    let checkpoint = match (checkpoint, recall_only) {
-        (Some(c), true) => Some(c.recall_only()),
-        (c, _) => c,
+    let checkpoint = match (args.output.dir(), recall_only) {
+        // merge: every block comes from the shards' journals.
+        (Some(dir), true) => Some(Checkpoint::open(dir, &header, true, &layout)?.recall_only()),
+        _ => checkpoint::for_output(&args.output, &header, &layout)?,
     };
     let experiment = setup::experiment(&model, &filter)?;
     let monte_carlo = MonteCarlo::new(args.output.threads)?;

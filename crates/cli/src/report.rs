@@ -1,7 +1,9 @@
 //! `sensor-search report DIR`: report.md from a ranking's result.json — the
 //! ranking, the correlations of η with every measure, which conjecture explains η
 //! better, and the sets on which the topological and the dynamical heuristic
-//! disagree most. `rank --out DIR` writes it too.
+//! disagree most — or from a greedy search's greedy.json — the order of the
+//! additions, η after each, and the heuristics' own sets beside the greedy one.
+//! `rank --out DIR` and `greedy --out DIR` write it too.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -15,7 +17,7 @@ use crate::setup::{input_error, shown};
 
 #[derive(Debug, Clone, Args)]
 pub struct ReportArgs {
-    /// A results directory written by `rank --out` (holding result.json).
+    /// A results directory written by `rank --out` (result.json) or `greedy --out` (greedy.json).
     pub dir: PathBuf,
 }
 
@@ -30,6 +32,19 @@ pub fn run(args: &ReportArgs) -> Result<()> {
         return Err(input_error(format!(
             "`{dir}` is not a directory (give the --out directory of a ranking)"
         )));
+    }
+    let greedy = args.dir.join("greedy.json");
+    if !args.dir.join("result.json").exists() && greedy.is_file() {
+        let shown_path = shown(&greedy.display().to_string());
+        let text = std::fs::read(&greedy).with_context(|| format!("cannot read `{shown_path}`"))?;
+        let doc: Value =
+            serde_json::from_slice(&text).map_err(|e| input_error(format!("`{shown_path}` is not JSON: {e}")))?;
+        if !doc["steps"].is_array() || !doc["comparison"].is_object() {
+            return Err(input_error(format!(
+                "`{shown_path}` has no `steps` and `comparison`: not a greedy result of this version"
+            )));
+        }
+        return write_greedy(&args.dir, &doc);
     }
     let path = args.dir.join("result.json");
     let shown_path = shown(&path.display().to_string());
@@ -222,6 +237,133 @@ pub fn write(dir: &Path, doc: &Value) -> Result<()> {
         );
     }
 
+    figures(dir, &mut md);
+    output::write_to(&dir.join("report.md"), md.as_bytes())
+}
+
+/// Writes DIR/report.md for the greedy document `doc` (greedy.json).
+pub fn write_greedy(dir: &Path, doc: &Value) -> Result<()> {
+    let c = &doc["config"];
+    let steps = doc["steps"].as_array().map_or(&[][..], Vec::as_slice);
+    let mut md = String::new();
+    let shortlist = match c["shortlist"].as_u64() {
+        Some(m) => format!(" · each step scored the {m} nodes that lower the total path length most"),
+        None => " · each step scored every unused node".into(),
+    };
+    let _ = writeln!(
+        md,
+        "# Greedy sensor placement on {} ({}, {} nodes), k = {}\n\nscore {} · {} particles · up to {} runs · \
+         horizon {} s · seed {}{shortlist} · sensor-search {}\n",
+        text(&doc["graph"]["spec"]),
+        text(&c["dynamics"]),
+        text(&doc["graph"]["nodes"]),
+        text(&c["k"]),
+        text(&c["score"]),
+        text(&c["particles"]),
+        text(&c["runs"]),
+        text(&c["horizon"]),
+        text(&c["seed"]),
+        text(&doc["version"]),
+    );
+    let _ = writeln!(
+        md,
+        "## The order of the additions\n\n\
+         | step | added | sensors | η | IQR | value | candidates | runs spent | path length |\n\
+         |---|---|---|---|---|---|---|---|---|"
+    );
+    for s in steps {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | [{}, {}] | {} | {} | {} | {} |",
+            text(&s["step"]),
+            text(&s["added"]),
+            sensors(s),
+            num(&s["eta"]),
+            num(&s["eta_q1"]),
+            num(&s["eta_q3"]),
+            num(&s["value"]),
+            text(&s["candidates"]),
+            text(&s["runs_spent"]),
+            text(&s["path_length"]),
+        );
+    }
+    let etas: Vec<Option<f64>> = steps.iter().map(|s| s["eta"].as_f64()).collect();
+    let worse: Vec<String> = etas
+        .windows(2)
+        .zip(steps.iter().skip(1))
+        .filter(|(w, _)| matches!((w[0], w[1]), (Some(a), Some(b)) if b > a))
+        .map(|(_, s)| text(&s["step"]))
+        .collect();
+    let _ = if worse.is_empty() {
+        writeln!(md, "\nEvery addition lowered η.\n")
+    } else {
+        writeln!(
+            md,
+            "\nη rose at step {}: with these particles an extra measurement can cost more (sharper likelihood, \
+             faster weight degeneracy) than it tells; more particles or runs would show whether it is real.\n",
+            worse.join(", ")
+        )
+    };
+    let _ = writeln!(
+        md,
+        "## The heuristics' own sets (same runs, common random numbers)\n\n\
+         | method | sensors | η | IQR | path length |\n|---|---|---|---|---|"
+    );
+    let greedy_set = steps.last().cloned().unwrap_or(Value::Null);
+    let rows = [
+        ("greedy (η)", &greedy_set),
+        ("greedy p-median (path length)", &doc["comparison"]["path_length"]),
+        ("top-k closeness", &doc["comparison"]["closeness"]),
+    ];
+    for (name, s) in rows {
+        let _ = writeln!(
+            md,
+            "| {name} | {} | {} | [{}, {}] | {} |",
+            sensors(s),
+            num(&s["eta"]),
+            num(&s["eta_q1"]),
+            num(&s["eta_q3"]),
+            text(&s["path_length"]),
+        );
+    }
+    let iqr = |s: &Value| Some((s["eta"].as_f64()?, s["eta_q1"].as_f64()?, s["eta_q3"].as_f64()?));
+    let mut verdicts = Vec::new();
+    for (name, s) in &rows[1..] {
+        let line = match (iqr(&greedy_set), iqr(s)) {
+            (Some(g), Some(h)) => {
+                let overlap = g.1 <= h.2 && h.1 <= g.2;
+                format!(
+                    "- against {name}: η {:.5} vs {:.5} ({}){}",
+                    g.0,
+                    h.0,
+                    if g.0 < h.0 { "greedy lower" } else { "greedy not lower" },
+                    if overlap {
+                        "; the interquartile ranges overlap, η does not tell them apart"
+                    } else {
+                        "; the interquartile ranges do not overlap"
+                    }
+                )
+            }
+            _ => format!("- against {name}: η undefined (diverged runs)"),
+        };
+        verdicts.push(line);
+    }
+    let _ = writeln!(
+        md,
+        "
+{}
+",
+        verdicts.join(
+            "
+"
+        )
+    );
+    figures(dir, &mut md);
+    output::write_to(&dir.join("report.md"), md.as_bytes())
+}
+
+/// A "Figures" section linking every SVG in `dir`.
+fn figures(dir: &Path, md: &mut String) {
     let plots: Vec<String> = std::fs::read_dir(dir)
         .map(|entries| {
             let mut names: Vec<String> = entries
@@ -238,7 +380,6 @@ pub fn write(dir: &Path, doc: &Value) -> Result<()> {
             let _ = writeln!(md, "- [{p}]({p})");
         }
     }
-    output::write_to(&dir.join("report.md"), md.as_bytes())
 }
 
 /// The interval of |ρ| for a confidence interval of ρ.

@@ -482,6 +482,13 @@ pub fn check_output(args: &crate::args::OutputArgs) -> Result<()> {
         .flatten()
         .filter(|p| !crate::output::is_stdout(p))
     {
+        if crate::output::is_device(path) {
+            std::fs::OpenOptions::new()
+                .write(true)
+                .open(path)
+                .with_context(|| format!("cannot write `{}`", path.display()))?;
+            continue;
+        }
         if path.is_dir() {
             return Err(input_error(format!(
                 "cannot write `{}`: it is a directory",
