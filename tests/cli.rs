@@ -663,6 +663,17 @@ fn out_directories_get_svg_figures() {
         "{report}"
     );
     assert!(report.contains("[ranked.svg](ranked.svg)"));
+    let ranked = std::fs::read_to_string(out.join("ranked.svg")).unwrap();
+    assert!(!ranked.contains("log scale"));
+    let log = dir.path().join("rank-log");
+    sensor_search()
+        .args(SMALL)
+        .args(["--k", "1..2", "--quiet", "--log-scale", "--out"])
+        .arg(&log)
+        .assert()
+        .success();
+    let ranked = std::fs::read_to_string(log.join("ranked.svg")).unwrap();
+    assert!(ranked.contains("log scale"), "--log-scale draws η on a log axis");
     let out = dir.path().join("eval");
     sensor_search()
         .args(["eval"])

@@ -229,6 +229,9 @@ pub struct RankArgs {
     /// (implied by --score deltao|gramian).
     #[arg(long)]
     pub observability: bool,
+    /// Draw η on a log scale in ranked.svg (for rankings that span decades).
+    #[arg(long)]
+    pub log_scale: bool,
     #[command(flatten)]
     pub window: WindowArgs,
     #[command(flatten)]

@@ -325,6 +325,7 @@ fn execute(args: &RankArgs, recall_only: bool) -> Result<()> {
             &ranking,
             &layout,
             &format!("{} ({})", model.graph.name(), model.model.name()),
+            args.log_scale,
         )?;
         crate::report::write(dir, &serde_json::to_value(&document)?)?;
     }
@@ -395,7 +396,13 @@ impl Shard {
 
 /// ranked.svg (η with IQR bars, best first), eta_vs_<measure>.svg per correlated
 /// measure, and eta_vs_count.svg (best set of each size) when sizes vary.
-fn write_plots(dir: &std::path::Path, ranking: &Ranking, layout: &StateLayout, what: &str) -> Result<()> {
+fn write_plots(
+    dir: &std::path::Path,
+    ranking: &Ranking,
+    layout: &StateLayout,
+    what: &str,
+    log_scale: bool,
+) -> Result<()> {
     let points: Vec<plots::RankedPoint> = ranking
         .sets
         .iter()
@@ -416,7 +423,7 @@ fn write_plots(dir: &std::path::Path, ranking: &Ranking, layout: &StateLayout, w
     );
     output::write_to(
         &dir.join("ranked.svg"),
-        plots::ranked_sets(&title, &points, false)?.as_bytes(),
+        plots::ranked_sets(&title, &points, log_scale)?.as_bytes(),
     )?;
     for (name, corr) in &ranking.correlations {
         let Some(corr) = corr else { continue };
