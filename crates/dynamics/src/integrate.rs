@@ -30,6 +30,14 @@ impl TimeGrid {
             ));
         }
         let steps = (horizon / dt).round();
+        // Rounding up may push the last time, steps · dt, past f64::MAX.
+        if !(steps * dt).is_finite() {
+            return Err(DynamicsError::parameter(
+                "horizon",
+                horizon,
+                format!("{steps} steps of dt = {dt} overflow the largest time"),
+            ));
+        }
         if steps > MAX_STEPS as f64 {
             return Err(DynamicsError::parameter(
                 "horizon",

@@ -194,3 +194,13 @@ fn rk4_struct_is_reusable_across_steps() {
     }
     assert!((x[0] - 2f64.cos()).abs() < 1e-5);
 }
+
+#[test]
+fn a_grid_whose_last_time_would_overflow_is_refused() {
+    // Found by fuzzing: 1.8e308 / 3.7e307 rounds to 5 steps, and 5 · 3.7e307 = inf.
+    let err = TimeGrid::new(f64::MAX, 3.720_664_918_514_562_5e307).unwrap_err();
+    assert!(err.to_string().contains("overflow"), "{err}");
+    let ok = TimeGrid::new(1e300, 1e299).unwrap();
+    assert_eq!(ok.steps(), 10);
+    assert!(ok.horizon().is_finite());
+}
