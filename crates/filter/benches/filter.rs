@@ -19,6 +19,17 @@ fn rossler15() -> Model {
     Model::Rossler(RosslerParams::default().check(&g).unwrap())
 }
 
+/// Propagation compiled for the same feature levels as the filter step (and
+/// chosen at run time the same way), so the bench measures the code a run uses.
+#[multiversion::multiversion(targets(
+    "x86_64+avx512f+avx512bw+avx512cd+avx512dq+avx512vl",
+    "x86_64+avx2+fma",
+    "x86_64+sse4.1",
+))]
+fn propagate_dispatch(particles: &mut Particles, model: &Model, dt: f64, sigma: f64, normals: &mut NormalLanes) {
+    particles.propagate(model, dt, sigma, normals)
+}
+
 fn propagation(c: &mut Criterion) {
     let mut group = c.benchmark_group("propagate");
     for (name, model, dt, sigma) in [
@@ -30,7 +41,7 @@ fn propagation(c: &mut Criterion) {
         let mut normals = NormalLanes::from_rng(&mut seeded(2));
         group.throughput(Throughput::Elements((500 * model.dim()) as u64));
         group.bench_function(BenchmarkId::new(name, 500), |b| {
-            b.iter(|| particles.propagate(&model, dt, sigma, &mut normals))
+            b.iter(|| propagate_dispatch(&mut particles, &model, dt, sigma, &mut normals))
         });
     }
     group.finish();
@@ -76,19 +87,50 @@ fn filter_step(c: &mut Criterion) {
     group.finish();
 }
 
+/// The resampler compiled and dispatched like the filter step (which inlines it).
+#[multiversion::multiversion(targets(
+    "x86_64+avx512f+avx512bw+avx512cd+avx512dq+avx512vl",
+    "x86_64+avx2+fma",
+    "x86_64+sse4.1",
+))]
+fn resample_dispatch(
+    scheme: Resampler,
+    weights: &[f64],
+    ancestors: &mut [usize],
+    scratch: &mut [f64],
+    rng: &mut rand_pcg::Pcg64,
+) {
+    scheme.resample(weights, ancestors, scratch, rng)
+}
+
+/// 500 weights: `flat` ∝ U(0,1) (N_eff ≈ 0.75 N, each particle ≈ one copy) and
+/// `skewed` ∝ U(0,1)⁴ (N_eff ≈ 0.36 N, like the filter's weights when N_eff has
+/// fallen below N/2 and it resamples). Each iteration takes the next of 64 weight
+/// vectors, as the filter sees new weights every step: with one fixed vector the
+/// branch predictor learns the walk's pattern and branchy code looks too fast.
 fn resamplers(c: &mut Criterion) {
     let mut group = c.benchmark_group("resample");
     let mut rng = seeded(5);
-    let raw: Vec<f64> = (0..500).map(|_| rng.random::<f64>()).collect();
-    let total: f64 = raw.iter().sum();
-    let weights: Vec<f64> = raw.iter().map(|w| w / total).collect();
     let mut ancestors = vec![0; 500];
     let mut scratch = vec![0.0; 1000];
     group.throughput(Throughput::Elements(500));
-    for scheme in Resampler::NAMES.map(|n| Resampler::by_name(n).unwrap()) {
-        group.bench_function(scheme.name(), |b| {
-            b.iter(|| scheme.resample(&weights, &mut ancestors, &mut scratch, &mut rng))
-        });
+    for (label, power) in [("flat", 1), ("skewed", 4)] {
+        let sets: Vec<Vec<f64>> = (0..64)
+            .map(|_| {
+                let raw: Vec<f64> = (0..500).map(|_| rng.random::<f64>().powi(power)).collect();
+                let total: f64 = raw.iter().sum();
+                raw.iter().map(|w| w / total).collect()
+            })
+            .collect();
+        for scheme in Resampler::NAMES.map(|n| Resampler::by_name(n).unwrap()) {
+            let mut next = sets.iter().cycle();
+            group.bench_function(BenchmarkId::new(scheme.name(), label), |b| {
+                b.iter(|| {
+                    let weights = next.next().expect("cycle");
+                    resample_dispatch(scheme, weights, &mut ancestors, &mut scratch, &mut rng)
+                })
+            });
+        }
     }
     group.finish();
 }

@@ -52,8 +52,12 @@ impl Resampler {
                     *slot = (i as f64 + u) / n as f64;
                 }
                 let positions = &*positions;
-                // (i + u)/n < c ⟺ i < c·n − u in exact arithmetic.
-                walk_counting(weights, ancestors, positions, |c| (c * n as f64 - u).ceil());
+                // (i + u)/n < c ⟺ i < c·n − u in exact arithmetic, so the count is
+                // ⌈c·n − u⌉ = ⌊c·n − u⌋ + 1 unless c·n − u is a whole number.
+                // (Float-to-integer casts truncate and saturate; no rounding call.)
+                walk_counting(weights, ancestors, positions, |c| {
+                    ((c * n as f64 - u) as usize).saturating_add(1)
+                });
             }
             Resampler::Stratified => {
                 let positions = &mut scratch[..n];
@@ -62,11 +66,10 @@ impl Resampler {
                 }
                 let positions = &*positions;
                 // Position i lies in [i/n, (i+1)/n): all below ⌊c·n⌋ are below c,
-                // the one at ⌊c·n⌋ may be, none above.
+                // the one at ⌊c·n⌋ may be, none above (c ≥ 0, so the cast floors).
                 walk_counting(weights, ancestors, positions, |c| {
-                    let below = (c * n as f64).floor();
-                    let at = (below.max(0.0) as usize).min(n - 1);
-                    below + f64::from(u8::from(positions[at] < c))
+                    let below = (c * n as f64) as usize;
+                    below + usize::from(positions[below.min(n - 1)] < c)
                 });
             }
             Resampler::Multinomial => {
@@ -102,7 +105,7 @@ fn walk(weights: &[f64], ancestors: &mut [usize], position: impl Fn(usize) -> f6
 /// works; a good one makes the exact correction below a predictable no-op).
 /// Positions must be non-decreasing.
 #[inline(always)]
-fn walk_counting(weights: &[f64], ancestors: &mut [usize], positions: &[f64], guess: impl Fn(f64) -> f64) {
+fn walk_counting(weights: &[f64], ancestors: &mut [usize], positions: &[f64], guess: impl Fn(f64) -> usize) {
     let n = ancestors.len();
     if n == 0 {
         return;
@@ -111,8 +114,7 @@ fn walk_counting(weights: &[f64], ancestors: &mut [usize], positions: &[f64], gu
     let mut cumulative = weights[0];
     for &w in &weights[1..] {
         let c = cumulative;
-        // Saturating conversion: NaN and negative guesses give 0.
-        let mut j = (guess(c) as usize).min(n);
+        let mut j = guess(c).min(n);
         while j > 0 && positions[j - 1] >= c {
             j -= 1;
         }
@@ -305,7 +307,7 @@ mod tests {
         walk(&[0.25; 4], &mut plain, |i| i as f64 / 8.0);
         let mut fast = vec![0; 8];
         let positions: Vec<f64> = (0..8).map(|i| i as f64 / 8.0).collect();
-        walk_counting(&[0.25; 4], &mut fast, &positions, |c| (c * 8.0).ceil());
+        walk_counting(&[0.25; 4], &mut fast, &positions, |c| (c * 8.0) as usize + 1);
         assert_eq!(fast, plain);
         assert_eq!(fast, [0, 0, 1, 1, 2, 2, 3, 3]);
     }
