@@ -52,38 +52,21 @@ impl NormalLanes {
     /// Fills `out` (length [`BLOCK`]) with standard normal draws.
     #[inline(always)]
     pub fn fill_block(&mut self, out: &mut [f64; BLOCK]) {
-        self.fill_blocks(std::array::from_mut(out));
-    }
-
-    /// Fills `K` blocks, the same draws as `K` calls of [`Self::fill_block`]
-    /// (the generators advance in the same order), but with the `K` blocks'
-    /// independent dependency chains side by side, so the long-latency steps
-    /// (division, square root, polynomials) overlap.
-    #[inline(always)]
-    pub fn fill_blocks<const K: usize>(&mut self, out: &mut [[f64; BLOCK]; K]) {
-        let mut a = [[0u64; LANES]; K];
-        let mut b = [[0u64; LANES]; K];
-        for k in 0..K {
-            a[k] = self.next_bits();
-            b[k] = self.next_bits();
-        }
+        let a = self.next_bits();
+        let b = self.next_bits();
         // u1 ∈ (0, 1], u2 ∈ [0, 1), 52 random bits each; one loop per stage so
         // every stage vectorises.
-        let mut radius = [[0.0; LANES]; K];
-        let mut angle = [[0.0; LANES]; K];
-        for k in 0..K {
-            for l in 0..LANES {
-                let u1 = 2.0 - f64::from_bits(0x3ff0_0000_0000_0000 | (a[k][l] >> 12));
-                radius[k][l] = (-2.0 * ln_unit(u1)).sqrt();
-                angle[k][l] = std::f64::consts::TAU * (f64::from_bits(0x3ff0_0000_0000_0000 | (b[k][l] >> 12)) - 1.0);
-            }
+        let mut radius = [0.0; LANES];
+        let mut angle = [0.0; LANES];
+        for l in 0..LANES {
+            let u1 = 2.0 - f64::from_bits(0x3ff0_0000_0000_0000 | (a[l] >> 12));
+            radius[l] = (-2.0 * ln_unit(u1)).sqrt();
+            angle[l] = std::f64::consts::TAU * (f64::from_bits(0x3ff0_0000_0000_0000 | (b[l] >> 12)) - 1.0);
         }
-        for k in 0..K {
-            let (s, c) = Lanes(angle[k]).sin_cos();
-            for l in 0..LANES {
-                out[k][l] = radius[k][l] * c.0[l];
-                out[k][LANES + l] = radius[k][l] * s.0[l];
-            }
+        let (s, c) = Lanes(angle).sin_cos();
+        for l in 0..LANES {
+            out[l] = radius[l] * c.0[l];
+            out[LANES + l] = radius[l] * s.0[l];
         }
     }
 }
@@ -165,20 +148,6 @@ mod tests {
         // P(|Z| > 3) = 0.0026998.
         let p = tail as f64 / nf;
         assert!((p - 0.002_699_8).abs() < 5.0 * (0.0027 / nf).sqrt(), "tail {p}");
-    }
-
-    #[test]
-    fn paired_blocks_are_the_single_blocks_in_order() {
-        let mut one = NormalLanes::from_rng(&mut seeded(5));
-        let mut two = one.clone();
-        for _ in 0..100 {
-            let mut singles = [[0.0; BLOCK]; 2];
-            one.fill_block(&mut singles[0]);
-            one.fill_block(&mut singles[1]);
-            let mut pair = [[0.0; BLOCK]; 2];
-            two.fill_blocks(&mut pair);
-            assert_eq!(singles.map(|b| b.map(f64::to_bits)), pair.map(|b| b.map(f64::to_bits)));
-        }
     }
 
     #[test]

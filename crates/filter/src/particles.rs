@@ -84,12 +84,8 @@ impl Particles {
                 self.batch[v] = Lanes(self.states[at..at + LANES].try_into().expect("LANES-sized slice"));
             }
             f.eval(&self.batch, &mut self.batch_rate);
-            let (pairs, single) = self.noise.as_chunks_mut::<BLOCK>().0.as_chunks_mut::<2>();
-            for pair in pairs {
-                normals.fill_blocks(pair);
-            }
-            for block in single {
-                normals.fill_block(block);
+            for block in self.noise.chunks_exact_mut(BLOCK) {
+                normals.fill_block(block.try_into().expect("BLOCK-sized chunk"));
             }
             // Every input read into registers before the one store: the buffers
             // are heap blocks the compiler cannot prove disjoint, and this order
