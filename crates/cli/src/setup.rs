@@ -30,19 +30,7 @@ pub fn input_error(msg: impl Into<String>) -> anyhow::Error {
     InputError(msg.into()).into()
 }
 
-/// User text as it appears inside a message: control characters and line
-/// separators escaped (`\n`, `\r`, `\u{2028}`, …), so a message stays one line.
-pub fn shown(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        if c.is_control() || matches!(c, '\u{2028}' | '\u{2029}') {
-            out.extend(c.escape_debug());
-        } else {
-            out.push(c);
-        }
-    }
-    out
-}
+pub use netobs_topology::shown;
 
 /// The text of a file the user named (`what` says which: `config`, `edge list`).
 /// A missing file, a directory or text that is not UTF-8 is an input error (exit

@@ -30,16 +30,4 @@ impl DynamicsError {
     }
 }
 
-/// User text as it appears inside a message: control characters and line
-/// separators escaped (`\n`, `\u{2028}`, …), so every message stays one line.
-pub(crate) fn shown(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        if c.is_control() || matches!(c, '\u{2028}' | '\u{2029}') {
-            out.extend(c.escape_debug());
-        } else {
-            out.push(c);
-        }
-    }
-    out
-}
+pub(crate) use netobs_topology::shown;

@@ -41,7 +41,8 @@ pub enum TopologyError {
 
 /// User text as it appears inside a message: control characters and line
 /// separators escaped (`\n`, `\r`, `\u{2028}`, …), so a message stays one line.
-pub(crate) fn shown(text: &str) -> String {
+/// Every crate's messages quote user text through this.
+pub fn shown(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     for c in text.chars() {
         if c.is_control() || matches!(c, '\u{2028}' | '\u{2029}') {

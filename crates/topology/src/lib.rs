@@ -11,8 +11,7 @@ mod graph;
 mod metrics;
 mod spec;
 
-pub use error::TopologyError;
-pub(crate) use error::shown;
+pub use error::{TopologyError, shown};
 pub use graph::Graph;
 pub use metrics::DistanceMatrix;
 pub use spec::GraphSpec;
