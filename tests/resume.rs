@@ -373,3 +373,53 @@ fn the_slurm_scripts_run_by_hand_give_the_single_run_result() {
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("--kk"), "{}", stderr(&out));
 }
+
+#[test]
+fn run_config_resume_continues_the_part_and_a_plain_rerun_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let config = tmp.path().join("demo.toml");
+    std::fs::write(
+        &config,
+        "command = \"rank\"\n[settings]\ngraph = \"chain10\"\nk = 2\nruns = 10\nparticles = 200\nhorizon = 100.0\n\
+         seed = 5\nfixed_runs = true\nquiet = true\n",
+    )
+    .unwrap();
+    let run_into = |results: &Path, extra: &[&str]| {
+        sensor_search()
+            .arg("run")
+            .arg(&config)
+            .arg("--results")
+            .arg(results)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let (whole, cut) = (tmp.path().join("whole"), tmp.path().join("cut"));
+    ok(&run_into(&whole, &[]));
+    let part = cut.join("demo");
+    let mut child = sensor_search()
+        .arg("run")
+        .arg(&config)
+        .arg("--results")
+        .arg(&cut)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while journal_lines(&part) < 3 {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "finished before it could be interrupted"
+        );
+        assert!(Instant::now() < deadline, "no progress within 60 s");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let refused = run_into(&cut, &[]);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(stderr(&refused).contains("--resume"), "{}", stderr(&refused));
+    ok(&run_into(&cut, &["--resume"]));
+    assert_eq!(result_without_timing(&part), result_without_timing(&whole.join("demo")));
+}

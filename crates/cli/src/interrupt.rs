@@ -59,7 +59,7 @@ impl Interrupted {
 
 /// This process's command line with `--out DIR` turned into `--resume DIR`
 /// (`run CONFIG` gets `--resume`).
-fn resume_command(dir: &std::path::Path) -> String {
+pub fn resume_command(dir: &std::path::Path) -> String {
     let args: Vec<String> = std::env::args().collect();
     let mut out: Vec<String> = Vec::with_capacity(args.len() + 2);
     let is_run = args.get(1).is_some_and(|a| a == "run");
