@@ -10,7 +10,7 @@
 
 use std::collections::HashMap;
 use std::fs::{File, OpenOptions};
-use std::io::{BufRead, BufReader, Write};
+use std::io::{BufRead, BufReader, Seek, SeekFrom, Write};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -255,7 +255,7 @@ impl Checkpoint {
         let path = dir.join(FILE);
         let shown = dir.display();
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create directory `{shown}`"))?;
-        let (recalled, file) = if resume {
+        let (recalled, mut file) = if resume {
             if !path.exists() {
                 return Err(input_error(format!(
                     "--resume {shown}: no {FILE} there, nothing to resume"
@@ -297,9 +297,7 @@ impl Checkpoint {
                 .with_context(|| format!("cannot write `{}`", path.display()))?;
             (HashMap::new(), file)
         };
-        let mut file = file;
-        use std::io::Seek;
-        file.seek(std::io::SeekFrom::End(0))
+        file.seek(SeekFrom::End(0))
             .with_context(|| format!("cannot write `{}`", path.display()))?;
         Ok(Checkpoint {
             path,
