@@ -51,7 +51,7 @@ pub enum Command {
     /// The study's table of the five chaotic benchmarks: δ_o and η quartiles per measured variable.
     #[command(allow_negative_numbers = true)]
     Benchmarks(crate::benchmarks::BenchmarksArgs),
-    /// Write report.md for a ranking's results directory (rank --out writes it too).
+    /// Write report.md for a results directory of rank or greedy (their --out writes it too).
     Report(crate::report::ReportArgs),
     /// Run an experiment file from configs/ (TOML); flags after `--` override its values.
     Run(crate::run::RunArgs),
