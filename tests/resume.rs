@@ -74,14 +74,14 @@ fn journal_lines(dir: &Path) -> usize {
 
 /// Starts `args --out dir` and waits until the journal holds `blocks` blocks.
 fn start_and_wait(args: &[&str], dir: &Path, blocks: usize) -> Child {
-    let mut child = sensor_search()
-        .args(args)
-        .arg("--out")
-        .arg(dir)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut command = sensor_search();
+    command.args(args).arg("--out").arg(dir);
+    spawn_and_wait(command, dir, blocks)
+}
+
+/// Spawns `command` and waits until `dir`'s journal holds `blocks` blocks.
+fn spawn_and_wait(mut command: Command, dir: &Path, blocks: usize) -> Child {
+    let mut child = command.stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
     let deadline = Instant::now() + Duration::from_secs(60);
     while journal_lines(dir) < blocks + 1 {
         assert!(
@@ -397,24 +397,9 @@ fn run_config_resume_continues_the_part_and_a_plain_rerun_is_refused() {
     let (whole, cut) = (tmp.path().join("whole"), tmp.path().join("cut"));
     ok(&run_into(&whole, &[]));
     let part = cut.join("demo");
-    let mut child = sensor_search()
-        .arg("run")
-        .arg(&config)
-        .arg("--results")
-        .arg(&cut)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let deadline = Instant::now() + Duration::from_secs(60);
-    while journal_lines(&part) < 3 {
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "finished before it could be interrupted"
-        );
-        assert!(Instant::now() < deadline, "no progress within 60 s");
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    let mut command = sensor_search();
+    command.arg("run").arg(&config).arg("--results").arg(&cut);
+    let mut child = spawn_and_wait(command, &part, 2);
     child.kill().unwrap();
     child.wait().unwrap();
     let refused = run_into(&cut, &[]);

@@ -18,7 +18,7 @@ use std::sync::Mutex;
 use anyhow::{Context, Result};
 use netobs_dynamics::{SensorSet, StateLayout};
 use netobs_filter::RunOutcome;
-use netobs_search::{Journal, NoJournal, SearchError};
+use netobs_search::{Control, Journal, NoJournal, Progress, SearchError};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -81,6 +81,17 @@ struct Block {
     outcomes: Vec<OutcomeRecord>,
 }
 
+impl Block {
+    /// The journal line of runs `runs` of set `set`.
+    fn line(set: String, runs: [u64; 2], outcomes: &[RunOutcome]) -> serde_json::Result<String> {
+        serde_json::to_string(&Block {
+            set,
+            runs,
+            outcomes: outcomes.iter().map(OutcomeRecord::from).collect(),
+        })
+    }
+}
+
 #[derive(Debug, Serialize, Deserialize)]
 struct OutcomeRecord {
     /// Bit patterns of the per-variable squared errors: exact, and safe for inf/NaN.
@@ -125,8 +136,9 @@ pub struct Recorded {
     pub header: Header,
     blocks: HashMap<BlockKey, Vec<RunOutcome>>,
     pub complete: bool,
-    /// Bytes up to the end of the last whole line.
-    whole_len: u64,
+    /// Bytes up to the end of the last whole header or block line (what a resume
+    /// keeps: a torn last line and the end mark are dropped).
+    blocks_end: u64,
 }
 
 impl Recorded {
@@ -136,7 +148,7 @@ impl Recorded {
         let file = File::open(path).with_context(|| format!("cannot read `{shown}`"))?;
         let mut reader = BufReader::new(file);
         let mut line = String::new();
-        let mut whole_len = 0u64;
+        let mut blocks_end = 0u64;
         let mut header: Option<Header> = None;
         let mut blocks = HashMap::new();
         let mut complete = false;
@@ -153,7 +165,6 @@ impl Recorded {
             if !line.ends_with('\n') {
                 break; // torn by a kill mid-write: that block was never finished
             }
-            whole_len += read as u64;
             let text = line.trim_end();
             let bad = |what: &str| input_error(format!("`{shown}` line {number}: {what}; not a netobs checkpoint?"));
             match &header {
@@ -168,6 +179,7 @@ impl Recorded {
                         )));
                     }
                     header = Some(serde_json::from_value(value).map_err(|_| bad("malformed header"))?);
+                    blocks_end += read as u64;
                 }
                 Some(_) if text.starts_with("{\"complete\"") => {
                     let c: Complete = serde_json::from_str(text).map_err(|_| bad("malformed end mark"))?;
@@ -177,6 +189,7 @@ impl Recorded {
                     let block: Block = serde_json::from_str(text).map_err(|_| bad("malformed block"))?;
                     let outcomes = block.outcomes.into_iter().map(RunOutcome::from).collect();
                     blocks.insert((block.set, block.runs[0], block.runs[1]), outcomes);
+                    blocks_end += read as u64;
                 }
             }
         }
@@ -185,7 +198,7 @@ impl Recorded {
             header,
             blocks,
             complete,
-            whole_len,
+            blocks_end,
         })
     }
 
@@ -271,13 +284,8 @@ impl Checkpoint {
                 .write(true)
                 .open(&path)
                 .with_context(|| format!("cannot write `{}`", path.display()))?;
-            // Drop a torn last line and the end mark; new blocks follow the last whole one.
-            let keep = if recorded.complete {
-                recorded.whole_len - (serde_json::to_string(&Complete { complete: true })?.len() as u64 + 1)
-            } else {
-                recorded.whole_len
-            };
-            file.set_len(keep)
+            // New blocks follow the last whole one.
+            file.set_len(recorded.blocks_end)
                 .with_context(|| format!("cannot write `{}`", path.display()))?;
             (recorded.blocks, file)
         } else {
@@ -286,9 +294,10 @@ impl Checkpoint {
                 && !recorded.complete
             {
                 return Err(input_error(format!(
-                    "{shown} holds an unfinished run ({} finished blocks in {FILE}); continue it with --resume {shown}, \
-                     or delete {FILE} to start over",
-                    recorded.blocks()
+                    "{shown} holds an unfinished run ({} finished blocks in {FILE}); continue it with --resume {shown}: \
+                     {} (or delete {FILE} to start over)",
+                    recorded.blocks(),
+                    crate::interrupt::resume_command(dir)
                 )));
             }
             let mut file = File::create(&path).with_context(|| format!("cannot write `{}`", path.display()))?;
@@ -351,12 +360,7 @@ impl Journal for Checkpoint {
                 runs.start, runs.end
             ));
         }
-        let block = Block {
-            set: label,
-            runs: [runs.start, runs.end],
-            outcomes: outcomes.iter().map(OutcomeRecord::from).collect(),
-        };
-        let line = serde_json::to_string(&block).map_err(|e| e.to_string())?;
+        let line = Block::line(label, [runs.start, runs.end], outcomes).map_err(|e| e.to_string())?;
         self.append(&line)
             .map_err(|e| format!("cannot write `{}`: {e}", self.path.display()))
     }
@@ -373,12 +377,7 @@ pub fn write_merged(dir: &Path, header: &Header, sources: &[Recorded]) -> Result
         let mut keys: Vec<&BlockKey> = source.blocks.keys().collect();
         keys.sort();
         for key in keys {
-            let block = Block {
-                set: key.0.clone(),
-                runs: [key.1, key.2],
-                outcomes: source.blocks[key].iter().map(OutcomeRecord::from).collect(),
-            };
-            text.push_str(&serde_json::to_string(&block)?);
+            text.push_str(&Block::line(key.0.clone(), [key.1, key.2], &source.blocks[key])?);
             text.push('\n');
         }
     }
@@ -408,11 +407,16 @@ pub fn interrupted(e: SearchError, output: &OutputArgs) -> anyhow::Error {
     }
 }
 
-/// The journal as the search's [`Journal`] (one that keeps nothing without a directory).
-pub fn journal(checkpoint: &Option<Checkpoint>) -> &dyn Journal {
-    match checkpoint {
-        Some(c) => c,
-        None => &NoJournal,
+/// What a command's search reports to and asks of: `progress`, the journal (one
+/// that keeps nothing without a directory) and the interrupt flag.
+pub fn control<'a>(progress: &'a dyn Progress, checkpoint: &'a Option<Checkpoint>) -> Control<'a> {
+    Control {
+        progress,
+        journal: match checkpoint {
+            Some(c) => c,
+            None => &NoJournal,
+        },
+        stop: crate::interrupt::flag(),
     }
 }
 

@@ -6,12 +6,11 @@ use std::time::Instant;
 use anyhow::Result;
 use netobs_dynamics::SensorSet;
 use netobs_filter::{EtaScore, MonteCarlo, Ranges};
-use netobs_search::{Control, evaluate};
+use netobs_search::evaluate;
 use serde::Serialize;
 
 use crate::args::EvalArgs;
 use crate::checkpoint::{self, Header};
-use crate::interrupt;
 use crate::output::{self, cell, csv_number};
 use crate::plots;
 use crate::rank::{EtaRecord, GraphRecord, Timing};
@@ -64,11 +63,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     );
     let checkpoint = checkpoint::for_output(&args.output, &header, &layout)?;
     let bar = output::Bar(output::progress_bar(filter.runs, args.output.quiet, "filter runs"));
-    let control = Control {
-        progress: &bar,
-        journal: checkpoint::journal(&checkpoint),
-        stop: interrupt::flag(),
-    };
+    let control = checkpoint::control(&bar, &checkpoint);
     // Blocks of BLOCK_RUNS runs, so an interrupt keeps what finished.
     let mut outcomes = Vec::with_capacity(filter.runs as usize);
     for start in (0..filter.runs).step_by(BLOCK_RUNS as usize) {

@@ -8,14 +8,11 @@ use anyhow::{Context, Result};
 use clap::Args;
 use netobs_dynamics::{SensorSet, StateLayout};
 use netobs_filter::{EtaScore, MonteCarlo, Ranges};
-use netobs_search::{
-    Control, Greedy, GreedySettings, HeuristicChoice, Heuristics, Objective, evaluate, greedy, heuristic_set,
-};
+use netobs_search::{Greedy, GreedySettings, HeuristicChoice, Heuristics, Objective, evaluate, greedy, heuristic_set};
 use serde::Serialize;
 
 use crate::args::{FilterArgs, ModelArgs, OutputArgs, RacingArgs, WindowArgs};
 use crate::checkpoint::{self, Header};
-use crate::interrupt;
 use crate::output::{self, cell, csv_number};
 use crate::plots;
 use crate::rank::{GraphRecord, Timing, sensors_and_variables};
@@ -178,11 +175,7 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
     };
     let header = Header::new("greedy", serde_json::to_value(&config)?, serde_json::Value::Null, None);
     let checkpoint = checkpoint::for_output(&args.output, &header, &layout)?;
-    let control = Control {
-        progress: &bar,
-        journal: checkpoint::journal(&checkpoint),
-        stop: interrupt::flag(),
-    };
+    let control = checkpoint::control(&bar, &checkpoint);
     let result = greedy(
         &experiment,
         &monte_carlo,

@@ -7,15 +7,12 @@ use std::time::Instant;
 use anyhow::Result;
 use netobs_dynamics::{SensorSet, StateLayout};
 use netobs_filter::{EtaScore, MonteCarlo};
-use netobs_search::{
-    Control, Heuristics, RankCorrelation, RankSettings, RankedSet, Ranking, SizeRange, all_sets, rank_sets,
-};
+use netobs_search::{Heuristics, RankCorrelation, RankSettings, RankedSet, Ranking, SizeRange, all_sets, rank_sets};
 use netobs_topology::Graph;
 use serde::Serialize;
 
 use crate::args::RankArgs;
 use crate::checkpoint::{self, Checkpoint, Header, ShardRecord};
-use crate::interrupt;
 use crate::output::{self, cell, csv_number};
 use crate::plots;
 use crate::setup::{self, FilterRecord, ModelRecord, RacingRecord, input_error};
@@ -228,7 +225,7 @@ fn execute(args: &RankArgs, recall_only: bool) -> Result<()> {
     let with_observability = args.observability || objective.needs_observability();
     let transient = setup::transient(args.window.transient, &model)?;
     let racing = setup::racing(&args.racing, 10)?;
-    let shard = args.shard.as_deref().map(|s| Shard::parse(s, all.len())).transpose()?;
+    let shard = args.shard.as_deref().map(|s| parse_shard(s, all.len())).transpose()?;
     if shard.is_some() && racing.is_some() {
         return Err(input_error(
             "--shard needs --fixed-runs: racing compares every candidate with every other, so a slice alone \
@@ -236,7 +233,7 @@ fn execute(args: &RankArgs, recall_only: bool) -> Result<()> {
         ));
     }
     let sets: Vec<SensorSet> = match shard {
-        Some(shard) => all[shard.range()].to_vec(),
+        Some(shard) => all[shard_range(shard)].to_vec(),
         None => all,
     };
     let config = RankConfig {
@@ -257,7 +254,7 @@ fn execute(args: &RankArgs, recall_only: bool) -> Result<()> {
             output: checkpoint::without_output(),
             ..args.clone()
         })?,
-        shard.map(|s| s.record),
+        shard,
     );
     let checkpoint = match (args.output.dir(), recall_only) {
         // merge: every block comes from the shards' journals.
@@ -282,11 +279,7 @@ fn execute(args: &RankArgs, recall_only: bool) -> Result<()> {
         objective,
         racing,
     };
-    let control = Control {
-        progress: &bar,
-        journal: checkpoint::journal(&checkpoint),
-        stop: interrupt::flag(),
-    };
+    let control = checkpoint::control(&bar, &checkpoint);
     let ranking = rank_sets(
         &experiment,
         &monte_carlo,
@@ -302,7 +295,7 @@ fn execute(args: &RankArgs, recall_only: bool) -> Result<()> {
 
     let document = RankDocument {
         config,
-        shard: shard.map(|s| s.record),
+        shard,
         graph: GraphRecord::of(&model.graph),
         sets: ranking.sets.iter().map(|s| set_record(s, &layout)).collect(),
         correlations: ranking
@@ -355,43 +348,34 @@ fn warn_divergence(ranking: &Ranking) {
     }
 }
 
-/// `--shard I/N`: the I-th of N contiguous slices of the candidate list.
-#[derive(Debug, Clone, Copy)]
-struct Shard {
-    record: ShardRecord,
+/// `--shard I/N` over `candidates` sets: the I-th of N contiguous slices.
+fn parse_shard(spec: &str, candidates: usize) -> Result<ShardRecord> {
+    let bad = |why: &str| input_error(format!("--shard {spec}: {why}"));
+    let (i, n) = spec.split_once('/').ok_or_else(|| bad("expected I/N, e.g. 2/4"))?;
+    let parse = |v: &str| {
+        v.trim()
+            .parse::<usize>()
+            .map_err(|_| bad("I and N must be whole numbers"))
+    };
+    let (index, count) = (parse(i)?, parse(n)?);
+    if count == 0 || index == 0 || index > count {
+        return Err(bad("need 1 ≤ I ≤ N"));
+    }
+    Ok(ShardRecord {
+        index,
+        count,
+        candidates,
+    })
 }
 
-impl Shard {
-    fn parse(spec: &str, candidates: usize) -> Result<Self> {
-        let bad = |why: &str| input_error(format!("--shard {spec}: {why}"));
-        let (i, n) = spec.split_once('/').ok_or_else(|| bad("expected I/N, e.g. 2/4"))?;
-        let parse = |v: &str| {
-            v.trim()
-                .parse::<usize>()
-                .map_err(|_| bad("I and N must be whole numbers"))
-        };
-        let (index, count) = (parse(i)?, parse(n)?);
-        if count == 0 || index == 0 || index > count {
-            return Err(bad("need 1 ≤ I ≤ N"));
-        }
-        Ok(Shard {
-            record: ShardRecord {
-                index,
-                count,
-                candidates,
-            },
-        })
-    }
-
-    /// Candidates ⌊(I−1)·M/N⌋ .. ⌊I·M/N⌋ of M.
-    fn range(self) -> std::ops::Range<usize> {
-        let ShardRecord {
-            index,
-            count,
-            candidates,
-        } = self.record;
-        (index - 1) * candidates / count..index * candidates / count
-    }
+/// The shard's candidates: ⌊(I−1)·M/N⌋ .. ⌊I·M/N⌋ of M.
+fn shard_range(shard: ShardRecord) -> std::ops::Range<usize> {
+    let ShardRecord {
+        index,
+        count,
+        candidates,
+    } = shard;
+    (index - 1) * candidates / count..index * candidates / count
 }
 
 /// ranked.svg (η with IQR bars, best first), eta_vs_<measure>.svg per correlated

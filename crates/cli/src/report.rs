@@ -115,17 +115,13 @@ pub fn write(dir: &Path, doc: &Value) -> Result<()> {
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "# Sensor sets of {} ({}), k = {}\n\n{} sets ranked by {} · {} particles · up to {} runs · horizon {} s · \
-         seed {} · sensor-search {}\n",
+        "# Sensor sets of {} ({}), k = {}\n\n{} sets ranked by {} · {} · sensor-search {}\n",
         doc["graph"]["spec"].as_str().unwrap_or("?"),
         c["dynamics"].as_str().unwrap_or("?"),
         text(&c["k"]),
         sets.len(),
         text(&c["score"]),
-        text(&c["particles"]),
-        text(&c["runs"]),
-        text(&c["horizon"]),
-        text(&c["seed"]),
+        filter_settings(c),
         text(&doc["version"]),
     );
     let _ = writeln!(
@@ -252,17 +248,13 @@ pub fn write_greedy(dir: &Path, doc: &Value) -> Result<()> {
     };
     let _ = writeln!(
         md,
-        "# Greedy sensor placement on {} ({}, {} nodes), k = {}\n\nscore {} · {} particles · up to {} runs · \
-         horizon {} s · seed {}{shortlist} · sensor-search {}\n",
+        "# Greedy sensor placement on {} ({}, {} nodes), k = {}\n\nscore {} · {}{shortlist} · sensor-search {}\n",
         text(&doc["graph"]["spec"]),
         text(&c["dynamics"]),
         text(&doc["graph"]["nodes"]),
         text(&c["k"]),
         text(&c["score"]),
-        text(&c["particles"]),
-        text(&c["runs"]),
-        text(&c["horizon"]),
-        text(&c["seed"]),
+        filter_settings(c),
         text(&doc["version"]),
     );
     let _ = writeln!(
@@ -360,6 +352,17 @@ pub fn write_greedy(dir: &Path, doc: &Value) -> Result<()> {
     );
     figures(dir, &mut md);
     output::write_to(&dir.join("report.md"), md.as_bytes())
+}
+
+/// `500 particles · up to 100 runs · horizon 500 s · seed 0` from a `config` record.
+fn filter_settings(c: &Value) -> String {
+    format!(
+        "{} particles · up to {} runs · horizon {} s · seed {}",
+        text(&c["particles"]),
+        text(&c["runs"]),
+        text(&c["horizon"]),
+        text(&c["seed"])
+    )
 }
 
 /// A "Figures" section linking every SVG in `dir`.

@@ -116,16 +116,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
             })?;
             argv.extend(words);
         }
-        let journal = out.join(crate::checkpoint::FILE);
-        let resumable = RESUMABLE.contains(&file.command.as_str()) && journal.is_file();
-        if resumable && !args.resume && crate::checkpoint::Recorded::read(&journal).is_ok_and(|r| !r.complete) {
-            return Err(input_error(format!(
-                "{} holds an unfinished run; continue it with: {} (or delete {} to start over)",
-                out.display(),
-                crate::interrupt::resume_command(&out),
-                journal.display()
-            )));
-        }
+        let resumable = RESUMABLE.contains(&file.command.as_str()) && out.join(crate::checkpoint::FILE).is_file();
         argv.push(if args.resume && resumable { "--resume" } else { "--out" }.into());
         argv.push(out.display().to_string());
         argv.extend(args.overrides.iter().cloned());

@@ -389,6 +389,18 @@ pub fn greedy<F: VectorField>(
 mod tests {
     use super::*;
     use crate::testing::experiment;
+    use netobs_dynamics::Model;
+
+    /// An unsupervised greedy search on `threads` threads, without the observability scorer.
+    fn run(
+        experiment: &Experiment<Model>,
+        h: &Heuristics,
+        settings: GreedySettings,
+        threads: usize,
+    ) -> Result<Greedy, SearchError> {
+        let mc = MonteCarlo::new(threads).unwrap();
+        greedy(experiment, &mc, h, None, settings, crate::Control::unsupervised())
+    }
     use netobs_topology::Graph;
 
     #[test]
@@ -494,8 +506,7 @@ mod tests {
             measure: VarMask::all(&layout),
             shortlist: Some(3),
         };
-        let mc = MonteCarlo::new(1).unwrap();
-        let g = greedy(&experiment, &mc, &h, None, settings, crate::Control::unsupervised()).unwrap();
+        let g = run(&experiment, &h, settings, 1).unwrap();
         assert!(g.steps.iter().all(|s| s.candidates == 3));
         assert_eq!(g.steps[0].runs, 9, "3 candidates × 3 runs");
         assert!([2, 3, 4].contains(&g.steps[0].added));
@@ -518,24 +529,8 @@ mod tests {
             measure: VarMask::all(&layout),
             shortlist: None,
         };
-        let one = greedy(
-            &experiment,
-            &MonteCarlo::new(1).unwrap(),
-            &h,
-            None,
-            settings,
-            crate::Control::unsupervised(),
-        )
-        .unwrap();
-        let two = greedy(
-            &experiment,
-            &MonteCarlo::new(2).unwrap(),
-            &h,
-            None,
-            settings,
-            crate::Control::unsupervised(),
-        )
-        .unwrap();
+        let one = run(&experiment, &h, settings, 1).unwrap();
+        let two = run(&experiment, &h, settings, 2).unwrap();
         assert_eq!(one, two);
         assert_eq!(one.steps.len(), 3);
         assert_eq!(
@@ -554,16 +549,14 @@ mod tests {
             }
         }
         // Without racing every candidate gets every run.
-        let fixed = greedy(
+        let fixed = run(
             &experiment,
-            &MonteCarlo::new(2).unwrap(),
             &h,
-            None,
             GreedySettings {
                 racing: None,
                 ..settings
             },
-            crate::Control::unsupervised(),
+            2,
         )
         .unwrap();
         assert_eq!(fixed.steps.iter().map(|s| s.runs).collect::<Vec<_>>(), vec![30, 24, 18]);
@@ -582,29 +575,12 @@ mod tests {
             measure: VarMask::all(&layout),
             shortlist: None,
         };
-        let g = greedy(
-            &experiment,
-            &MonteCarlo::new(1).unwrap(),
-            &h,
-            None,
-            settings,
-            crate::Control::unsupervised(),
-        )
-        .unwrap();
+        let g = run(&experiment, &h, settings, 1).unwrap();
         assert_eq!(g.order(), vec![2, 0]);
         assert_eq!(g.steps[0].value, Some(6.0));
         assert_eq!(g.steps[1].eta.runs, 3);
         assert_eq!(g.steps[1].runs, 3);
-        let bad = |k| {
-            greedy(
-                &experiment,
-                &MonteCarlo::new(1).unwrap(),
-                &h,
-                None,
-                GreedySettings { k, ..settings },
-                crate::Control::unsupervised(),
-            )
-        };
+        let bad = |k| run(&experiment, &h, GreedySettings { k, ..settings }, 1);
         assert!(bad(0).is_err());
         assert!(bad(6).is_err());
     }
