@@ -80,6 +80,14 @@ pub enum NormalizeKind {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
+pub enum PrecisionKind {
+    /// f64 particles (the default).
+    F64,
+    /// f32 particles: about twice as fast; η agrees with f64 within Monte Carlo error.
+    F32,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
 pub enum ResampleKind {
     Systematic,
     Multinomial,
@@ -148,6 +156,9 @@ pub struct FilterArgs {
     /// Error normalisation.
     #[arg(long, value_enum, default_value_t = NormalizeKind::PerNode)]
     pub normalize: NormalizeKind,
+    /// Precision of the particle states (weights, truth and errors stay f64).
+    #[arg(long, value_enum, default_value_t = PrecisionKind::F64)]
+    pub precision: PrecisionKind,
 }
 
 /// The part of the truth the observability measures use (rank, greedy, deltao).

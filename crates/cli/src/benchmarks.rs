@@ -9,7 +9,9 @@ use std::time::Instant;
 
 use anyhow::Result;
 use netobs_dynamics::{ChaoticSystem, Model, SensorSet, TimeGrid, VarMask};
-use netobs_filter::{EtaScore, Experiment, FilterConfig, FilterParams, MonteCarlo, Normalization, Ranges, Resampler};
+use netobs_filter::{
+    EtaScore, Experiment, FilterConfig, FilterParams, MonteCarlo, Normalization, Precision, Ranges, Resampler,
+};
 use netobs_observability::global_delta_o;
 use serde::{Deserialize, Serialize};
 
@@ -300,6 +302,7 @@ fn plan(args: &BenchmarksArgs, source: String, text: &str) -> Result<(ConfigReco
             resampler,
             sigma_w: spec.process_variance.sqrt(),
             sigma_v: spec.measurement_variance.sqrt(),
+            precision: Precision::F64,
         }
         .check()?;
         rows.push(Row {

@@ -7,12 +7,12 @@ use anyhow::{Context, Result};
 use netobs_dynamics::{
     ChaoticSystem, CouplingVariable, Frequencies, KuramotoParams, Model, RosslerParams, TimeGrid, VarMask,
 };
-use netobs_filter::{Experiment, FilterConfig, FilterParams, Normalization, Resampler};
+use netobs_filter::{Experiment, FilterConfig, FilterParams, Normalization, Precision, Resampler};
 use netobs_search::{Objective, ObservabilityScorer, Racing};
 use netobs_topology::{Graph, GraphSpec};
 use serde::Serialize;
 
-use crate::args::{DynamicsKind, FilterArgs, ModelArgs, NormalizeKind, ResampleKind};
+use crate::args::{DynamicsKind, FilterArgs, ModelArgs, NormalizeKind, PrecisionKind, ResampleKind};
 
 /// A problem with the user's input that no library check covers (exit code 2).
 #[derive(Debug)]
@@ -227,6 +227,7 @@ pub struct FilterRecord {
     pub resample: &'static str,
     pub threshold: f64,
     pub normalize: &'static str,
+    pub precision: &'static str,
 }
 
 pub fn filter_setup(args: &FilterArgs, model: &Model) -> Result<FilterSetup> {
@@ -257,6 +258,10 @@ pub fn filter_setup(args: &FilterArgs, model: &Model) -> Result<FilterSetup> {
         resampler,
         sigma_w,
         sigma_v: args.sigma_v,
+        precision: match args.precision {
+            PrecisionKind::F64 => Precision::F64,
+            PrecisionKind::F32 => Precision::F32,
+        },
     }
     .check()?;
     let record = FilterRecord {
@@ -268,6 +273,7 @@ pub fn filter_setup(args: &FilterArgs, model: &Model) -> Result<FilterSetup> {
         resample: resampler.name(),
         threshold: config.threshold(),
         normalize: normalization.name(),
+        precision: config.precision().name(),
     };
     Ok(FilterSetup {
         config,

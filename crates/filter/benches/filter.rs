@@ -3,9 +3,9 @@
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use netobs_dynamics::stream::seeded;
-use netobs_dynamics::{KuramotoParams, Model, RosslerParams, Scalar, VectorField};
-use netobs_filter::normal::{BLOCK, NormalLanes};
-use netobs_filter::{FilterParams, Lanes, ParticleFilter, Particles, Resampler};
+use netobs_dynamics::{KuramotoParams, Model, RosslerParams, VectorField};
+use netobs_filter::precision::NormalPairs;
+use netobs_filter::{Batch, FilterParams, Lanes, Lanes32, ParticleFilter, Particles, Precision, Resampler};
 use netobs_topology::Graph;
 use rand::RngExt;
 
@@ -26,19 +26,25 @@ fn rossler15() -> Model {
     "x86_64+avx2+fma",
     "x86_64+sse4.1",
 ))]
-fn propagate_dispatch(particles: &mut Particles, model: &Model, dt: f64, sigma: f64, normals: &mut NormalLanes) {
+fn propagate_dispatch<B: Batch>(
+    particles: &mut Particles<B>,
+    model: &Model,
+    dt: f64,
+    sigma: f64,
+    normals: &mut B::Normals,
+) {
     particles.propagate(model, dt, sigma, normals)
 }
 
-fn propagation(c: &mut Criterion) {
-    let mut group = c.benchmark_group("propagate");
+fn propagate_in<B: Batch>(c: &mut Criterion, precision: Precision) {
+    let mut group = c.benchmark_group(format!("propagate_{}", precision.name()));
     for (name, model, dt, sigma) in [
         ("kuramoto15", kuramoto15(), 0.1, 0.1),
         ("rossler15", rossler15(), 0.01, 0.01),
     ] {
         let x0 = model.initial_state(1);
-        let mut particles = Particles::new(500, &x0);
-        let mut normals = NormalLanes::from_rng(&mut seeded(2));
+        let mut particles = Particles::<B>::new(500, &x0);
+        let mut normals = B::Normals::from_rng(&mut seeded(2));
         group.throughput(Throughput::Elements((500 * model.dim()) as u64));
         group.bench_function(BenchmarkId::new(name, 500), |b| {
             b.iter(|| propagate_dispatch(&mut particles, &model, dt, sigma, &mut normals))
@@ -47,44 +53,63 @@ fn propagation(c: &mut Criterion) {
     group.finish();
 }
 
+fn propagation(c: &mut Criterion) {
+    propagate_in::<Lanes>(c, Precision::F64);
+    propagate_in::<Lanes32>(c, Precision::F32);
+}
+
 #[inline(never)]
-fn lanes_sin(x: Lanes) -> Lanes {
+fn lanes_sin<B: Batch>(x: B) -> B {
     x.sin()
 }
 
 #[inline(never)]
-fn normal_block(g: &mut NormalLanes, out: &mut [f64; BLOCK]) {
-    g.fill_block(out)
+fn normal_pair<B: Batch>(g: &mut B::Normals) -> (B, B) {
+    g.pair()
 }
 
-fn parts(c: &mut Criterion) {
-    let mut group = c.benchmark_group("parts");
+fn parts_in<B: Batch>(c: &mut Criterion, precision: Precision) {
+    let mut group = c.benchmark_group(format!("parts_{}", precision.name()));
     let model = kuramoto15();
-    let x: Vec<Lanes> = (0..15).map(|i| Lanes::constant(i as f64 * 0.3)).collect();
+    let x: Vec<B> = (0..15).map(|i| B::constant(i as f64 * 0.3)).collect();
     let mut dx = x.clone();
-    group.throughput(Throughput::Elements(15 * 8));
+    group.throughput(Throughput::Elements((15 * B::WIDTH) as u64));
     group.bench_function("kuramoto15_eval_lanes", |b| b.iter(|| model.eval(&x, &mut dx)));
-    let angles = Lanes(std::array::from_fn(|i| i as f64 * 0.37 - 1.0));
-    group.throughput(Throughput::Elements(8));
+    let angles = B::constant(0.37) * x[3] - B::constant(1.0);
+    group.throughput(Throughput::Elements(B::WIDTH as u64));
     group.bench_function("lanes_sin", |b| b.iter(|| lanes_sin(std::hint::black_box(angles))));
-    let mut normals = NormalLanes::from_rng(&mut seeded(3));
-    let mut block = [0.0; BLOCK];
-    group.throughput(Throughput::Elements(BLOCK as u64));
-    group.bench_function("normal_block", |b| b.iter(|| normal_block(&mut normals, &mut block)));
+    let mut normals = B::Normals::from_rng(&mut seeded(3));
+    group.throughput(Throughput::Elements(2 * B::WIDTH as u64));
+    group.bench_function("normal_pair", |b| b.iter(|| normal_pair::<B>(&mut normals)));
     group.finish();
 }
 
-fn filter_step(c: &mut Criterion) {
-    let mut group = c.benchmark_group("filter_step");
+fn parts(c: &mut Criterion) {
+    parts_in::<Lanes>(c, Precision::F64);
+    parts_in::<Lanes32>(c, Precision::F32);
+}
+
+fn filter_step_in<B: Batch>(c: &mut Criterion, precision: Precision) {
+    let mut group = c.benchmark_group(format!("filter_step_{}", precision.name()));
     let model = kuramoto15();
     let x0 = model.initial_state(1);
-    let config = FilterParams::default().check().unwrap();
+    let config = FilterParams {
+        precision,
+        ..FilterParams::default()
+    }
+    .check()
+    .unwrap();
     let mut rng = seeded(4);
-    let mut pf = ParticleFilter::new(&model, config, 0.1, &x0, &[0, 14], &mut rng);
+    let mut pf = ParticleFilter::<_, B>::new(&model, config, 0.1, &x0, &[0, 14], &mut rng);
     let y = [x0[0], x0[14]];
     group.throughput(Throughput::Elements(500 * 15));
     group.bench_function("kuramoto15_500", |b| b.iter(|| pf.step(&y, &mut rng)));
     group.finish();
+}
+
+fn filter_step(c: &mut Criterion) {
+    filter_step_in::<Lanes>(c, Precision::F64);
+    filter_step_in::<Lanes32>(c, Precision::F32);
 }
 
 /// The resampler compiled and dispatched like the filter step (which inlines it).

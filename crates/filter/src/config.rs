@@ -1,6 +1,6 @@
 //! Filter settings, validated into [`FilterConfig`] before any work starts.
 
-use crate::{FilterError, Resampler};
+use crate::{FilterError, Precision, Resampler};
 
 /// Most particles a filter may have.
 pub const MAX_PARTICLES: usize = 10_000_000;
@@ -17,6 +17,8 @@ pub struct FilterParams {
     pub sigma_w: f64,
     /// Measurement-noise standard deviation σ_v.
     pub sigma_v: f64,
+    /// Precision of the particle states.
+    pub precision: Precision,
 }
 
 impl Default for FilterParams {
@@ -27,6 +29,7 @@ impl Default for FilterParams {
             resampler: Resampler::Systematic,
             sigma_w: 0.1,
             sigma_v: 0.1,
+            precision: Precision::F64,
         }
     }
 }
@@ -64,6 +67,7 @@ impl FilterParams {
             resampler: self.resampler,
             sigma_w: positive("sigma_w", self.sigma_w)?,
             sigma_v: positive("sigma_v", self.sigma_v)?,
+            precision: self.precision,
         })
     }
 }
@@ -76,6 +80,7 @@ pub struct FilterConfig {
     resampler: Resampler,
     sigma_w: f64,
     sigma_v: f64,
+    precision: Precision,
 }
 
 impl FilterConfig {
@@ -93,5 +98,8 @@ impl FilterConfig {
     }
     pub fn sigma_v(&self) -> f64 {
         self.sigma_v
+    }
+    pub fn precision(&self) -> Precision {
+        self.precision
     }
 }

@@ -5,7 +5,7 @@ use netobs_dynamics::stream::{Purpose, stream};
 use netobs_dynamics::{Measurement, SensorSet, StateLayout, TimeGrid, Trajectory, VectorField, simulate};
 use rand_distr::{Distribution, StandardNormal};
 
-use crate::{FilterConfig, FilterError, ParticleFilter, StepOutcome};
+use crate::{Batch, FilterConfig, FilterError, Lanes, Lanes32, ParticleFilter, Precision, StepOutcome};
 
 /// The squared estimation errors of one filter run, summed over k = 1..K.
 #[derive(Debug, Clone, PartialEq)]
@@ -88,13 +88,20 @@ impl<F: VectorField> Experiment<F> {
 
     /// Filter run `run` on `set`, against the truth.
     pub fn run(&self, set: &SensorSet, run: u64) -> RunOutcome {
+        match self.filter.precision() {
+            Precision::F64 => self.run_in::<Lanes>(set, run),
+            Precision::F32 => self.run_in::<Lanes32>(set, run),
+        }
+    }
+
+    fn run_in<B: Batch>(&self, set: &SensorSet, run: u64) -> RunOutcome {
         let measurement =
             Measurement::new(set, &self.layout, self.filter.sigma_v()).expect("sigma_v is checked by FilterConfig");
         let dim = self.model.dim();
         let dt = self.truth.grid().dt();
         let mut noise_rng = stream(self.seed, Purpose::Measurement, &[run]);
         let mut filter_rng = stream(self.seed, Purpose::Filter, &[set.key(), run]);
-        let mut filter = ParticleFilter::new(
+        let mut filter = ParticleFilter::<F, B>::new(
             &self.model,
             self.filter,
             dt,

@@ -3,8 +3,8 @@
 use netobs_dynamics::VectorField;
 use rand::Rng;
 
-use crate::lanes::{self, exp_nonpositive};
-use crate::normal::NormalLanes;
+use crate::lanes::{self, Lanes, exp_nonpositive};
+use crate::precision::{Batch, NormalPairs};
 use crate::{FilterConfig, Particles};
 
 /// What one filter step did.
@@ -23,14 +23,15 @@ pub enum StepOutcome {
 /// N_eff = 1/Σ W̄², estimate x̂ = Σ W̄_p x_p (before resampling), and resample
 /// when N_eff < threshold · N_p. Particles whose state turns non-finite get zero
 /// weight (their state is reset to 0 so it cannot poison the weighted sums).
+/// The particles are stored in the precision of `B`; everything else is f64.
 #[derive(Debug)]
-pub struct ParticleFilter<'m, F> {
+pub struct ParticleFilter<'m, F, B: Batch = Lanes> {
     model: &'m F,
     config: FilterConfig,
     dt: f64,
     rows: Vec<usize>,
-    particles: Particles,
-    normals: NormalLanes,
+    particles: Particles<B>,
+    normals: B::Normals,
     log_weights: Vec<f64>,
     weights: Vec<f64>,
     sums: Vec<f64>,
@@ -39,7 +40,7 @@ pub struct ParticleFilter<'m, F> {
     estimate: Vec<f64>,
 }
 
-impl<'m, F: VectorField> ParticleFilter<'m, F> {
+impl<'m, F: VectorField, B: Batch> ParticleFilter<'m, F, B> {
     /// All particles start at `x0`; `rows` are the measured state indices (C).
     /// The process-noise generators are seeded from `rng`, which [`Self::step`]
     /// then uses for resampling.
@@ -51,7 +52,7 @@ impl<'m, F: VectorField> ParticleFilter<'m, F> {
             dt,
             rows: rows.to_vec(),
             particles: Particles::new(n, x0),
-            normals: NormalLanes::from_rng(rng),
+            normals: B::Normals::from_rng(rng),
             log_weights: vec![0.0; n],
             weights: vec![1.0 / n as f64; n],
             sums: vec![0.0; n],
@@ -66,7 +67,7 @@ impl<'m, F: VectorField> ParticleFilter<'m, F> {
         &self.estimate
     }
 
-    pub fn particles(&self) -> &Particles {
+    pub fn particles(&self) -> &Particles<B> {
         &self.particles
     }
 
@@ -90,7 +91,7 @@ impl<'m, F: VectorField> ParticleFilter<'m, F> {
         let inv_two_var = 0.5 / (cfg.sigma_v() * cfg.sigma_v());
         for (&row, &yj) in self.rows.iter().zip(y) {
             for (lw, &x) in self.log_weights.iter_mut().zip(self.particles.variable(row)) {
-                let r = yj - x;
+                let r = yj - x.into();
                 *lw -= inv_two_var * r * r;
             }
         }
@@ -146,6 +147,10 @@ impl<'m, F: VectorField> ParticleFilter<'m, F> {
     "x86_64+avx2+fma",
     "x86_64+sse4.1",
 ))]
-fn step_dispatch<F: VectorField, R: Rng>(filter: &mut ParticleFilter<'_, F>, y: &[f64], rng: &mut R) -> StepOutcome {
+fn step_dispatch<F: VectorField, B: Batch, R: Rng>(
+    filter: &mut ParticleFilter<'_, F, B>,
+    y: &[f64],
+    rng: &mut R,
+) -> StepOutcome {
     filter.step_body(y, rng)
 }

@@ -9,27 +9,92 @@ use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 
 use netobs_dynamics::Scalar;
 
-/// Particles per batch.
+/// Particles per f64 batch (one AVX-512 register).
 pub const LANES: usize = 8;
+/// Particles per f32 batch (one AVX-512 register).
+pub const LANES32: usize = 16;
 
-/// `LANES` values of one state variable, one per particle.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Lanes(pub [f64; LANES]);
+/// A lane type: `$width` values of one state variable, one per particle, with
+/// lane-wise arithmetic and the [`Scalar`] functions (sin/cos from the type's
+/// own `sin_cos`).
+macro_rules! lane_type {
+    ($(#[$doc:meta])* $name:ident, $elem:ty, $width:expr) => {
+        $(#[$doc])*
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        pub struct $name(pub [$elem; $width]);
 
-macro_rules! lanewise {
-    ($tr:ident, $f:ident, $tra:ident, $fa:ident, $opa:tt) => {
-        impl $tr for Lanes {
-            type Output = Lanes;
+        lane_type!(@op $name, Add, add, AddAssign, add_assign, +=);
+        lane_type!(@op $name, Sub, sub, SubAssign, sub_assign, -=);
+        lane_type!(@op $name, Mul, mul, MulAssign, mul_assign, *=);
+
+        impl Div for $name {
+            type Output = $name;
             #[inline(always)]
-            fn $f(mut self, o: Lanes) -> Lanes {
+            fn div(self, o: $name) -> $name {
+                let mut r = self.0;
+                for i in 0..$width {
+                    r[i] /= o.0[i];
+                }
+                $name(r)
+            }
+        }
+
+        impl Neg for $name {
+            type Output = $name;
+            #[inline(always)]
+            fn neg(self) -> $name {
+                self.map(|v| -v)
+            }
+        }
+
+        impl $name {
+            #[inline(always)]
+            fn map(self, f: impl Fn($elem) -> $elem) -> $name {
+                let mut r = self.0;
+                for v in &mut r {
+                    *v = f(*v);
+                }
+                $name(r)
+            }
+        }
+
+        impl Scalar for $name {
+            #[inline(always)]
+            fn constant(c: f64) -> Self {
+                $name([c as $elem; $width])
+            }
+            #[inline(always)]
+            fn sin(self) -> Self {
+                self.sin_cos().0
+            }
+            #[inline(always)]
+            fn cos(self) -> Self {
+                self.sin_cos().1
+            }
+            #[inline(always)]
+            fn abs(self) -> Self {
+                self.map(<$elem>::abs)
+            }
+            #[inline(always)]
+            fn scale(self, c: f64) -> Self {
+                let c = c as $elem;
+                self.map(|v| c * v)
+            }
+        }
+    };
+    (@op $name:ident, $tr:ident, $f:ident, $tra:ident, $fa:ident, $opa:tt) => {
+        impl $tr for $name {
+            type Output = $name;
+            #[inline(always)]
+            fn $f(mut self, o: $name) -> $name {
                 self $opa o;
                 self
             }
         }
-        impl $tra for Lanes {
+        impl $tra for $name {
             #[inline(always)]
-            fn $fa(&mut self, o: Lanes) {
-                for i in 0..LANES {
+            fn $fa(&mut self, o: $name) {
+                for i in 0..self.0.len() {
                     self.0[i] $opa o.0[i];
                 }
             }
@@ -37,29 +102,15 @@ macro_rules! lanewise {
     };
 }
 
-lanewise!(Add, add, AddAssign, add_assign, +=);
-lanewise!(Sub, sub, SubAssign, sub_assign, -=);
-lanewise!(Mul, mul, MulAssign, mul_assign, *=);
-
-impl Div for Lanes {
-    type Output = Lanes;
-    #[inline(always)]
-    fn div(self, o: Lanes) -> Lanes {
-        let mut r = self.0;
-        for i in 0..LANES {
-            r[i] /= o.0[i];
-        }
-        Lanes(r)
-    }
-}
-
-impl Neg for Lanes {
-    type Output = Lanes;
-    #[inline(always)]
-    fn neg(self) -> Lanes {
-        self.map(|v| -v)
-    }
-}
+lane_type!(
+    /// `LANES` f64 values of one state variable, one per particle.
+    Lanes, f64, LANES
+);
+lane_type!(
+    /// `LANES32` f32 values of one state variable, one per particle (`--precision f32`;
+    /// its sin/cos live in `lanes32.rs`).
+    Lanes32, f32, LANES32
+);
 
 impl Lanes {
     /// (sin, cos) of every lane for |x| < 2⁵⁰, branch-free, one loop per stage:
@@ -94,38 +145,6 @@ impl Lanes {
             cos[l] = f64::from_bits(((cb & !swap) | (sb & swap)) ^ cos_sign);
         }
         (Lanes(sin), Lanes(cos))
-    }
-
-    #[inline(always)]
-    fn map(self, f: impl Fn(f64) -> f64) -> Lanes {
-        let mut r = self.0;
-        for v in &mut r {
-            *v = f(*v);
-        }
-        Lanes(r)
-    }
-}
-
-impl Scalar for Lanes {
-    #[inline(always)]
-    fn constant(c: f64) -> Self {
-        Lanes([c; LANES])
-    }
-    #[inline(always)]
-    fn sin(self) -> Self {
-        self.sin_cos().0
-    }
-    #[inline(always)]
-    fn cos(self) -> Self {
-        self.sin_cos().1
-    }
-    #[inline(always)]
-    fn abs(self) -> Self {
-        self.map(f64::abs)
-    }
-    #[inline(always)]
-    fn scale(self, c: f64) -> Self {
-        self.map(|v| c * v)
     }
 }
 
@@ -200,14 +219,20 @@ const FACTORIALS: [f64; 13] = [
 
 /// Σ aᵢ bᵢ with `LANES` interleaved partial sums (vectorisable, and a fixed
 /// order, so the same bits on every machine and thread count).
+/// `b` may be f32 (the particles at `--precision f32`); its values are widened.
 #[inline(always)]
-pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+pub fn dot<E: Copy + Into<f64>>(a: &[f64], b: &[E]) -> f64 {
     let mut acc = [0.0; LANES];
     let (ca, cb) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
-    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(&x, &y)| x * y.into())
+        .sum();
     for (xa, xb) in ca.zip(cb) {
         for l in 0..LANES {
-            acc[l] += xa[l] * xb[l];
+            acc[l] += xa[l] * xb[l].into();
         }
     }
     acc.iter().sum::<f64>() + tail

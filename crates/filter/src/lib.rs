@@ -1,7 +1,8 @@
 //! The bootstrap particle filter and the Monte Carlo score η it yields.
 //!
 //! [`ParticleFilter`] runs one filter over structure-of-arrays [`Particles`] whose
-//! propagation evaluates the model's generic `f` on [`Lanes`] batches.
+//! propagation evaluates the model's generic `f` on [`Lanes`] batches (f64, or
+//! [`Lanes32`] at [`Precision::F32`]).
 //! [`Experiment`] pairs a model with its truth and keys every run's noise by the
 //! seed; [`MonteCarlo`] runs many (set, run) items on its own rayon pool; and
 //! [`EtaScore`] turns the runs into η_i, quartiles and η.
@@ -11,9 +12,11 @@ mod error;
 mod experiment;
 mod filter;
 pub mod lanes;
+mod lanes32;
 mod montecarlo;
 pub mod normal;
 mod particles;
+pub mod precision;
 mod resample;
 mod score;
 
@@ -21,8 +24,9 @@ pub use config::{FilterConfig, FilterParams};
 pub use error::FilterError;
 pub use experiment::{Experiment, RunOutcome};
 pub use filter::{ParticleFilter, StepOutcome};
-pub use lanes::Lanes;
+pub use lanes::{Lanes, Lanes32};
 pub use montecarlo::{MonteCarlo, Watch};
 pub use particles::Particles;
+pub use precision::{Batch, Precision};
 pub use resample::Resampler;
 pub use score::{EtaScore, Normalization, Quartiles, Ranges, quantile_sorted};

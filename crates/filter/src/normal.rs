@@ -1,26 +1,27 @@
-//! Standard normal draws for the process noise, `LANES` at a time.
+//! Standard normal draws for the process noise, a batch at a time.
 //!
 //! Eight xoshiro256+ generators advance in lock step (add, xor, shift, rotate:
-//! all vectorisable), their top 52 bits become uniforms by exponent stuffing,
-//! and Box–Muller turns pairs (u₁, u₂) into sqrt(−2 ln u₁)·(cos 2πu₂, sin 2πu₂)
-//! with a branch-free fdlibm-style log and the lane sin/cos. The generators are
-//! seeded from the run's keyed stream, so the draws are as reproducible as it is.
+//! all vectorisable); their top bits become uniforms by exponent stuffing, and
+//! Box–Muller turns pairs (u₁, u₂) into sqrt(−2 ln u₁)·(cos 2πu₂, sin 2πu₂) with
+//! a branch-free fdlibm-style log and the lane sin/cos. In f64 every uniform
+//! takes 52 bits of one output; in f32 each output gives two uniforms of 23 bits
+//! (so |ξ| ≤ 5.6: the mass beyond is 2·10⁻⁸). The generators are seeded from the
+//! run's keyed stream, so the draws are as reproducible as it is.
 
 use rand::Rng;
 
-use crate::lanes::{LANES, Lanes};
+use crate::lanes::{LANES, LANES32, Lanes, Lanes32};
+use crate::precision::NormalPairs;
 
-/// A block of `2 · LANES` standard normals per refill.
-pub const BLOCK: usize = 2 * LANES;
-
+/// Eight xoshiro256+ generators, one per 64-bit lane.
 #[derive(Debug, Clone)]
-pub struct NormalLanes {
+struct Xoshiro8 {
     state: [[u64; LANES]; 4],
 }
 
-impl NormalLanes {
+impl Xoshiro8 {
     /// Seeds the eight generators with 256 bits each from `rng`.
-    pub fn from_rng<R: Rng>(rng: &mut R) -> Self {
+    fn from_rng<R: Rng>(rng: &mut R) -> Self {
         let mut state = [[0u64; LANES]; 4];
         for lane in 0..LANES {
             for word in &mut state {
@@ -29,7 +30,7 @@ impl NormalLanes {
             // xoshiro's only forbidden state is all zeros.
             state[0][lane] |= 1;
         }
-        NormalLanes { state }
+        Xoshiro8 { state }
     }
 
     #[inline(always)]
@@ -48,12 +49,21 @@ impl NormalLanes {
         }
         out
     }
+}
 
-    /// Fills `out` (length [`BLOCK`]) with standard normal draws.
+/// f64 normals, `2 · LANES` per refill.
+#[derive(Debug, Clone)]
+pub struct NormalLanes(Xoshiro8);
+
+impl NormalPairs<Lanes> for NormalLanes {
+    fn from_rng<R: Rng>(rng: &mut R) -> Self {
+        NormalLanes(Xoshiro8::from_rng(rng))
+    }
+
     #[inline(always)]
-    pub fn fill_block(&mut self, out: &mut [f64; BLOCK]) {
-        let a = self.next_bits();
-        let b = self.next_bits();
+    fn pair(&mut self) -> (Lanes, Lanes) {
+        let a = self.0.next_bits();
+        let b = self.0.next_bits();
         // u1 ∈ (0, 1], u2 ∈ [0, 1), 52 random bits each; one loop per stage so
         // every stage vectorises.
         let mut radius = [0.0; LANES];
@@ -64,10 +74,44 @@ impl NormalLanes {
             angle[l] = std::f64::consts::TAU * (f64::from_bits(0x3ff0_0000_0000_0000 | (b[l] >> 12)) - 1.0);
         }
         let (s, c) = Lanes(angle).sin_cos();
-        for l in 0..LANES {
-            out[l] = radius[l] * c.0[l];
-            out[LANES + l] = radius[l] * s.0[l];
+        (Lanes(radius) * c, Lanes(radius) * s)
+    }
+}
+
+/// f32 normals, `2 · LANES32` per refill (the same two generator steps as f64).
+#[derive(Debug, Clone)]
+pub struct NormalLanes32(Xoshiro8);
+
+/// The 2 · LANES 32-bit halves of one generator step, low halves first (their
+/// top 23 bits are used: xoshiro256+'s weak bits are the lowest few).
+#[inline(always)]
+fn halves(bits: [u64; LANES]) -> [u32; LANES32] {
+    let mut out = [0u32; LANES32];
+    for l in 0..LANES {
+        out[l] = bits[l] as u32;
+        out[LANES + l] = (bits[l] >> 32) as u32;
+    }
+    out
+}
+
+impl NormalPairs<Lanes32> for NormalLanes32 {
+    fn from_rng<R: Rng>(rng: &mut R) -> Self {
+        NormalLanes32(Xoshiro8::from_rng(rng))
+    }
+
+    #[inline(always)]
+    fn pair(&mut self) -> (Lanes32, Lanes32) {
+        let a = halves(self.0.next_bits());
+        let b = halves(self.0.next_bits());
+        let mut radius = [0.0f32; LANES32];
+        let mut angle = [0.0f32; LANES32];
+        for l in 0..LANES32 {
+            let u1 = 2.0 - f32::from_bits(0x3f80_0000 | (a[l] >> 9));
+            radius[l] = (-2.0 * ln_unit32(u1)).sqrt();
+            angle[l] = std::f32::consts::TAU * (f32::from_bits(0x3f80_0000 | (b[l] >> 9)) - 1.0);
         }
+        let (s, c) = Lanes32(angle).sin_cos();
+        (Lanes32(radius) * c, Lanes32(radius) * s)
     }
 }
 
@@ -105,9 +149,35 @@ pub fn ln_unit(x: f64) -> f64 {
     k * LN2_HI - ((hfsq - (s * (hfsq + r) + k * LN2_LO)) - f)
 }
 
+const LN2_HI32: f32 = 6.931_381e-1;
+const LN2_LO32: f32 = 9.058_001e-6;
+const LG32: [f32; 4] = [6.666_666e-1, 4.000_097_2e-1, 2.849_878_7e-1, 2.427_907_9e-1];
+
+/// ln x in f32 for normal positive finite x: the same reduction as [`ln_unit`]
+/// with fdlibm's `logf` polynomial.
+#[inline(always)]
+pub fn ln_unit32(x: f32) -> f32 {
+    let bits = x.to_bits();
+    let mantissa = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000);
+    let biased = f32::from_bits(0x4b00_0000 | (bits >> 23)) - 8_388_608.0;
+    let big = mantissa > std::f32::consts::SQRT_2;
+    let m = if big { 0.5 * mantissa } else { mantissa };
+    let k = biased - 127.0 + if big { 1.0 } else { 0.0 };
+    let f = m - 1.0;
+    let s = f / (2.0 + f);
+    let z = s * s;
+    let w = z * z;
+    let t1 = w * (LG32[1] + w * LG32[3]);
+    let t2 = z * (LG32[0] + w * LG32[2]);
+    let r = t2 + t1;
+    let hfsq = 0.5 * f * f;
+    k * LN2_HI32 - ((hfsq - (s * (hfsq + r) + k * LN2_LO32)) - f)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::precision::Batch;
     use netobs_dynamics::stream::seeded;
 
     #[test]
@@ -122,24 +192,51 @@ mod tests {
         assert!((ln_unit(0.5) + std::f64::consts::LN_2).abs() < 1e-16);
     }
 
-    /// Mean, variance, skewness, kurtosis and tail masses of 1.6 million draws.
     #[test]
-    fn draws_are_standard_normal() {
-        let mut g = NormalLanes::from_rng(&mut seeded(11));
-        let mut block = [0.0; BLOCK];
-        let n = 100_000 * BLOCK;
-        let (mut m1, mut m2, mut m3, mut m4, mut tail) = (0.0, 0.0, 0.0, 0.0, 0usize);
-        for _ in 0..n / BLOCK {
-            g.fill_block(&mut block);
-            for &z in &block {
-                m1 += z;
-                m2 += z * z;
-                m3 += z * z * z;
-                m4 += z * z * z * z;
-                tail += usize::from(z.abs() > 3.0);
+    fn f32_log_matches_libm() {
+        let mut x = 1e-37f32;
+        while x <= 1.0 {
+            let want = f64::from(x).ln();
+            let err = (f64::from(ln_unit32(x)) - want).abs() / want.abs().max(1.0);
+            assert!(
+                err < 2.0 * f64::from(f32::EPSILON),
+                "ln({x}) = {} vs {want}",
+                ln_unit32(x)
+            );
+            x *= 1.000_37;
+        }
+        assert_eq!(ln_unit32(1.0), 0.0);
+        // The smallest u₁ Box–Muller sees.
+        let tiny = f32::EPSILON;
+        assert!((f64::from(ln_unit32(tiny)) - f64::from(tiny).ln()).abs() < 1e-5);
+    }
+
+    /// Every draw of `pairs` refills, as f64.
+    fn draws<B: Batch>(seed: u64, pairs: usize) -> Vec<f64> {
+        let mut g = B::Normals::from_rng(&mut seeded(seed));
+        let mut out = Vec::with_capacity(pairs * 2 * B::WIDTH);
+        let mut buf = vec![B::elem(0.0); B::WIDTH];
+        for _ in 0..pairs {
+            let (a, b) = g.pair();
+            for batch in [a, b] {
+                batch.store(&mut buf);
+                out.extend(buf.iter().map(|&x| x.into()));
             }
         }
-        let nf = n as f64;
+        out
+    }
+
+    /// Mean, variance, skewness, kurtosis and tail masses of 1.6 million draws.
+    fn assert_standard_normal(z: &[f64]) {
+        let (mut m1, mut m2, mut m3, mut m4, mut tail) = (0.0, 0.0, 0.0, 0.0, 0usize);
+        for &z in z {
+            m1 += z;
+            m2 += z * z;
+            m3 += z * z * z;
+            m4 += z * z * z * z;
+            tail += usize::from(z.abs() > 3.0);
+        }
+        let nf = z.len() as f64;
         let (mean, var) = (m1 / nf, m2 / nf);
         assert!(mean.abs() < 5.0 / nf.sqrt(), "mean {mean}");
         assert!((var - 1.0).abs() < 5.0 * (2.0 / nf).sqrt(), "variance {var}");
@@ -151,15 +248,27 @@ mod tests {
     }
 
     #[test]
+    fn draws_are_standard_normal() {
+        assert_standard_normal(&draws::<Lanes>(11, 100_000));
+        assert_standard_normal(&draws::<Lanes32>(11, 50_000));
+    }
+
+    /// Neighbouring lanes (and, in f32, the two halves of one generator output)
+    /// are uncorrelated.
+    #[test]
     fn lanes_are_independent_streams() {
-        let mut g = NormalLanes::from_rng(&mut seeded(3));
-        let mut block = [0.0; BLOCK];
-        let mut cross = 0.0;
-        let reps = 20_000;
-        for _ in 0..reps {
-            g.fill_block(&mut block);
-            cross += block[0] * block[1];
+        fn cross<B: Batch>(a: usize, b: usize) -> f64 {
+            let z = draws::<B>(3, 20_000);
+            let per = 2 * B::WIDTH;
+            let reps = z.len() / per;
+            (0..reps).map(|r| z[r * per + a] * z[r * per + b]).sum::<f64>() / reps as f64
         }
-        assert!((cross / reps as f64).abs() < 5.0 / (reps as f64).sqrt());
+        let bound = 5.0 / 20_000f64.sqrt();
+        assert!(cross::<Lanes>(0, 1).abs() < bound);
+        assert!(cross::<Lanes32>(0, 1).abs() < bound);
+        assert!(
+            cross::<Lanes32>(0, LANES).abs() < bound,
+            "low and high half of one output"
+        );
     }
 }

@@ -1,33 +1,34 @@
 //! Particle storage: one contiguous buffer per state variable across particles
-//! (structure of arrays), padded to whole [`Lanes`] batches.
+//! (structure of arrays), padded to whole [`Batch`]es.
 
-use netobs_dynamics::{Scalar, VectorField};
+use netobs_dynamics::VectorField;
 
-use crate::lanes::{LANES, Lanes};
-use crate::normal::{BLOCK, NormalLanes};
+use crate::lanes::Lanes;
+use crate::precision::{Batch, NormalPairs};
 
-/// N_p particles of an n-dimensional state; variable v of particle p lives at
-/// `states[v * stride + p]`. Slots p ≥ N_p are padding and never carry weight.
+/// N_p particles of an n-dimensional state in the precision of `B`; variable v of
+/// particle p lives at `states[v * stride + p]`. Slots p ≥ N_p are padding and
+/// never carry weight.
 #[derive(Debug, Clone)]
-pub struct Particles {
+pub struct Particles<B: Batch = Lanes> {
     dim: usize,
     count: usize,
     stride: usize,
-    states: Vec<f64>,
-    spare: Vec<f64>,
-    batch: Vec<Lanes>,
-    batch_rate: Vec<Lanes>,
-    noise: Vec<f64>,
+    states: Vec<B::Elem>,
+    spare: Vec<B::Elem>,
+    batch: Vec<B>,
+    batch_rate: Vec<B>,
+    noise: Vec<B>,
 }
 
-impl Particles {
-    /// `count` particles, all at `x0`.
+impl<B: Batch> Particles<B> {
+    /// `count` particles, all at `x0` (rounded to the precision).
     pub fn new(count: usize, x0: &[f64]) -> Self {
         let dim = x0.len();
-        let stride = count.div_ceil(LANES) * LANES;
-        let mut states = vec![0.0; dim * stride];
+        let stride = count.div_ceil(B::WIDTH) * B::WIDTH;
+        let mut states = vec![B::elem(0.0); dim * stride];
         for (v, &x) in x0.iter().enumerate() {
-            states[v * stride..(v + 1) * stride].fill(x);
+            states[v * stride..(v + 1) * stride].fill(B::elem(x));
         }
         Particles {
             dim,
@@ -35,9 +36,9 @@ impl Particles {
             stride,
             spare: states.clone(),
             states,
-            batch: vec![Lanes::constant(0.0); dim],
-            batch_rate: vec![Lanes::constant(0.0); dim],
-            noise: vec![0.0; (dim * LANES).div_ceil(BLOCK) * BLOCK],
+            batch: vec![B::constant(0.0); dim],
+            batch_rate: vec![B::constant(0.0); dim],
+            noise: vec![B::constant(0.0); dim.div_ceil(2) * 2],
         }
     }
 
@@ -50,56 +51,45 @@ impl Particles {
     }
 
     /// Variable v of every particle (padding excluded).
-    pub fn variable(&self, v: usize) -> &[f64] {
+    pub fn variable(&self, v: usize) -> &[B::Elem] {
         &self.states[v * self.stride..v * self.stride + self.count]
     }
 
     /// Sets every variable of particle p to `value`.
     pub fn reset_particle(&mut self, p: usize, value: f64) {
         for v in 0..self.dim {
-            self.states[v * self.stride + p] = value;
+            self.states[v * self.stride + p] = B::elem(value);
         }
     }
 
     #[inline(always)]
-    /// Per-particle Σ_v x_v into `out` (non-finite iff some variable is, barring overflow).
+    /// Per-particle Σ_v x_v in f64 into `out` (non-finite iff some variable is,
+    /// barring overflow).
     pub fn state_sums(&self, out: &mut [f64]) {
         out[..self.count].fill(0.0);
         for v in 0..self.dim {
             for (o, &x) in out[..self.count].iter_mut().zip(self.variable(v)) {
-                *o += x;
+                *o += x.into();
             }
         }
     }
 
     /// One Euler step of every particle: x ← x + Δt f(x) + σ_w ξ, ξ ~ N(0, I),
-    /// the draws taken batch by batch, variable by variable, lane by lane
-    /// (padding lanes draw too, so the order never depends on N_p mod LANES).
+    /// the draws taken batch by batch, a pair of variables per refill (padding
+    /// lanes draw too, so the order never depends on N_p mod `B::WIDTH`).
     #[inline(always)]
-    pub fn propagate<F: VectorField>(&mut self, f: &F, dt: f64, sigma_w: f64, normals: &mut NormalLanes) {
-        let stride = self.stride;
-        for start in (0..stride).step_by(LANES) {
-            for v in 0..self.dim {
-                let at = v * stride + start;
-                self.batch[v] = Lanes(self.states[at..at + LANES].try_into().expect("LANES-sized slice"));
+    pub fn propagate<F: VectorField>(&mut self, f: &F, dt: f64, sigma_w: f64, normals: &mut B::Normals) {
+        let (stride, width) = (self.stride, B::WIDTH);
+        for start in (0..stride).step_by(width) {
+            for (v, x) in self.batch.iter_mut().enumerate() {
+                *x = B::load(&self.states[v * stride + start..]);
             }
             f.eval(&self.batch, &mut self.batch_rate);
-            for block in self.noise.chunks_exact_mut(BLOCK) {
-                normals.fill_block(block.try_into().expect("BLOCK-sized chunk"));
+            for pair in self.noise.chunks_exact_mut(2) {
+                (pair[0], pair[1]) = normals.pair();
             }
-            // Every input read into registers before the one store: the buffers
-            // are heap blocks the compiler cannot prove disjoint, and this order
-            // lets it vectorise the lane loop anyway.
-            let noise = self.noise.chunks_exact(LANES);
-            for (v, ((x, rate), noise)) in self.batch.iter().zip(&self.batch_rate).zip(noise).enumerate() {
-                let (x, rate) = (x.0, rate.0);
-                let noise: [f64; LANES] = noise.try_into().expect("LANES-sized chunk");
-                let mut next = [0.0; LANES];
-                for l in 0..LANES {
-                    next[l] = x[l] + dt * rate[l] + sigma_w * noise[l];
-                }
-                let at = v * stride + start;
-                self.states[at..at + LANES].copy_from_slice(&next);
+            for (v, ((&x, &rate), &noise)) in self.batch.iter().zip(&self.batch_rate).zip(&self.noise).enumerate() {
+                (x + rate.scale(dt) + noise.scale(sigma_w)).store(&mut self.states[v * stride + start..]);
             }
         }
     }

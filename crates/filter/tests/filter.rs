@@ -4,7 +4,8 @@
 use netobs_dynamics::stream::seeded;
 use netobs_dynamics::{KuramotoParams, Model, Scalar, SensorSet, TimeGrid, VarMask, VectorField};
 use netobs_filter::{
-    EtaScore, Experiment, FilterParams, MonteCarlo, Normalization, ParticleFilter, Ranges, Resampler, StepOutcome,
+    Batch, EtaScore, Experiment, FilterParams, Lanes, Lanes32, MonteCarlo, Normalization, ParticleFilter, Precision,
+    Ranges, Resampler, StepOutcome,
 };
 use netobs_topology::Graph;
 use rand_distr::{Distribution, Normal};
@@ -23,7 +24,7 @@ impl VectorField for Linear {
 
 /// RMS difference between the particle filter's mean and the exact Kalman mean on
 /// x_k = (1 + aΔt) x_{k−1} + w_k, y_k = x_k + v_k, with x_0 known exactly.
-fn pf_vs_kalman_rms(particles: usize, resampler: Resampler, seed: u64) -> (f64, f64) {
+fn pf_vs_kalman_rms<B: Batch>(particles: usize, resampler: Resampler, seed: u64) -> (f64, f64) {
     let (a, dt, sw, sv, steps) = (-0.5, 0.1, 0.3, 0.2, 300);
     let phi = 1.0 + a * dt;
     let mut rng = seeded(seed);
@@ -35,12 +36,13 @@ fn pf_vs_kalman_rms(particles: usize, resampler: Resampler, seed: u64) -> (f64, 
         resampler,
         sigma_w: sw,
         sigma_v: sv,
+        precision: Precision::F64,
     }
     .check()
     .unwrap();
     let model = Linear(a);
     let mut pf_rng = seeded(seed + 1000);
-    let mut pf = ParticleFilter::new(&model, config, dt, &[1.0], &[0], &mut pf_rng);
+    let mut pf = ParticleFilter::<_, B>::new(&model, config, dt, &[1.0], &[0], &mut pf_rng);
     let (mut x, mut m, mut p) = (1.0, 1.0, 0.0);
     let mut sum_sq = 0.0;
     let mut sum_var = 0.0;
@@ -68,9 +70,12 @@ fn particle_mean_matches_the_kalman_filter_and_converges_with_particles() {
         Resampler::Stratified,
         Resampler::Residual,
     ] {
-        let few: f64 = (0..4).map(|s| pf_vs_kalman_rms(50, resampler, s).0).sum::<f64>() / 4.0;
+        let few: f64 = (0..4)
+            .map(|s| pf_vs_kalman_rms::<Lanes>(50, resampler, s).0)
+            .sum::<f64>()
+            / 4.0;
         let (many, kalman_sd) = (0..4)
-            .map(|s| pf_vs_kalman_rms(2000, resampler, s))
+            .map(|s| pf_vs_kalman_rms::<Lanes>(2000, resampler, s))
             .fold((0.0, 0.0), |acc, r| (acc.0 + r.0 / 4.0, acc.1 + r.1 / 4.0));
         // Monte Carlo error of the mean ~ posterior sd / sqrt(N_eff).
         assert!(
@@ -79,6 +84,28 @@ fn particle_mean_matches_the_kalman_filter_and_converges_with_particles() {
         );
         assert!(many < few / 3.0, "{resampler:?}: error did not shrink: {few} -> {many}");
     }
+}
+
+/// f32 particles (f32 Euler, sin/cos and normals; f64 weights) track the exact
+/// posterior mean as closely as f64 ones: their rounding (~1e-7 relative) is far
+/// below the Monte Carlo error.
+#[test]
+fn f32_particle_mean_matches_the_kalman_filter_like_f64() {
+    let mean = |f: fn(u64) -> (f64, f64)| {
+        (0..4)
+            .map(f)
+            .fold((0.0, 0.0), |a, r| (a.0 + r.0 / 4.0, a.1 + r.1 / 4.0))
+    };
+    let (f64_rms, kalman_sd) = mean(|s| pf_vs_kalman_rms::<Lanes>(2000, Resampler::Systematic, s));
+    let (f32_rms, _) = mean(|s| pf_vs_kalman_rms::<Lanes32>(2000, Resampler::Systematic, s));
+    assert!(
+        f32_rms < 0.1 * kalman_sd,
+        "f32: rms {f32_rms} vs posterior sd {kalman_sd}"
+    );
+    assert!(
+        f32_rms < 1.5 * f64_rms && f64_rms < 1.5 * f32_rms,
+        "f32 rms {f32_rms}, f64 rms {f64_rms}"
+    );
 }
 
 /// ẋ = x²: blows up in finite time.
@@ -95,6 +122,11 @@ impl VectorField for Blowup {
 
 #[test]
 fn a_filter_whose_particles_all_blow_up_reports_divergence_without_nan() {
+    blow_up::<Lanes>();
+    blow_up::<Lanes32>();
+}
+
+fn blow_up<B: Batch>() {
     let config = FilterParams {
         particles: 64,
         sigma_w: 1e-3,
@@ -103,7 +135,7 @@ fn a_filter_whose_particles_all_blow_up_reports_divergence_without_nan() {
     .check()
     .unwrap();
     let mut rng = seeded(1);
-    let mut pf = ParticleFilter::new(&Blowup, config, 1.0, &[10.0], &[0], &mut rng);
+    let mut pf = ParticleFilter::<_, B>::new(&Blowup, config, 1.0, &[10.0], &[0], &mut rng);
     let mut diverged_at = None;
     for k in 0..40 {
         match pf.step(&[10.0], &mut rng) {
@@ -124,17 +156,24 @@ fn a_filter_whose_particles_all_blow_up_reports_divergence_without_nan() {
 fn zero_likelihood_everywhere_is_divergence() {
     let config = FilterParams::default().check().unwrap();
     let mut rng = seeded(2);
-    let mut pf = ParticleFilter::new(&Linear(0.0), config, 0.1, &[0.0], &[0], &mut rng);
+    let mut pf = ParticleFilter::<_, Lanes>::new(&Linear(0.0), config, 0.1, &[0.0], &[0], &mut rng);
+    assert_eq!(pf.step(&[1e300], &mut rng), StepOutcome::Diverged);
+    let mut pf = ParticleFilter::<_, Lanes32>::new(&Linear(0.0), config, 0.1, &[0.0], &[0], &mut rng);
     assert_eq!(pf.step(&[1e300], &mut rng), StepOutcome::Diverged);
 }
 
 fn chain_experiment(seed: u64) -> Experiment<Model> {
+    chain_experiment_in(seed, Precision::F64)
+}
+
+fn chain_experiment_in(seed: u64, precision: Precision) -> Experiment<Model> {
     let graph = Graph::from_spec_str("chain15").unwrap();
     let model = Model::Kuramoto(KuramotoParams::default().check(&graph, seed).unwrap());
     let layout = model.layout();
     let x0 = model.initial_state(seed);
     let filter = FilterParams {
         particles: 200,
+        precision,
         ..FilterParams::default()
     }
     .check()
@@ -159,7 +198,12 @@ fn measured_nodes_are_estimated_far_better_than_distant_ones() {
 
 #[test]
 fn results_are_bit_identical_for_any_thread_count_and_common_noise_is_shared() {
-    let exp = chain_experiment(9);
+    for precision in [Precision::F64, Precision::F32] {
+        bit_identical(chain_experiment_in(9, precision));
+    }
+}
+
+fn bit_identical(exp: Experiment<Model>) {
     let layout = exp.layout().clone();
     let all = VarMask::all(&layout);
     let sets = vec![
@@ -174,4 +218,33 @@ fn results_are_bit_identical_for_any_thread_count_and_common_noise_is_shared() {
     // Different runs and different sets differ.
     assert_ne!(one[0][0], one[0][1]);
     assert_ne!(one[0][0], one[1][0]);
+}
+
+/// η of {1,15} on chain15 (Kuramoto, 200 particles, 60 s) with f32 particles
+/// against f64, over the same 16 runs (same truth and measurement noise, so the
+/// paired log-ratio has only the filters' own noise): the mean of
+/// ln η_r(f32) − ln η_r(f64) lies within 3 standard errors of 0, and the
+/// f32 runs really differ from the f64 ones.
+#[test]
+fn f32_eta_agrees_with_f64_within_monte_carlo_error() {
+    let runs = 16;
+    let eta_runs = |precision| {
+        let exp = chain_experiment_in(3, precision);
+        let layout = exp.layout().clone();
+        let set = SensorSet::parse("1,15", VarMask::all(&layout), &layout).unwrap();
+        let outcomes = MonteCarlo::new(2).unwrap().evaluate(&exp, &[set], 0..runs, &|| {});
+        let ranges = Ranges::of(exp.truth(), &layout, Normalization::PerNode).unwrap();
+        let etas: Vec<f64> = outcomes[0].iter().map(|o| o.eta(&layout, &ranges).unwrap()).collect();
+        etas
+    };
+    let (wide, narrow) = (eta_runs(Precision::F64), eta_runs(Precision::F32));
+    let d: Vec<f64> = narrow.iter().zip(&wide).map(|(a, b)| a.ln() - b.ln()).collect();
+    let n = d.len() as f64;
+    let mean = d.iter().sum::<f64>() / n;
+    let se = (d.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0) / n).sqrt();
+    assert!(
+        se > 0.0 && mean.abs() < 3.0 * se,
+        "mean log-ratio {mean}, standard error {se}"
+    );
+    assert!(se < 0.2, "runs disagree far more than Monte Carlo noise: se {se}");
 }

@@ -1,7 +1,7 @@
 //! Small experiments for the unit tests.
 
 use netobs_dynamics::{Frequencies, KuramotoParams, Model, TimeGrid};
-use netobs_filter::{Experiment, FilterParams, Resampler};
+use netobs_filter::{Experiment, FilterParams, Precision, Resampler};
 use netobs_topology::Graph;
 
 use crate::Heuristics;
@@ -23,6 +23,7 @@ pub fn experiment(graph: &str) -> (Experiment<Model>, Heuristics) {
         resampler: Resampler::Systematic,
         sigma_w: 0.1,
         sigma_v: 0.1,
+        precision: Precision::F64,
     }
     .check()
     .unwrap();

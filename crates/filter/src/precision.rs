@@ -1,0 +1,84 @@
+//! The floating-point precision of the particle states: [`Precision`], the run-time
+//! choice, and [`Batch`], the lane type each choice compiles to.
+//!
+//! Only the particles, the model's `f` on them and the process noise change
+//! precision; the truth, the measurements, the log-weights, the weights, the
+//! estimate and the squared errors stay f64 in both.
+
+use std::fmt::Debug;
+
+use netobs_dynamics::Scalar;
+use rand::Rng;
+
+use crate::lanes::{LANES, LANES32, Lanes, Lanes32};
+use crate::normal::{NormalLanes, NormalLanes32};
+
+/// Precision of the particle states.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Precision {
+    /// f64 throughout (the default).
+    #[default]
+    F64,
+    /// f32 particles, twice as many per SIMD register, with f32 sin/cos and normals.
+    F32,
+}
+
+impl Precision {
+    pub fn name(self) -> &'static str {
+        match self {
+            Precision::F64 => "f64",
+            Precision::F32 => "f32",
+        }
+    }
+}
+
+/// A batch of `WIDTH` particles' values of one state variable, as one [`Scalar`].
+pub trait Batch: Scalar + 'static {
+    /// One particle's value of one variable.
+    type Elem: Copy + Debug + Send + Sync + Into<f64> + 'static;
+    /// Particles per batch.
+    const WIDTH: usize;
+    /// The process-noise generator for this precision.
+    type Normals: NormalPairs<Self>;
+
+    /// `x` rounded to an element.
+    fn elem(x: f64) -> Self::Elem;
+    /// The batch at `from[..WIDTH]`.
+    fn load(from: &[Self::Elem]) -> Self;
+    /// Writes the batch to `to[..WIDTH]`.
+    fn store(self, to: &mut [Self::Elem]);
+}
+
+/// A generator of standard normal batches, two per call.
+pub trait NormalPairs<B>: Clone + Debug + Send {
+    /// Seeds the generator from `rng`.
+    fn from_rng<R: Rng>(rng: &mut R) -> Self;
+    /// Two batches of independent N(0, 1) draws.
+    fn pair(&mut self) -> (B, B);
+}
+
+macro_rules! batch {
+    ($lanes:ident, $elem:ty, $width:expr, $normals:ident) => {
+        impl Batch for $lanes {
+            type Elem = $elem;
+            const WIDTH: usize = $width;
+            type Normals = $normals;
+
+            #[inline(always)]
+            fn elem(x: f64) -> $elem {
+                x as $elem
+            }
+            #[inline(always)]
+            fn load(from: &[$elem]) -> Self {
+                $lanes(from[..$width].try_into().expect("a whole batch"))
+            }
+            #[inline(always)]
+            fn store(self, to: &mut [$elem]) {
+                to[..$width].copy_from_slice(&self.0);
+            }
+        }
+    };
+}
+
+batch!(Lanes, f64, LANES, NormalLanes);
+batch!(Lanes32, f32, LANES32, NormalLanes32);
