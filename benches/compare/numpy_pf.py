@@ -11,7 +11,9 @@ all particles starting at the true x(0).
     python3 benches/compare/numpy_pf.py --nodes 15 --particles 500 --horizon 500 --runs 2
 
 prints one JSON line with the wall time and node-steps per second
-(node-steps = nodes × particles × time steps × runs).
+(node-steps = nodes × particles × time steps × runs). `--dtype float32` keeps
+the particles, the field and the process noise in float32 and the weights in
+float64, like `sensor-search --precision f32`.
 """
 import argparse
 import json
@@ -54,15 +56,16 @@ def truth(x0, steps, dt, omega, rho, i, j, b):
     return xs
 
 
-def filter_run(xs, sensors, particles, dt, sw, sv, omega, rho, i, j, b, rng):
+def filter_run(xs, sensors, particles, dt, sw, sv, omega, rho, i, j, b, rng, dtype):
     steps, n = xs.shape[0] - 1, xs.shape[1]
-    p = np.tile(xs[0], (particles, 1))
+    p = np.tile(xs[0], (particles, 1)).astype(dtype)
+    omega, b = omega.astype(dtype), b.astype(dtype)
     logw = np.zeros(particles)
     sq_err = np.zeros(n)
     inv2 = 0.5 / (sv * sv)
     for k in range(1, steps + 1):
         y = xs[k, sensors] + sv * rng.standard_normal(sensors.size)
-        p = p + dt * field(p, omega, rho, i, j, b) + sw * rng.standard_normal((particles, n))
+        p = p + dt * field(p, omega, rho, i, j, b) + sw * rng.standard_normal((particles, n), dtype=dtype)
         logw -= inv2 * np.sum((y - p[:, sensors]) ** 2, axis=1)
         w = np.exp(logw - logw.max())
         w /= w.sum()
@@ -87,6 +90,7 @@ def main():
     ap.add_argument("--dt", type=float, default=0.1)
     ap.add_argument("--runs", type=int, default=2)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--dtype", choices=["float64", "float32"], default="float64")
     args = ap.parse_args()
     n = args.nodes
     rng = np.random.default_rng(args.seed)
@@ -97,12 +101,12 @@ def main():
     sensors = np.array([0, n - 1])
     start = time.perf_counter()
     for _ in range(args.runs):
-        sq = filter_run(xs, sensors, args.particles, args.dt, 0.1, 0.1, omega, 0.1, i, j, b, rng)
+        sq = filter_run(xs, sensors, args.particles, args.dt, 0.1, 0.1, omega, 0.1, i, j, b, rng, np.dtype(args.dtype))
     wall = time.perf_counter() - start
     node_steps = n * args.particles * steps * args.runs
     ranges = xs.max(axis=0) - xs.min(axis=0)
     eta = float(np.mean(np.sqrt(sq / steps) / ranges))
-    print(json.dumps({"implementation": "numpy", "numpy": np.__version__, "nodes": n,
+    print(json.dumps({"implementation": "numpy", "numpy": np.__version__, "dtype": args.dtype, "nodes": n,
                       "particles": args.particles, "steps": steps, "runs": args.runs,
                       "wall_seconds": wall, "node_steps_per_second": node_steps / wall,
                       "last_run_eta": eta}))
