@@ -374,6 +374,8 @@ row!(system_unknown: ["eval", "--system", "foo", "--quiet"] => 2, "system = foo:
 row!(graph_missing: ["eval", "--sensors", "1"] => 2, "--graph is required");
 
 // ---------------------------------------------------------------- sensor specs
+row!(precision_f32_too_coarse: eval(&["--sensors", "1", "--precision", "f32", "--sigma-w", "1e-6"])
+    => 2, "precision = f32: the truth reaches |x| = ");
 row!(sensors_out_of_range: eval(&["--sensors", "9"]) => 2, "sensors `9`: node 9 is out of range (the graph has nodes 1..5)");
 row!(sensors_zero: eval(&["--sensors", "0"]) => 2, "sensors `0`: node id 0 (ids are 1-based)");
 row!(sensors_duplicate: eval(&["--sensors", "2,2"]) => 2, "sensors `2,2`: node 2 is given twice");

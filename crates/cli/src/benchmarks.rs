@@ -9,16 +9,14 @@ use std::time::Instant;
 
 use anyhow::Result;
 use netobs_dynamics::{ChaoticSystem, Model, SensorSet, TimeGrid, VarMask};
-use netobs_filter::{
-    EtaScore, Experiment, FilterConfig, FilterParams, MonteCarlo, Normalization, Precision, Ranges, Resampler,
-};
+use netobs_filter::{EtaScore, Experiment, FilterConfig, FilterParams, MonteCarlo, Normalization, Ranges, Resampler};
 use netobs_observability::global_delta_o;
 use serde::{Deserialize, Serialize};
 
-use crate::args::OutputArgs;
+use crate::args::{OutputArgs, PrecisionKind};
 use crate::output::{self, cell, csv_number};
 use crate::rank::Timing;
-use crate::setup::input_error;
+use crate::setup::{self, input_error};
 
 /// The committed table, built in so the binary works from any directory.
 const DEFAULT_CONFIG: &str = include_str!("../../../configs/chaotic-benchmarks.toml");
@@ -45,6 +43,9 @@ pub struct BenchmarksArgs {
     /// Only this system's rows: rossler, lorenz, lorenz84, cord, chua.
     #[arg(long, value_name = "NAME")]
     pub system: Option<String>,
+    /// Precision of the particle states (weights, truth and errors stay f64).
+    #[arg(long, value_enum, default_value_t = PrecisionKind::F64)]
+    pub precision: PrecisionKind,
     #[command(flatten)]
     pub output: OutputArgs,
 }
@@ -87,6 +88,7 @@ struct ConfigRecord {
     threshold: f64,
     resample: &'static str,
     normalize: &'static str,
+    precision: &'static str,
     truth: &'static str,
     filter_model: &'static str,
     system: Option<&'static str>,
@@ -302,7 +304,7 @@ fn plan(args: &BenchmarksArgs, source: String, text: &str) -> Result<(ConfigReco
             resampler,
             sigma_w: spec.process_variance.sqrt(),
             sigma_v: spec.measurement_variance.sqrt(),
-            precision: Precision::F64,
+            precision: setup::precision(args.precision),
         }
         .check()?;
         rows.push(Row {
@@ -338,6 +340,7 @@ fn plan(args: &BenchmarksArgs, source: String, text: &str) -> Result<(ConfigReco
         threshold,
         resample: resampler.name(),
         normalize: Normalization::PerNode.name(),
+        precision: setup::precision(args.precision).name(),
         truth: "rk4",
         filter_model: "euler",
         system: only,

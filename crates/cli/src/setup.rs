@@ -230,6 +230,13 @@ pub struct FilterRecord {
     pub precision: &'static str,
 }
 
+pub fn precision(kind: PrecisionKind) -> Precision {
+    match kind {
+        PrecisionKind::F64 => Precision::F64,
+        PrecisionKind::F32 => Precision::F32,
+    }
+}
+
 pub fn filter_setup(args: &FilterArgs, model: &Model) -> Result<FilterSetup> {
     let layout = model.layout();
     let measure_spec = args.measure.clone().unwrap_or_else(|| match model {
@@ -258,10 +265,7 @@ pub fn filter_setup(args: &FilterArgs, model: &Model) -> Result<FilterSetup> {
         resampler,
         sigma_w,
         sigma_v: args.sigma_v,
-        precision: match args.precision {
-            PrecisionKind::F64 => Precision::F64,
-            PrecisionKind::F32 => Precision::F32,
-        },
+        precision: precision(args.precision),
     }
     .check()?;
     let record = FilterRecord {

@@ -85,10 +85,24 @@ impl KuramotoParams {
                 w.clone()
             }
         };
+        let edges = graph.edges().to_vec();
+        let mut last_edge = vec![None; n];
+        for (e, &(i, j)) in edges.iter().enumerate() {
+            last_edge[i] = Some(e);
+            last_edge[j] = Some(e);
+        }
+        let completes = edges
+            .iter()
+            .enumerate()
+            .map(|(e, &(i, j))| (last_edge[i] == Some(e), last_edge[j] == Some(e)))
+            .collect();
+        let isolated = (0..n).filter(|&i| last_edge[i].is_none()).collect();
         Ok(Kuramoto {
             omega,
             coupling: self.coupling,
-            edges: graph.edges().to_vec(),
+            edges,
+            completes,
+            isolated,
         })
     }
 }
@@ -127,6 +141,10 @@ pub struct Kuramoto {
     coupling: f64,
     /// Undirected edges (i, j), i < j.
     edges: Vec<(usize, usize)>,
+    /// Per edge: whether it is the last edge of node i, of node j.
+    completes: Vec<(bool, bool)>,
+    /// Nodes without edges.
+    isolated: Vec<usize>,
 }
 
 impl Kuramoto {
@@ -145,19 +163,29 @@ impl VectorField for Kuramoto {
     }
 
     /// One sine per undirected edge: s = sin(x_j − x_i) pulls x_i by +s and x_j
-    /// by −s, since sin is odd.
+    /// by −s, since sin is odd. A node's ẋ = ω + ρ Σ is formed right after its
+    /// last edge, not in a pass over the nodes of its own: on the particles' lane
+    /// type the compiler vectorised such a pass across nodes, with a gather and a
+    /// scatter per lane, and it cost as much as the sines.
     #[inline(always)]
     fn eval<S: Scalar>(&self, x: &[S], dx: &mut [S]) {
+        let finish = |d: S, i: usize| S::constant(self.omega[i]) + d.scale(self.coupling);
         for d in dx.iter_mut() {
             *d = S::constant(0.0);
         }
-        for &(i, j) in &self.edges {
+        for &i in &self.isolated {
+            dx[i] = finish(dx[i], i);
+        }
+        for (&(i, j), &(i_done, j_done)) in self.edges.iter().zip(&self.completes) {
             let s = (x[j] - x[i]).sin();
             dx[i] += s;
             dx[j] -= s;
-        }
-        for (d, &w) in dx.iter_mut().zip(&self.omega) {
-            *d = S::constant(w) + d.scale(self.coupling);
+            if i_done {
+                dx[i] = finish(dx[i], i);
+            }
+            if j_done {
+                dx[j] = finish(dx[j], j);
+            }
         }
     }
 }
@@ -185,6 +213,34 @@ mod tests {
         assert_ne!(a.omega(), b.omega());
         let mean = a.omega().iter().sum::<f64>() / 40.0;
         assert!((mean - 1.0).abs() < 0.03, "mean {mean}");
+    }
+
+    /// The one-pass eval gives exactly the bits of the plain two passes (sum the
+    /// edge sines, then ω + ρ Σ for every node), isolated nodes included.
+    #[test]
+    fn eval_equals_the_two_pass_formula_bit_for_bit() {
+        let text = "1 2\n2 3\n1 3\n4 6\n";
+        let g = Graph::from_edge_list("test", text).unwrap();
+        let k = KuramotoParams {
+            coupling: 0.37,
+            frequencies: Frequencies::Explicit(vec![1.0, 0.9, 1.1, 1.2, 0.8, 1.05]),
+        }
+        .check(&g, 0)
+        .unwrap();
+        let x = [0.3, -1.2, 2.5, 0.1, 7.0, -0.4];
+        let mut two_pass = [0.0; 6];
+        for &(i, j) in g.edges() {
+            let s = (x[j] - x[i]).sin();
+            two_pass[i] += s;
+            two_pass[j] -= s;
+        }
+        for (d, w) in two_pass.iter_mut().zip(k.omega()) {
+            *d = w + 0.37 * *d;
+        }
+        let got = k.eval_alloc(&x);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&got), bits(&two_pass));
+        assert_eq!(got[4], 0.8, "node 5 has no edges");
     }
 
     #[test]

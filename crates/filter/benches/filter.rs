@@ -58,29 +58,51 @@ fn propagation(c: &mut Criterion) {
     propagate_in::<Lanes32>(c, Precision::F32);
 }
 
-#[inline(never)]
-fn lanes_sin<B: Batch>(x: B) -> B {
-    x.sin()
+/// One step's process noise for kuramoto15 with 500 particles (16 variables'
+/// worth per batch of the 512 padded slots), dispatched like the step.
+#[multiversion::multiversion(targets(
+    "x86_64+avx512f+avx512bw+avx512cd+avx512dq+avx512vl",
+    "x86_64+avx2+fma",
+    "x86_64+sse4.1",
+))]
+fn draw_normals<B: Batch>(normals: &mut B::Normals, out: &mut [B]) {
+    for pair in out.chunks_exact_mut(2) {
+        (pair[0], pair[1]) = normals.pair();
+    }
 }
 
-#[inline(never)]
-fn normal_pair<B: Batch>(g: &mut B::Normals) -> (B, B) {
-    g.pair()
+/// One step's f: the model on every batch of 512 particles, dispatched like the step.
+#[multiversion::multiversion(targets(
+    "x86_64+avx512f+avx512bw+avx512cd+avx512dq+avx512vl",
+    "x86_64+avx2+fma",
+    "x86_64+sse4.1",
+))]
+fn eval_batches<B: Batch>(model: &Model, x: &[Vec<B>], dx: &mut [B]) {
+    for batch in x {
+        model.eval(batch, dx);
+    }
 }
 
+/// The two biggest parts of `propagate_*` (the rest is the Euler update, loads
+/// and stores): drawing the noise and evaluating f, each for one whole step.
 fn parts_in<B: Batch>(c: &mut Criterion, precision: Precision) {
     let mut group = c.benchmark_group(format!("parts_{}", precision.name()));
-    let model = kuramoto15();
-    let x: Vec<B> = (0..15).map(|i| B::constant(i as f64 * 0.3)).collect();
-    let mut dx = x.clone();
-    group.throughput(Throughput::Elements((15 * B::WIDTH) as u64));
-    group.bench_function("kuramoto15_eval_lanes", |b| b.iter(|| model.eval(&x, &mut dx)));
-    let angles = B::constant(0.37) * x[3] - B::constant(1.0);
-    group.throughput(Throughput::Elements(B::WIDTH as u64));
-    group.bench_function("lanes_sin", |b| b.iter(|| lanes_sin(std::hint::black_box(angles))));
+    let batches = 512 / B::WIDTH;
     let mut normals = B::Normals::from_rng(&mut seeded(3));
-    group.throughput(Throughput::Elements(2 * B::WIDTH as u64));
-    group.bench_function("normal_pair", |b| b.iter(|| normal_pair::<B>(&mut normals)));
+    let mut out = vec![B::constant(0.0); 16 * batches];
+    group.throughput(Throughput::Elements((16 * 512) as u64));
+    group.bench_function("normals_one_step", |b| {
+        b.iter(|| draw_normals::<B>(&mut normals, &mut out))
+    });
+    let model = kuramoto15();
+    let x: Vec<Vec<B>> = (0..batches)
+        .map(|k| (0..15).map(|i| B::constant((i * 7 + k) as f64 * 0.37 - 2.0)).collect())
+        .collect();
+    let mut dx = vec![B::constant(0.0); 15];
+    group.throughput(Throughput::Elements((15 * 512) as u64));
+    group.bench_function("kuramoto15_f_one_step", |b| {
+        b.iter(|| eval_batches(&model, &x, &mut dx))
+    });
     group.finish();
 }
 

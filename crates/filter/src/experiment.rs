@@ -36,6 +36,26 @@ pub struct Experiment<F> {
     seed: u64,
 }
 
+/// f32 particles are refused when the truth reaches values where neighbouring
+/// f32 numbers lie more than 1 % of σ_w apart: rounding each Euler step would
+/// then be a visible part of the process noise it is meant to be negligible
+/// beside (Kuramoto phases grow with time, so very long horizons hit this).
+fn check_f32_resolution(truth: &Trajectory, sigma_w: f64) -> Result<(), FilterError> {
+    let largest = truth.states().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+    let near = largest as f32;
+    let spacing = f64::from(near.next_up()) - f64::from(near);
+    if spacing > 0.01 * sigma_w {
+        return Err(FilterError::parameter(
+            "precision",
+            "f32",
+            format!(
+                "the truth reaches |x| = {largest:.3e}, where f32 values are {spacing:.1e} apart, more than 1% of sigma_w = {sigma_w}; use f64"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 impl<F: VectorField> Experiment<F> {
     /// Simulates the truth from `x0` over `grid`.
     pub fn new(
@@ -60,6 +80,9 @@ impl<F: VectorField> Experiment<F> {
                 format!("step {bad}"),
                 "the simulated truth is not finite; reduce dt or the horizon",
             ));
+        }
+        if filter.precision() == Precision::F32 {
+            check_f32_resolution(&truth, filter.sigma_w())?;
         }
         Ok(Experiment {
             model,

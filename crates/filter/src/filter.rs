@@ -23,7 +23,8 @@ pub enum StepOutcome {
 /// N_eff = 1/Σ W̄², estimate x̂ = Σ W̄_p x_p (before resampling), and resample
 /// when N_eff < threshold · N_p. Particles whose state turns non-finite get zero
 /// weight (their state is reset to 0 so it cannot poison the weighted sums).
-/// The particles are stored in the precision of `B`; everything else is f64.
+/// The particles are stored in the precision of `B` (what [`crate::Experiment`]
+/// picks from `config.precision()`); everything else is f64.
 #[derive(Debug)]
 pub struct ParticleFilter<'m, F, B: Batch = Lanes> {
     model: &'m F,

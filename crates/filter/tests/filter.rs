@@ -248,3 +248,33 @@ fn f32_eta_agrees_with_f64_within_monte_carlo_error() {
     );
     assert!(se < 0.2, "runs disagree far more than Monte Carlo noise: se {se}");
 }
+
+/// f32 particles are refused where f32 rounding would rival the process noise.
+#[test]
+fn f32_is_refused_when_its_rounding_rivals_the_process_noise() {
+    let graph = Graph::from_spec_str("chain3").unwrap();
+    let model = Model::Kuramoto(KuramotoParams::default().check(&graph, 0).unwrap());
+    let layout = model.layout();
+    let x0 = model.initial_state(0);
+    let experiment = |precision, sigma_w| {
+        let filter = FilterParams {
+            precision,
+            sigma_w,
+            ..FilterParams::default()
+        }
+        .check()
+        .unwrap();
+        Experiment::new(
+            model.clone(),
+            layout.clone(),
+            &x0,
+            TimeGrid::new(5.0, 0.1).unwrap(),
+            filter,
+            0,
+        )
+    };
+    let err = experiment(Precision::F32, 1e-6).unwrap_err().to_string();
+    assert!(err.starts_with("precision = f32: the truth reaches"), "{err}");
+    assert!(experiment(Precision::F64, 1e-6).is_ok());
+    assert!(experiment(Precision::F32, 0.1).is_ok());
+}
