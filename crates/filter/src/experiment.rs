@@ -43,7 +43,11 @@ pub struct Experiment<F> {
 fn check_f32_resolution(truth: &Trajectory, sigma_w: f64) -> Result<(), FilterError> {
     let largest = truth.states().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
     let near = largest as f32;
-    let spacing = f64::from(near.next_up()) - f64::from(near);
+    let spacing = if near.is_finite() {
+        f64::from(near.next_up()) - f64::from(near)
+    } else {
+        f64::INFINITY
+    };
     if spacing > 0.01 * sigma_w {
         return Err(FilterError::parameter(
             "precision",
