@@ -182,6 +182,23 @@ fn results_do_not_depend_on_the_thread_count() {
     assert_eq!(without_timing(one), without_timing(two));
 }
 
+/// `--precision f32` is recorded in the JSON and named in the table; its results
+/// differ from f64's (other arithmetic and noise) yet do not depend on the threads.
+#[test]
+fn f32_precision_is_recorded_named_and_thread_independent() {
+    let args = [&SMALL[..], &["--k", "1", "--precision", "f32"]].concat();
+    let one = run_json(&[&args[..], &["--threads", "1"]].concat());
+    let two = run_json(&[&args[..], &["--threads", "2"]].concat());
+    assert_eq!(one["config"]["precision"], "f32");
+    assert_eq!(without_timing(one.clone()), without_timing(two));
+    let wide = run_json(&[&SMALL[..], &["--k", "1"]].concat());
+    assert_eq!(wide["config"]["precision"], "f64");
+    assert_ne!(one["sets"], wide["sets"]);
+    let out = sensor_search().args(&args).arg("--quiet").output().unwrap();
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(table.contains("· 64 f32 particles ·"), "{table}");
+}
+
 #[test]
 fn eval_reports_per_node_quartiles_and_measured_nodes_do_best() {
     let doc = run_json(&[&["eval"], &SMALL[..], &["--sensors", "1,5"]].concat());

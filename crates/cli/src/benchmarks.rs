@@ -473,8 +473,12 @@ fn table(doc: &BenchmarksDocument) -> String {
     let mut t = String::new();
     let _ = writeln!(
         t,
-        "chaotic benchmarks from {} · {} particles · {} runs · horizon {} s · seed {}",
-        c.source, c.particles, c.runs, c.horizon, c.seed
+        "chaotic benchmarks from {} · {} · {} runs · horizon {} s · seed {}",
+        c.source,
+        output::particles(c.particles, c.precision),
+        c.runs,
+        c.horizon,
+        c.seed
     );
     let _ = writeln!(
         t,

@@ -141,12 +141,12 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let mut t = String::new();
     let _ = writeln!(
         t,
-        "sensors {} on {} ({}) · measure {} · {} particles · {} runs · horizon {} s · seed {}\n",
+        "sensors {} on {} ({}) · measure {} · {} · {} runs · horizon {} s · seed {}\n",
         set.label(&layout),
         model.graph.name(),
         model.model.name(),
         filter.record.measure,
-        filter.record.particles,
+        output::particles(filter.record.particles, filter.record.precision),
         filter.runs,
         model.record.horizon,
         model.record.seed

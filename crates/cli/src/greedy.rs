@@ -350,14 +350,14 @@ fn table(doc: &GreedyDocument<'_>) -> String {
     let mut t = String::new();
     let _ = writeln!(
         t,
-        "greedy forward selection of k = {} on {} ({} nodes, {}) · score {} · measure {} · {} particles · {} runs · horizon {} s · dt {} · σw {} · σv {} · seed {}",
+        "greedy forward selection of k = {} on {} ({} nodes, {}) · score {} · measure {} · {} · {} runs · horizon {} s · dt {} · σw {} · σv {} · seed {}",
         c.k,
         doc.graph.spec,
         doc.graph.nodes,
         c.model.dynamics,
         c.score,
         c.filter.measure,
-        c.filter.particles,
+        output::particles(c.filter.particles, c.filter.precision),
         c.filter.runs,
         c.model.horizon,
         c.model.dt,

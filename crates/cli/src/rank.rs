@@ -489,14 +489,14 @@ fn table(ranking: &Ranking, layout: &StateLayout, doc: &RankDocument<'_>) -> Str
     let mut t = String::new();
     let _ = writeln!(
         t,
-        "{} sets (k = {}) on {} ({} nodes, {}) · measure {} · {} particles · {} runs · horizon {} s · dt {} · σw {} · σv {} · seed {}",
+        "{} sets (k = {}) on {} ({} nodes, {}) · measure {} · {} · {} runs · horizon {} s · dt {} · σw {} · σv {} · seed {}",
         ranking.sets.len(),
         c.k,
         doc.graph.spec,
         doc.graph.nodes,
         c.model.dynamics,
         c.filter.measure,
-        c.filter.particles,
+        output::particles(c.filter.particles, c.filter.precision),
         c.filter.runs,
         c.model.horizon,
         c.model.dt,

@@ -354,11 +354,12 @@ pub fn write_greedy(dir: &Path, doc: &Value) -> Result<()> {
     output::write_to(&dir.join("report.md"), md.as_bytes())
 }
 
-/// `500 particles · up to 100 runs · horizon 500 s · seed 0` from a `config` record.
+/// `500 particles · up to 100 runs · horizon 500 s · seed 0` from a `config` record
+/// (`500 f32 particles` at f32; records from before `precision` existed are f64).
 fn filter_settings(c: &Value) -> String {
     format!(
-        "{} particles · up to {} runs · horizon {} s · seed {}",
-        text(&c["particles"]),
+        "{} · up to {} runs · horizon {} s · seed {}",
+        output::particles(text(&c["particles"]), c["precision"].as_str().unwrap_or("f64")),
         text(&c["runs"]),
         text(&c["horizon"]),
         text(&c["seed"])
