@@ -83,7 +83,7 @@ pub enum NormalizeKind {
 pub enum PrecisionKind {
     /// f64 particles (the default).
     F64,
-    /// f32 particles: about twice as fast; η agrees with f64 within Monte Carlo error.
+    /// f32 particles: 1.7–1.9× faster end to end; η agrees with f64 within Monte Carlo error.
     F32,
 }
 

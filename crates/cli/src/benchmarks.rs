@@ -208,6 +208,7 @@ fn plan(args: &BenchmarksArgs, source: String, text: &str) -> Result<(ConfigReco
         });
         input_error(format!("config `{source}`: {line}{}", e.message().replace('\n', " ")))
     })?;
+    let precision = setup::precision(args.precision);
     let overridden = |key: &str| match key {
         "particles" => args.particles.is_some(),
         "runs" => args.runs.is_some(),
@@ -232,11 +233,11 @@ fn plan(args: &BenchmarksArgs, source: String, text: &str) -> Result<(ConfigReco
             name("particles")
         )));
     }
-    if runs == 0 || runs > crate::setup::MAX_RUNS {
+    if runs == 0 || runs > setup::MAX_RUNS {
         return Err(input_error(format!(
             "{} = {runs}: need 1 to {} Monte Carlo runs",
             name("runs"),
-            crate::setup::MAX_RUNS
+            setup::MAX_RUNS
         )));
     }
     if !(horizon.is_finite() && horizon > 0.0) {
@@ -304,7 +305,7 @@ fn plan(args: &BenchmarksArgs, source: String, text: &str) -> Result<(ConfigReco
             resampler,
             sigma_w: spec.process_variance.sqrt(),
             sigma_v: spec.measurement_variance.sqrt(),
-            precision: setup::precision(args.precision),
+            precision,
         }
         .check()?;
         rows.push(Row {
@@ -340,7 +341,7 @@ fn plan(args: &BenchmarksArgs, source: String, text: &str) -> Result<(ConfigReco
         threshold,
         resample: resampler.name(),
         normalize: Normalization::PerNode.name(),
-        precision: setup::precision(args.precision).name(),
+        precision: precision.name(),
         truth: "rk4",
         filter_model: "euler",
         system: only,

@@ -96,7 +96,6 @@ impl netobs_search::Progress for Bar {
     }
 }
 
-/// A number for a table cell, or `-` when undefined.
 /// `500 particles`, or `500 f32 particles` when the particles are f32.
 pub fn particles(count: impl std::fmt::Display, precision: &str) -> String {
     if precision == "f32" {
@@ -106,6 +105,7 @@ pub fn particles(count: impl std::fmt::Display, precision: &str) -> String {
     }
 }
 
+/// A number for a table cell, or `-` when undefined.
 pub fn cell(value: Option<f64>, decimals: usize) -> String {
     value.map_or_else(|| "-".into(), |v| format!("{v:.decimals$}"))
 }

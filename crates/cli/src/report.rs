@@ -36,9 +36,7 @@ pub fn run(args: &ReportArgs) -> Result<()> {
     let greedy = args.dir.join("greedy.json");
     if !args.dir.join("result.json").exists() && greedy.is_file() {
         let shown_path = shown(&greedy.display().to_string());
-        let text = std::fs::read(&greedy).with_context(|| format!("cannot read `{shown_path}`"))?;
-        let doc: Value =
-            serde_json::from_slice(&text).map_err(|e| input_error(format!("`{shown_path}` is not JSON: {e}")))?;
+        let doc = read_json(&greedy, &shown_path)?;
         if !doc["steps"].is_array() || !doc["comparison"].is_object() {
             return Err(input_error(format!(
                 "`{shown_path}` has no `steps` and `comparison`: not a greedy result of this version"
@@ -53,11 +51,15 @@ pub fn run(args: &ReportArgs) -> Result<()> {
             "`{shown_path}` does not exist: is `{dir}` the --out directory of a ranking?"
         )));
     }
-    let text = std::fs::read(&path).with_context(|| format!("cannot read `{shown_path}`"))?;
-    let doc: Value =
-        serde_json::from_slice(&text).map_err(|e| input_error(format!("`{shown_path}` is not JSON: {e}")))?;
+    let doc = read_json(&path, &shown_path)?;
     check_schema(&doc, &shown_path)?;
     write(&args.dir, &doc)
+}
+
+/// The JSON document at `path` (`shown` is its name as messages quote it).
+fn read_json(path: &Path, shown: &str) -> Result<Value> {
+    let text = std::fs::read(path).with_context(|| format!("cannot read `{shown}`"))?;
+    serde_json::from_slice(&text).map_err(|e| input_error(format!("`{shown}` is not JSON: {e}")))
 }
 
 /// The fields `write` reads, so that a result.json of another version or of
@@ -319,9 +321,9 @@ pub fn write_greedy(dir: &Path, doc: &Value) -> Result<()> {
         );
     }
     let iqr = |s: &Value| Some((s["eta"].as_f64()?, s["eta_q1"].as_f64()?, s["eta_q3"].as_f64()?));
-    let mut verdicts = Vec::new();
-    for (name, s) in &rows[1..] {
-        let line = match (iqr(&greedy_set), iqr(s)) {
+    let verdicts: Vec<String> = rows[1..]
+        .iter()
+        .map(|(name, s)| match (iqr(&greedy_set), iqr(s)) {
             (Some(g), Some(h)) => {
                 let overlap = g.1 <= h.2 && h.1 <= g.2;
                 format!(
@@ -337,19 +339,9 @@ pub fn write_greedy(dir: &Path, doc: &Value) -> Result<()> {
                 )
             }
             _ => format!("- against {name}: η undefined (diverged runs)"),
-        };
-        verdicts.push(line);
-    }
-    let _ = writeln!(
-        md,
-        "
-{}
-",
-        verdicts.join(
-            "
-"
-        )
-    );
+        })
+        .collect();
+    let _ = writeln!(md, "\n{}\n", verdicts.join("\n"));
     figures(dir, &mut md);
     output::write_to(&dir.join("report.md"), md.as_bytes())
 }

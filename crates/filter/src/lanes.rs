@@ -5,7 +5,7 @@
 //! on [−π/4, π/4], written branch-free (quadrant selection by bit masks) so the
 //! lane loops vectorise; accuracy is within a few ulp of libm (tested).
 
-use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
+use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
 
 use netobs_dynamics::Scalar;
 
@@ -26,18 +26,7 @@ macro_rules! lane_type {
         lane_type!(@op $name, Add, add, AddAssign, add_assign, +=);
         lane_type!(@op $name, Sub, sub, SubAssign, sub_assign, -=);
         lane_type!(@op $name, Mul, mul, MulAssign, mul_assign, *=);
-
-        impl Div for $name {
-            type Output = $name;
-            #[inline(always)]
-            fn div(self, o: $name) -> $name {
-                let mut r = self.0;
-                for i in 0..$width {
-                    r[i] /= o.0[i];
-                }
-                $name(r)
-            }
-        }
+        lane_type!(@op $name, Div, div, DivAssign, div_assign, /=);
 
         impl Neg for $name {
             type Output = $name;

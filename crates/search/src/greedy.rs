@@ -390,6 +390,7 @@ mod tests {
     use super::*;
     use crate::testing::experiment;
     use netobs_dynamics::Model;
+    use netobs_topology::Graph;
 
     /// An unsupervised greedy search on `threads` threads, without the observability scorer.
     fn run(
@@ -401,7 +402,6 @@ mod tests {
         let mc = MonteCarlo::new(threads).unwrap();
         greedy(experiment, &mc, h, None, settings, crate::Control::unsupervised())
     }
-    use netobs_topology::Graph;
 
     #[test]
     fn path_length_greedy_on_a_chain_starts_in_the_middle() {
