@@ -184,6 +184,7 @@ fn results_do_not_depend_on_the_thread_count() {
 
 /// `--precision f32` is recorded in the JSON and named in the table; its results
 /// differ from f64's (other arithmetic and noise) yet do not depend on the threads.
+/// The default, `auto`, records what it resolved to: f32 here, with f32's results.
 #[test]
 fn f32_precision_is_recorded_named_and_thread_independent() {
     let args = [&SMALL[..], &["--k", "1", "--precision", "f32"]].concat();
@@ -191,12 +192,21 @@ fn f32_precision_is_recorded_named_and_thread_independent() {
     let two = run_json(&[&args[..], &["--threads", "2"]].concat());
     assert_eq!(one["config"]["precision"], "f32");
     assert_eq!(without_timing(one.clone()), without_timing(two));
-    let wide = run_json(&[&SMALL[..], &["--k", "1"]].concat());
+    let wide = run_json(&[&SMALL[..], &["--k", "1", "--precision", "f64"]].concat());
     assert_eq!(wide["config"]["precision"], "f64");
     assert_ne!(one["sets"], wide["sets"]);
+    let auto = run_json(&[&SMALL[..], &["--k", "1"]].concat());
+    assert_eq!(without_timing(auto), without_timing(one));
     let out = sensor_search().args(&args).arg("--quiet").output().unwrap();
     let table = String::from_utf8_lossy(&out.stdout);
     assert!(table.contains("· 64 f32 particles ·"), "{table}");
+    let out = sensor_search()
+        .args(SMALL)
+        .args(["--k", "1", "--precision", "f64", "--quiet"])
+        .output()
+        .unwrap();
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(table.contains("· 64 particles ·"), "{table}");
 }
 
 #[test]

@@ -343,7 +343,10 @@ row!(horizon_not_a_number: rank(&["--horizon", "abc"])
     => 2, "invalid value 'abc' for '--horizon <HORIZON>': invalid float literal");
 row!(particles_negative: rank(&["--particles", "-1"])
     => 2, "invalid value '-1' for '--particles <PARTICLES>': invalid digit found in string");
-row!(precision_unknown: rank(&["--precision", "f16"]) => 2, "invalid value 'f16' for '--precision <PRECISION>'");
+row!(precision_unknown: rank(&["--precision", "f16"])
+    => 2, "invalid value 'f16' for '--precision <PRECISION>' [possible values: auto, f64, f32]");
+row!(benchmarks_precision_auto: ["benchmarks", "--quiet", "--precision", "auto"]
+    => 2, "invalid value 'auto' for '--precision <PRECISION>' [possible values: f64, f32]");
 row!(particles_with_newline: rank(&["--particles", "1\n2"]) => 2, "invalid value '1\\n2' for '--particles");
 row!(runs_negative: rank(&["--runs", "-1"]) => 2, "invalid value '-1' for '--runs <RUNS>'");
 row!(seed_negative: rank(&["--seed", "-1"]) => 2, "invalid value '-1' for '--seed <SEED>'");

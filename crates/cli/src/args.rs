@@ -81,7 +81,9 @@ pub enum NormalizeKind {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
 pub enum PrecisionKind {
-    /// f64 particles (the default).
+    /// f32 wherever f32 rounding stays below 1% of sigma_w along the truth, else f64 (the default).
+    Auto,
+    /// f64 particles.
     F64,
     /// f32 particles: 1.7–1.9× faster end to end; η agrees with f64 within Monte Carlo error.
     F32,
@@ -157,7 +159,7 @@ pub struct FilterArgs {
     #[arg(long, value_enum, default_value_t = NormalizeKind::PerNode)]
     pub normalize: NormalizeKind,
     /// Precision of the particle states (weights, truth and errors stay f64).
-    #[arg(long, value_enum, default_value_t = PrecisionKind::F64)]
+    #[arg(long, value_enum, default_value_t = PrecisionKind::Auto)]
     pub precision: PrecisionKind,
 }
 

@@ -9,11 +9,13 @@ use std::time::Instant;
 
 use anyhow::Result;
 use netobs_dynamics::{ChaoticSystem, Model, SensorSet, TimeGrid, VarMask};
-use netobs_filter::{EtaScore, Experiment, FilterConfig, FilterParams, MonteCarlo, Normalization, Ranges, Resampler};
+use netobs_filter::{
+    EtaScore, Experiment, FilterConfig, FilterParams, MonteCarlo, Normalization, Precision, Ranges, Resampler,
+};
 use netobs_observability::global_delta_o;
 use serde::{Deserialize, Serialize};
 
-use crate::args::{OutputArgs, PrecisionKind};
+use crate::args::OutputArgs;
 use crate::output::{self, cell, csv_number};
 use crate::rank::Timing;
 use crate::setup::{self, input_error};
@@ -44,10 +46,18 @@ pub struct BenchmarksArgs {
     #[arg(long, value_name = "NAME")]
     pub system: Option<String>,
     /// Precision of the particle states (weights, truth and errors stay f64).
-    #[arg(long, value_enum, default_value_t = PrecisionKind::F64)]
-    pub precision: PrecisionKind,
+    #[arg(long, value_enum, default_value_t = TablePrecision::F64)]
+    pub precision: TablePrecision,
     #[command(flatten)]
     pub output: OutputArgs,
+}
+
+/// One precision for the whole table, f64 by default like the study; no `auto`,
+/// which could resolve differently row by row.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TablePrecision {
+    F64,
+    F32,
 }
 
 /// The config file as written.
@@ -208,7 +218,10 @@ fn plan(args: &BenchmarksArgs, source: String, text: &str) -> Result<(ConfigReco
         });
         input_error(format!("config `{source}`: {line}{}", e.message().replace('\n', " ")))
     })?;
-    let precision = setup::precision(args.precision);
+    let precision = match args.precision {
+        TablePrecision::F64 => Precision::F64,
+        TablePrecision::F32 => Precision::F32,
+    };
     let overridden = |key: &str| match key {
         "particles" => args.particles.is_some(),
         "runs" => args.runs.is_some(),

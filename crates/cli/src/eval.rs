@@ -40,7 +40,7 @@ const BLOCK_RUNS: u64 = 10;
 pub fn run(args: &EvalArgs) -> Result<()> {
     let started = Instant::now();
     let model = setup::model_setup(&args.model)?;
-    let filter = setup::filter_setup(&args.filter, &model.model)?;
+    let mut filter = setup::filter_setup(&args.filter, &model.model)?;
     let layout = model.model.layout();
     let set = SensorSet::parse(
         &setup::sensor_spec(args.sensors.as_deref(), &model)?,
@@ -48,7 +48,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         &layout,
     )?;
     setup::report_graph(&model.graph);
-    let experiment = setup::experiment(&model, &filter)?;
+    let experiment = setup::experiment(&model, &mut filter)?;
     let ranges = Ranges::of(experiment.truth(), &layout, filter.normalization)?;
     let monte_carlo = MonteCarlo::new(args.output.threads)?;
     let config = EvalConfig {

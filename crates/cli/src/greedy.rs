@@ -123,7 +123,7 @@ fn set_eta_record(set: &SensorSet, eta: &EtaScore, layout: &StateLayout, heurist
 pub fn run(args: &GreedyArgs) -> Result<()> {
     let started = Instant::now();
     let model = setup::model_setup(&args.model)?;
-    let filter = setup::filter_setup(&args.filter, &model.model)?;
+    let mut filter = setup::filter_setup(&args.filter, &model.model)?;
     let n = model.graph.node_count();
     if args.k == 0 || args.k > n {
         return Err(input_error(format!(
@@ -140,7 +140,7 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
     let layout = model.model.layout();
     let with_observability = objective.needs_observability();
     let transient = setup::transient(args.window.transient, &model)?;
-    let experiment = setup::experiment(&model, &filter)?;
+    let experiment = setup::experiment(&model, &mut filter)?;
     let monte_carlo = MonteCarlo::new(args.output.threads)?;
     let heuristics = Heuristics::new(&model.graph, model.model.node_parameter().map(|p| p.values));
     let scorer = with_observability

@@ -197,7 +197,7 @@ pub fn run_recalled(args: &RankArgs) -> Result<()> {
 fn execute(args: &RankArgs, recall_only: bool) -> Result<()> {
     let started = Instant::now();
     let model = setup::model_setup(&args.model)?;
-    let filter = setup::filter_setup(&args.filter, &model.model)?;
+    let mut filter = setup::filter_setup(&args.filter, &model.model)?;
     let k_spec = args
         .k
         .as_deref()
@@ -236,6 +236,7 @@ fn execute(args: &RankArgs, recall_only: bool) -> Result<()> {
         Some(shard) => all[shard_range(shard)].to_vec(),
         None => all,
     };
+    let experiment = setup::experiment(&model, &mut filter)?;
     let config = RankConfig {
         model: &model.record,
         filter: &filter.record,
@@ -261,7 +262,6 @@ fn execute(args: &RankArgs, recall_only: bool) -> Result<()> {
         (Some(dir), true) => Some(Checkpoint::open(dir, &header, true, &layout)?.recall_only()),
         _ => checkpoint::for_output(&args.output, &header, &layout)?,
     };
-    let experiment = setup::experiment(&model, &filter)?;
     let monte_carlo = MonteCarlo::new(args.output.threads)?;
     let heuristics = Heuristics::new(&model.graph, model.model.node_parameter().map(|p| p.values));
     let scorer = with_observability

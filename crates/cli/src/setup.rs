@@ -232,6 +232,7 @@ pub struct FilterRecord {
 
 pub fn precision(kind: PrecisionKind) -> Precision {
     match kind {
+        PrecisionKind::Auto => Precision::Auto,
         PrecisionKind::F64 => Precision::F64,
         PrecisionKind::F32 => Precision::F32,
     }
@@ -288,16 +289,19 @@ pub fn filter_setup(args: &FilterArgs, model: &Model) -> Result<FilterSetup> {
     })
 }
 
-/// Simulates the truth and pairs it with the filter.
-pub fn experiment(model: &ModelSetup, filter: &FilterSetup) -> Result<Experiment<Model>> {
-    Ok(Experiment::new(
+/// Simulates the truth and pairs it with the filter; the record then names the
+/// precision the runs use (what `auto` resolved to).
+pub fn experiment(model: &ModelSetup, filter: &mut FilterSetup) -> Result<Experiment<Model>> {
+    let experiment = Experiment::new(
         model.model.clone(),
         model.model.layout(),
         &model.x0,
         model.grid,
         filter.config,
         model.record.seed,
-    )?)
+    )?;
+    filter.record.precision = experiment.precision().name();
+    Ok(experiment)
 }
 
 /// Warnings about the graph on stderr (dropped edges, several components).

@@ -33,13 +33,16 @@ pub struct Experiment<F> {
     layout: StateLayout,
     truth: Trajectory,
     filter: FilterConfig,
+    /// The precision the runs use: F64 or F32, never Auto.
+    precision: Precision,
     seed: u64,
 }
 
-/// f32 particles are refused when the truth reaches values where neighbouring
-/// f32 numbers lie more than 1 % of σ_w apart: rounding each Euler step would
-/// then be a visible part of the process noise it is meant to be negligible
-/// beside (Kuramoto phases grow with time, so very long horizons hit this).
+/// f32 particles are refused (and `Auto` picks f64) when the truth reaches values
+/// where neighbouring f32 numbers lie more than 1 % of σ_w apart: rounding each
+/// Euler step would then be a visible part of the process noise it is meant to
+/// be negligible beside (Kuramoto phases grow with time, so very long horizons
+/// hit this).
 fn check_f32_resolution(truth: &Trajectory, sigma_w: f64) -> Result<(), FilterError> {
     let largest = truth.states().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
     let near = largest as f32;
@@ -85,14 +88,20 @@ impl<F: VectorField> Experiment<F> {
                 "the simulated truth is not finite; reduce dt or the horizon",
             ));
         }
-        if filter.precision() == Precision::F32 {
-            check_f32_resolution(&truth, filter.sigma_w())?;
-        }
+        let precision = match filter.precision() {
+            Precision::F64 => Precision::F64,
+            Precision::F32 => check_f32_resolution(&truth, filter.sigma_w()).map(|()| Precision::F32)?,
+            Precision::Auto => match check_f32_resolution(&truth, filter.sigma_w()) {
+                Ok(()) => Precision::F32,
+                Err(_) => Precision::F64,
+            },
+        };
         Ok(Experiment {
             model,
             layout,
             truth,
             filter,
+            precision,
             seed,
         })
     }
@@ -112,12 +121,16 @@ impl<F: VectorField> Experiment<F> {
     pub fn seed(&self) -> u64 {
         self.seed
     }
+    /// The precision the runs use (what `Auto` resolved to).
+    pub fn precision(&self) -> Precision {
+        self.precision
+    }
 
     /// Filter run `run` on `set`, against the truth.
     pub fn run(&self, set: &SensorSet, run: u64) -> RunOutcome {
-        match self.filter.precision() {
-            Precision::F64 => self.run_in::<Lanes>(set, run),
+        match self.precision {
             Precision::F32 => self.run_in::<Lanes32>(set, run),
+            Precision::F64 | Precision::Auto => self.run_in::<Lanes>(set, run),
         }
     }
 

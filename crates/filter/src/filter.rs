@@ -24,7 +24,7 @@ pub enum StepOutcome {
 /// when N_eff < threshold · N_p. Particles whose state turns non-finite get zero
 /// weight (their state is reset to 0 so it cannot poison the weighted sums).
 /// The particles are stored in the precision of `B` (what [`crate::Experiment`]
-/// picks from `config.precision()`); everything else is f64.
+/// runs with, see [`crate::Experiment::precision`]); everything else is f64.
 #[derive(Debug)]
 pub struct ParticleFilter<'m, F, B: Batch = Lanes> {
     model: &'m F,

@@ -16,11 +16,15 @@ use crate::normal::{NormalLanes, NormalLanes32};
 /// Precision of the particle states.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Precision {
-    /// f64 throughout (the default).
+    /// f64 throughout (the library's default).
     #[default]
     F64,
     /// f32 particles, twice as many per SIMD register, with f32 sin/cos and normals.
     F32,
+    /// F32 where the truth stays in the range where f32 rounding is negligible
+    /// beside the process noise, F64 elsewhere; [`crate::Experiment`] decides
+    /// once from its truth.
+    Auto,
 }
 
 impl Precision {
@@ -28,6 +32,7 @@ impl Precision {
         match self {
             Precision::F64 => "f64",
             Precision::F32 => "f32",
+            Precision::Auto => "auto",
         }
     }
 }

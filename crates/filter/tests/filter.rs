@@ -249,9 +249,10 @@ fn f32_eta_agrees_with_f64_within_monte_carlo_error() {
     assert!(se < 0.2, "runs disagree far more than Monte Carlo noise: se {se}");
 }
 
-/// f32 particles are refused where f32 rounding would rival the process noise.
+/// f32 particles are refused where f32 rounding would rival the process noise,
+/// and there `auto` falls back to f64.
 #[test]
-fn f32_is_refused_when_its_rounding_rivals_the_process_noise() {
+fn f32_is_refused_and_auto_falls_back_where_its_rounding_rivals_the_process_noise() {
     let graph = Graph::from_spec_str("chain3").unwrap();
     let model = Model::Kuramoto(KuramotoParams::default().check(&graph, 0).unwrap());
     let layout = model.layout();
@@ -275,6 +276,19 @@ fn f32_is_refused_when_its_rounding_rivals_the_process_noise() {
     };
     let err = experiment(Precision::F32, 1e-6).unwrap_err().to_string();
     assert!(err.starts_with("precision = f32: the truth reaches"), "{err}");
-    assert!(experiment(Precision::F64, 1e-6).is_ok());
-    assert!(experiment(Precision::F32, 0.1).is_ok());
+    assert_eq!(experiment(Precision::F64, 1e-6).unwrap().precision(), Precision::F64);
+    assert_eq!(experiment(Precision::F32, 0.1).unwrap().precision(), Precision::F32);
+    // Auto takes f32 where it would be accepted and f64 where it would be refused,
+    // and then runs exactly what the explicit choice runs.
+    let auto = experiment(Precision::Auto, 0.1).unwrap();
+    assert_eq!(auto.precision(), Precision::F32);
+    let set = SensorSet::parse("1", VarMask::all(&layout), &layout).unwrap();
+    let f32_run = experiment(Precision::F32, 0.1).unwrap().run(&set, 3);
+    assert_eq!(auto.run(&set, 3), f32_run);
+    let fallback = experiment(Precision::Auto, 1e-6).unwrap();
+    assert_eq!(fallback.precision(), Precision::F64);
+    assert_eq!(
+        fallback.run(&set, 3),
+        experiment(Precision::F64, 1e-6).unwrap().run(&set, 3)
+    );
 }
