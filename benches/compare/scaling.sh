@@ -1,17 +1,19 @@
 #!/usr/bin/env bash
 # Time per filter run of `sensor-search eval` (one thread) against network size,
 # particle count and horizon, and the NumPy baseline on the same work.
-# Usage: benches/compare/scaling.sh [path/to/sensor-search]   (prints a Markdown table)
+# Usage: benches/compare/scaling.sh [path/to/sensor-search] [f64|f32]   (prints a Markdown table;
+# the precision defaults to f64)
 set -euo pipefail
 bin=${1:-target/release/sensor-search}
+precision=${2:-f64}
 here=$(dirname "$0")
 
 per_run() { # args… → seconds per run (one thread)
-  "$bin" eval --quiet --threads 1 --json - "$@" |
+  "$bin" eval --quiet --threads 1 --precision "$precision" --json - "$@" |
     python3 -c 'import json,sys; d=json.load(sys.stdin); print(d["timing"]["wall_seconds"] / d["runs"])'
 }
 
-echo "| what | N | N_p | horizon (s) | seconds per run | node-steps/s (one core) |"
+echo "| what ($precision) | N | N_p | horizon (s) | seconds per run | node-steps/s (one core) |"
 echo "| --- | --- | --- | --- | --- | --- |"
 row() { # label n np horizon runs
   local s
