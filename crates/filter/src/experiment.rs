@@ -88,13 +88,15 @@ impl<F: VectorField> Experiment<F> {
                 "the simulated truth is not finite; reduce dt or the horizon",
             ));
         }
+        let f32_fits = || check_f32_resolution(&truth, filter.sigma_w());
         let precision = match filter.precision() {
             Precision::F64 => Precision::F64,
-            Precision::F32 => check_f32_resolution(&truth, filter.sigma_w()).map(|()| Precision::F32)?,
-            Precision::Auto => match check_f32_resolution(&truth, filter.sigma_w()) {
-                Ok(()) => Precision::F32,
-                Err(_) => Precision::F64,
-            },
+            Precision::F32 => {
+                f32_fits()?;
+                Precision::F32
+            }
+            Precision::Auto if f32_fits().is_ok() => Precision::F32,
+            Precision::Auto => Precision::F64,
         };
         Ok(Experiment {
             model,
