@@ -101,41 +101,57 @@ lane_type!(
     Lanes32, f32, LANES32
 );
 
-impl Lanes {
-    /// (sin, cos) of every lane for |x| < 2⁵⁰, branch-free, one loop per stage:
-    /// the shape the auto-vectoriser turns into full-width SIMD. Non-finite lanes
-    /// give non-finite results.
-    #[inline(always)]
-    pub fn sin_cos(self) -> (Lanes, Lanes) {
-        let x = self.0;
-        let mut quadrant = [0u64; LANES];
-        let mut r = [0.0; LANES];
-        for l in 0..LANES {
-            let shifted = x[l] * FRAC_2_PI + ROUNDER;
-            quadrant[l] = shifted.to_bits();
-            let q = shifted - ROUNDER;
-            r[l] = ((x[l] - q * PIO2_1) - q * PIO2_2) - q * PIO2_3;
+/// `sin_cos` of a lane type: Cody–Waite reduction by π/2 in three parts, the
+/// polynomials `(sin, cos)` of r ∈ [−π/4, π/4] with z = r², then the quadrant's
+/// swap and signs by bit masks. Branch-free, one loop per stage: the shape the
+/// auto-vectoriser turns into full-width SIMD. `FRAC_2_PI`, `ROUNDER` and
+/// `PIO2_1..3` are the calling module's constants for the element type.
+macro_rules! lane_sin_cos {
+    ($(#[$doc:meta])* $name:ident, $elem:ty, $bits:ty, $width:expr, |$r:ident, $z:ident| ($sin:expr, $cos:expr)) => {
+        impl $name {
+            $(#[$doc])*
+            #[inline(always)]
+            pub fn sin_cos(self) -> ($name, $name) {
+                let x = self.0;
+                let mut quadrant: [$bits; $width] = [0; $width];
+                let mut r: [$elem; $width] = [0.0; $width];
+                for l in 0..$width {
+                    let shifted = x[l] * FRAC_2_PI + ROUNDER;
+                    quadrant[l] = shifted.to_bits();
+                    let q = shifted - ROUNDER;
+                    r[l] = ((x[l] - q * PIO2_1) - q * PIO2_2) - q * PIO2_3;
+                }
+                let mut s: [$elem; $width] = [0.0; $width];
+                let mut c: [$elem; $width] = [0.0; $width];
+                for l in 0..$width {
+                    let $r = r[l];
+                    let $z = $r * $r;
+                    (s[l], c[l]) = ($sin, $cos);
+                }
+                let mut sin: [$elem; $width] = [0.0; $width];
+                let mut cos: [$elem; $width] = [0.0; $width];
+                let sign_shift = <$bits>::BITS - 2;
+                for l in 0..$width {
+                    let swap = (0 as $bits).wrapping_sub(quadrant[l] & 1);
+                    let (sb, cb) = (s[l].to_bits(), c[l].to_bits());
+                    let sin_sign = (quadrant[l] & 2) << sign_shift;
+                    let cos_sign = (quadrant[l].wrapping_add(1) & 2) << sign_shift;
+                    sin[l] = <$elem>::from_bits(((sb & !swap) | (cb & swap)) ^ sin_sign);
+                    cos[l] = <$elem>::from_bits(((cb & !swap) | (sb & swap)) ^ cos_sign);
+                }
+                ($name(sin), $name(cos))
+            }
         }
-        let mut s = [0.0; LANES];
-        let mut c = [0.0; LANES];
-        for l in 0..LANES {
-            let z = r[l] * r[l];
-            s[l] = r[l] + r[l] * z * horner(z, &SIN);
-            c[l] = 1.0 - 0.5 * z + z * z * horner(z, &COS);
-        }
-        let mut sin = [0.0; LANES];
-        let mut cos = [0.0; LANES];
-        for l in 0..LANES {
-            let swap = 0u64.wrapping_sub(quadrant[l] & 1);
-            let (sb, cb) = (s[l].to_bits(), c[l].to_bits());
-            let sin_sign = (quadrant[l] & 2) << 62;
-            let cos_sign = (quadrant[l].wrapping_add(1) & 2) << 62;
-            sin[l] = f64::from_bits(((sb & !swap) | (cb & swap)) ^ sin_sign);
-            cos[l] = f64::from_bits(((cb & !swap) | (sb & swap)) ^ cos_sign);
-        }
-        (Lanes(sin), Lanes(cos))
-    }
+    };
 }
+pub(crate) use lane_sin_cos;
+
+lane_sin_cos!(
+    /// (sin, cos) of every lane for |x| < 2⁵⁰; non-finite lanes give non-finite
+    /// results.
+    Lanes, f64, u64, LANES,
+    |r, z| (r + r * z * horner(z, &SIN), 1.0 - 0.5 * z + z * z * horner(z, &COS))
+);
 
 const FRAC_2_PI: f64 = std::f64::consts::FRAC_2_PI;
 /// π/2 split into three parts whose first two have 33 significant bits (fdlibm).

@@ -4,41 +4,16 @@
 //! |x| ≤ 10⁴ (tested against libm); arguments in the filter are phase
 //! differences and Box–Muller angles in [0, 2π).
 
-use crate::lanes::{LANES32, Lanes32};
+use crate::lanes::{LANES32, Lanes32, lane_sin_cos};
 
-impl Lanes32 {
+lane_sin_cos!(
     /// (sin, cos) of every lane; non-finite lanes give non-finite results.
-    #[inline(always)]
-    pub fn sin_cos(self) -> (Lanes32, Lanes32) {
-        let x = self.0;
-        let mut quadrant = [0u32; LANES32];
-        let mut r = [0.0f32; LANES32];
-        for l in 0..LANES32 {
-            let shifted = x[l] * FRAC_2_PI + ROUNDER;
-            quadrant[l] = shifted.to_bits();
-            let q = shifted - ROUNDER;
-            r[l] = ((x[l] - q * PIO2_1) - q * PIO2_2) - q * PIO2_3;
-        }
-        let mut s = [0.0f32; LANES32];
-        let mut c = [0.0f32; LANES32];
-        for l in 0..LANES32 {
-            let z = r[l] * r[l];
-            s[l] = r[l] + r[l] * z * ((SIN[0] * z + SIN[1]) * z + SIN[2]);
-            c[l] = 1.0 - 0.5 * z + z * z * ((COS[0] * z + COS[1]) * z + COS[2]);
-        }
-        let mut sin = [0.0f32; LANES32];
-        let mut cos = [0.0f32; LANES32];
-        for l in 0..LANES32 {
-            let swap = 0u32.wrapping_sub(quadrant[l] & 1);
-            let (sb, cb) = (s[l].to_bits(), c[l].to_bits());
-            let sin_sign = (quadrant[l] & 2) << 30;
-            let cos_sign = (quadrant[l].wrapping_add(1) & 2) << 30;
-            sin[l] = f32::from_bits(((sb & !swap) | (cb & swap)) ^ sin_sign);
-            cos[l] = f32::from_bits(((cb & !swap) | (sb & swap)) ^ cos_sign);
-        }
-        (Lanes32(sin), Lanes32(cos))
-    }
-}
+    Lanes32, f32, u32, LANES32,
+    |r, z| (
+        r + r * z * ((SIN[0] * z + SIN[1]) * z + SIN[2]),
+        1.0 - 0.5 * z + z * z * ((COS[0] * z + COS[1]) * z + COS[2])
+    )
+);
 
 const FRAC_2_PI: f32 = std::f32::consts::FRAC_2_PI;
 /// π/2 in three parts; the first has 8 significant bits, so q · PIO2_1 is exact
