@@ -85,7 +85,7 @@ pub enum PrecisionKind {
     Auto,
     /// f64 particles.
     F64,
-    /// f32 particles: 1.7–1.9× faster end to end; η agrees with f64 within Monte Carlo error.
+    /// f32 particles: 1.7–2.0× faster end to end; η agrees with f64 within Monte Carlo error.
     F32,
 }
 
