@@ -1,5 +1,6 @@
 //! `sensor-search`: the netobs command line. The only crate that reads files,
 //! writes files, formats JSON/CSV and prints.
+#![forbid(unsafe_code)]
 
 mod args;
 mod benchmarks;

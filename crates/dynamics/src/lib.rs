@@ -5,6 +5,7 @@
 //! [`Scalar`], so the truth simulator (RK4 in `f64`), the particle filter (Euler with
 //! noise passed in, over a batch-of-particles scalar) and the observability measures
 //! (automatic differentiation) all run the same `f`.
+#![forbid(unsafe_code)]
 
 mod chaotic;
 mod error;

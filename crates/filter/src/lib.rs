@@ -11,6 +11,7 @@ mod config;
 mod error;
 mod experiment;
 mod filter;
+mod gather;
 pub mod lanes;
 mod lanes32;
 mod montecarlo;

@@ -3,6 +3,7 @@
 
 use netobs_dynamics::VectorField;
 
+use crate::gather::Gather;
 use crate::lanes::Lanes;
 use crate::precision::{Batch, NormalPairs};
 
@@ -101,9 +102,7 @@ impl<B: Batch> Particles<B> {
         for v in 0..self.dim {
             let from = &self.states[v * stride..(v + 1) * stride];
             let to = &mut self.spare[v * stride..(v + 1) * stride];
-            for (slot, &a) in to.iter_mut().zip(ancestors) {
-                *slot = from[a];
-            }
+            B::Elem::gather(from, ancestors, to);
         }
         std::mem::swap(&mut self.states, &mut self.spare);
     }

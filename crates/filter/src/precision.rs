@@ -10,6 +10,7 @@ use std::fmt::Debug;
 use netobs_dynamics::Scalar;
 use rand::Rng;
 
+use crate::gather::Gather;
 use crate::lanes::{LANES, LANES32, Lanes, Lanes32};
 use crate::normal::{NormalLanes, NormalLanes32};
 
@@ -40,7 +41,7 @@ impl Precision {
 /// A batch of `WIDTH` particles' values of one state variable, as one [`Scalar`].
 pub trait Batch: Scalar + 'static {
     /// One particle's value of one variable.
-    type Elem: Copy + Debug + Send + Sync + Into<f64> + 'static;
+    type Elem: Copy + Debug + Send + Sync + Into<f64> + Gather + 'static;
     /// Particles per batch.
     const WIDTH: usize;
     /// The process-noise generator for this precision.

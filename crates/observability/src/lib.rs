@@ -12,6 +12,7 @@
 //!
 //! Eigenvalues and singular values are faer's. Results never contain NaN: non-finite
 //! inputs or overflowing derivatives are reported as errors.
+#![forbid(unsafe_code)]
 
 mod error;
 mod gramian;

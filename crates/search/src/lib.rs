@@ -1,5 +1,6 @@
 //! Which sensor set is best: candidate enumeration, graph and dynamical
 //! heuristics, rank correlations with bootstrap intervals, and the η ranking.
+#![forbid(unsafe_code)]
 
 mod correlation;
 mod enumerate;

@@ -5,6 +5,7 @@
 //! from spec strings ([`GraphSpec`], e.g. `chain15`, `er:100:0.05:7`), from edge-list
 //! text ([`Graph::from_edge_list`]) or from 0-based edges ([`Graph::from_edges`]).
 //! This crate does no file IO: callers read files and hand the text in.
+#![forbid(unsafe_code)]
 
 mod error;
 mod graph;
