@@ -1,22 +1,28 @@
-//! The ancestor copy of resampling, `to[p] = from[ancestors[p]]`, one state
-//! variable at a time.
+//! The ancestor copy of resampling, `to[v][p] = from[v][ancestors[p]]` for every
+//! state variable v (buffers of `stride` values per variable, as [`crate::Particles`]
+//! stores them).
 //!
 //! Resampled ancestors come in ascending order, so a block of W consecutive
 //! outputs (W = 16 f32 or 8 f64, one AVX-512 register) usually draws on fewer than
-//! 2W consecutive particles. Such a block is two vector loads of that window and
-//! one two-register permute (`vpermt2ps`/`vpermt2pd`) instead of W dependent
-//! scalar loads; any other block, and machines without AVX-512, copy element by
+//! 2W consecutive particles. For such a block the offsets into that window are
+//! computed once, and each variable is then two vector loads and one
+//! two-register permute (`vpermt2ps`/`vpermt2pd`) instead of W dependent scalar
+//! loads; any other block, and machines without AVX-512, copy element by
 //! element. A copy is a copy: every path gives the same bits.
 
 /// A particle element type with an ancestor copy.
 pub trait Gather: Copy + Sized {
-    /// `to[p] = from[ancestors[p]]` for every p < `ancestors.len()`.
-    fn gather(from: &[Self], ancestors: &[usize], to: &mut [Self]);
+    /// `to[v * stride + p] = from[v * stride + ancestors[p]]` for every variable
+    /// v < `from.len() / stride` and p < `ancestors.len()` (≤ `stride`).
+    fn gather(from: &[Self], stride: usize, ancestors: &[usize], to: &mut [Self]);
 }
 
-fn gather_scalar<E: Copy>(from: &[E], ancestors: &[usize], to: &mut [E]) {
-    for (slot, &a) in to.iter_mut().zip(ancestors) {
-        *slot = from[a];
+/// The element-by-element copy of the outputs `first..first + block.len()`.
+fn gather_scalar<E: Copy>(from: &[E], stride: usize, first: usize, block: &[usize], to: &mut [E]) {
+    for (from, to) in from.chunks_exact(stride).zip(to.chunks_exact_mut(stride)) {
+        for (slot, &a) in to[first..first + block.len()].iter_mut().zip(block) {
+            *slot = from[a];
+        }
     }
 }
 
@@ -24,19 +30,22 @@ macro_rules! gather_impl {
     ($elem:ty, $kernel:ident) => {
         impl Gather for $elem {
             #[inline]
-            fn gather(from: &[$elem], ancestors: &[usize], to: &mut [$elem]) {
-                assert!(to.len() >= ancestors.len(), "one output slot per ancestor");
+            fn gather(from: &[$elem], stride: usize, ancestors: &[usize], to: &mut [$elem]) {
+                assert!(
+                    ancestors.len() <= stride && from.len() % stride == 0 && to.len() == from.len(),
+                    "whole variables of `stride` slots, one slot per ancestor"
+                );
                 #[cfg(target_arch = "x86_64")]
                 if std::arch::is_x86_feature_detected!("avx512f") {
                     // SAFETY: the kernel's only requirement beyond its safe
                     // signature is AVX-512F, detected on this CPU just now.
                     #[allow(unsafe_code)]
                     unsafe {
-                        avx512::$kernel(from, ancestors, to)
+                        avx512::$kernel(from, stride, ancestors, to)
                     };
                     return;
                 }
-                gather_scalar(from, ancestors, to);
+                gather_scalar(from, stride, 0, ancestors, to);
             }
         }
     };
@@ -80,34 +89,51 @@ mod avx512 {
         Some(_mm512_inserti64x4::<1>(low, _mm512_cvtepi64_epi32(high)))
     }
 
+    /// Blocks whose offsets are computed before any variable is copied: each
+    /// variable then reads and writes GROUP·W consecutive slots (variables are
+    /// whole pages apart, and visiting all of them per block thrashes L1 sets).
+    const GROUP: usize = 8;
+
     /// The kernel for W-wide blocks: a block whose ancestors all lie in the 2W
-    /// particles from its first one (or in the buffer's last 2W) is `$permute` of
-    /// the two registers there; any other falls back to the plain copy.
+    /// particles from its first one (or in the variable's last 2W slots) is, in
+    /// each variable, `$permute` of the two registers there; any other block
+    /// falls back to the plain copy.
     macro_rules! window_kernel {
         ($name:ident, $elem:ty, $width:expr, $vector:ty, $offsets:ident, $permute:ident) => {
             #[target_feature(enable = "avx512f")]
-            pub(super) fn $name(from: &[$elem], ancestors: &[usize], to: &mut [$elem]) {
+            pub(super) fn $name(from: &[$elem], stride: usize, ancestors: &[usize], to: &mut [$elem]) {
                 const W: usize = $width;
-                if from.len() < 2 * W {
-                    return gather_scalar(from, ancestors, to);
+                if stride < 2 * W {
+                    return gather_scalar(from, stride, 0, ancestors, to);
                 }
-                let last_base = from.len() - 2 * W;
+                let last_base = stride - 2 * W;
                 let blocks = ancestors.len() / W * W;
-                for (out, block) in to[..blocks]
-                    .chunks_exact_mut(W)
-                    .zip(ancestors[..blocks].chunks_exact(W))
+                for (group_first, group) in (0..blocks)
+                    .step_by(GROUP * W)
+                    .zip(ancestors[..blocks].chunks(GROUP * W))
                 {
-                    let base = block[0].min(last_base);
-                    let Some(idx) = $offsets(block, base) else {
-                        gather_scalar(from, block, out);
-                        continue;
-                    };
-                    let low: [$elem; W] = from[base..base + W].try_into().expect("a whole window");
-                    let high: [$elem; W] = from[base + W..base + 2 * W].try_into().expect("a whole window");
-                    let picked = $permute(cast::<_, $vector>(low), idx, cast::<_, $vector>(high));
-                    out.copy_from_slice(&cast::<$vector, [$elem; W]>(picked));
+                    let mut windows: [Option<(usize, __m512i)>; GROUP] = [None; GROUP];
+                    for (window, block) in windows.iter_mut().zip(group.chunks_exact(W)) {
+                        let base = block[0].min(last_base);
+                        *window = $offsets(block, base).map(|idx| (base, idx));
+                    }
+                    for (from, to) in from.chunks_exact(stride).zip(to.chunks_exact_mut(stride)) {
+                        for (b, window) in windows[..group.len() / W].iter().enumerate() {
+                            let first = group_first + b * W;
+                            let Some((base, idx)) = *window else { continue };
+                            let low: [$elem; W] = from[base..base + W].try_into().expect("a whole window");
+                            let high: [$elem; W] = from[base + W..base + 2 * W].try_into().expect("a whole window");
+                            let picked = $permute(cast::<_, $vector>(low), idx, cast::<_, $vector>(high));
+                            to[first..first + W].copy_from_slice(&cast::<$vector, [$elem; W]>(picked));
+                        }
+                    }
+                    for (b, (window, block)) in windows.iter().zip(group.chunks_exact(W)).enumerate() {
+                        if window.is_none() {
+                            gather_scalar(from, stride, group_first + b * W, block, to);
+                        }
+                    }
                 }
-                gather_scalar(from, &ancestors[blocks..], &mut to[blocks..]);
+                gather_scalar(from, stride, blocks, &ancestors[blocks..], to);
             }
         };
     }
@@ -121,12 +147,23 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    fn check<E: Gather + PartialEq + std::fmt::Debug + From<u16>>(len: usize, ancestors: &[usize]) {
-        let from: Vec<E> = (0..len).map(|i| E::from(i as u16)).collect();
-        let mut to = vec![E::from(u16::MAX); ancestors.len()];
-        E::gather(&from, ancestors, &mut to);
-        let want: Vec<E> = ancestors.iter().map(|&a| from[a]).collect();
-        assert_eq!(to, want);
+    /// Two variables of `stride` slots (the second offset by 1000, so a read from
+    /// the wrong variable shows), copied by `ancestors`, against the plain loop.
+    fn check<E: Gather + PartialEq + std::fmt::Debug + From<u16>>(stride: usize, ancestors: &[usize]) {
+        let from: Vec<E> = (0..2 * stride)
+            .map(|i| E::from((i % stride + 1000 * (i / stride)) as u16))
+            .collect();
+        let mut to = vec![E::from(u16::MAX); 2 * stride];
+        E::gather(&from, stride, ancestors, &mut to);
+        for v in 0..2 {
+            let want: Vec<E> = ancestors.iter().map(|&a| from[v * stride + a]).collect();
+            assert_eq!(&to[v * stride..v * stride + ancestors.len()], &want[..], "variable {v}");
+            assert!(
+                to[v * stride + ancestors.len()..(v + 1) * stride]
+                    .iter()
+                    .all(|&x| x == E::from(u16::MAX))
+            );
+        }
     }
 
     proptest! {
@@ -134,32 +171,33 @@ mod tests {
         /// runs, so both the window path and the fallback run) and unsorted ones.
         #[test]
         fn equals_the_elementwise_copy(
-            len in 1usize..200,
             picks in proptest::collection::vec((0.0f64..1.0, 0u32..4), 1..200),
+            padding in 0usize..20,
             sorted in any::<bool>(),
         ) {
+            let count = picks.len();
             let mut ancestors: Vec<usize> = picks
                 .iter()
-                .map(|&(u, spread)| ((u.powi(spread as i32 + 1)) * len as f64) as usize % len)
+                .map(|&(u, spread)| ((u.powi(spread as i32 + 1)) * count as f64) as usize % count)
                 .collect();
             if sorted {
                 ancestors.sort_unstable();
             }
-            check::<f32>(len, &ancestors);
-            check::<f64>(len, &ancestors);
+            check::<f32>(count + padding, &ancestors);
+            check::<f64>(count + padding, &ancestors);
         }
     }
 
     #[test]
-    fn windows_at_the_end_of_the_buffer_and_wide_spans() {
-        let len = 64;
-        let tail: Vec<usize> = (0..32).map(|i| len - 1 - i / 4).collect();
+    fn windows_at_the_end_of_a_variable_and_wide_spans() {
+        let stride = 64;
+        let tail: Vec<usize> = (0..32).map(|i| stride - 1 - i / 4).collect();
         let spread: Vec<usize> = (0..32).map(|i| 2 * i).collect();
         let mut tail_sorted = tail.clone();
         tail_sorted.sort_unstable();
-        for a in [tail, tail_sorted, spread, vec![0; 40], vec![len - 1; 17]] {
-            check::<f32>(len, &a);
-            check::<f64>(len, &a);
+        for a in [tail, tail_sorted, spread, vec![0; 40], vec![stride - 1; 17]] {
+            check::<f32>(stride, &a);
+            check::<f64>(stride, &a);
         }
     }
 }

@@ -98,12 +98,7 @@ impl<B: Batch> Particles<B> {
     #[inline(always)]
     /// Replaces particle p by a copy of particle `ancestors[p]`.
     pub fn select(&mut self, ancestors: &[usize]) {
-        let stride = self.stride;
-        for v in 0..self.dim {
-            let from = &self.states[v * stride..(v + 1) * stride];
-            let to = &mut self.spare[v * stride..(v + 1) * stride];
-            B::Elem::gather(from, ancestors, to);
-        }
+        B::Elem::gather(&self.states, self.stride, ancestors, &mut self.spare);
         std::mem::swap(&mut self.states, &mut self.spare);
     }
 }
