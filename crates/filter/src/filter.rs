@@ -35,7 +35,6 @@ pub struct ParticleFilter<'m, F, B: Batch = Lanes> {
     normals: B::Normals,
     log_weights: Vec<f64>,
     weights: Vec<f64>,
-    sums: Vec<f64>,
     ancestors: Vec<usize>,
     scratch: Vec<f64>,
     estimate: Vec<f64>,
@@ -56,7 +55,6 @@ impl<'m, F: VectorField, B: Batch> ParticleFilter<'m, F, B> {
             normals: B::Normals::from_rng(rng),
             log_weights: vec![0.0; n],
             weights: vec![1.0 / n as f64; n],
-            sums: vec![0.0; n],
             ancestors: vec![0; n],
             scratch: vec![0.0; 2 * n],
             estimate: x0.to_vec(),
@@ -96,10 +94,9 @@ impl<'m, F: VectorField, B: Batch> ParticleFilter<'m, F, B> {
                 *lw -= inv_two_var * r * r;
             }
         }
-        self.particles.state_sums(&mut self.sums);
-        if !lanes::all_finite(&self.sums[..n]) {
+        if !lanes::all_finite(&self.particles.finiteness()[..n]) {
             for p in 0..n {
-                if !self.sums[p].is_finite() {
+                if !self.particles.finiteness()[p].is_finite() {
                     self.log_weights[p] = f64::NEG_INFINITY;
                     self.particles.reset_particle(p, 0.0);
                 }

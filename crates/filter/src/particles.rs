@@ -20,6 +20,7 @@ pub struct Particles<B: Batch = Lanes> {
     batch: Vec<B>,
     batch_rate: Vec<B>,
     noise: Vec<B>,
+    finiteness: Vec<f64>,
 }
 
 impl<B: Batch> Particles<B> {
@@ -40,6 +41,7 @@ impl<B: Batch> Particles<B> {
             batch: vec![B::constant(0.0); dim],
             batch_rate: vec![B::constant(0.0); dim],
             noise: vec![B::constant(0.0); dim.div_ceil(2) * 2],
+            finiteness: vec![0.0; stride],
         }
     }
 
@@ -63,19 +65,15 @@ impl<B: Batch> Particles<B> {
         }
     }
 
-    #[inline(always)]
-    /// Per-particle Σ_v x_v in f64 into `out` (non-finite iff some variable is,
-    /// barring overflow).
-    pub fn state_sums(&self, out: &mut [f64]) {
-        out[..self.count].fill(0.0);
-        for v in 0..self.dim {
-            for (o, &x) in out[..self.count].iter_mut().zip(self.variable(v)) {
-                *o += x.into();
-            }
-        }
+    /// Per particle, a value that is finite iff its state is, as of the last
+    /// [`Self::propagate`]: Σ_v x_v in f64, Σ_v (x_v − x_v) in f32
+    /// ([`Batch::finiteness_term`]); padding slots included.
+    pub fn finiteness(&self) -> &[f64] {
+        &self.finiteness
     }
 
     /// One Euler step of every particle: x ← x + Δt f(x) + σ_w ξ, ξ ~ N(0, I),
+    /// recording each particle's [`Self::finiteness`];
     /// the draws taken batch by batch, a pair of variables per refill (padding
     /// lanes draw too, so the order never depends on N_p mod `B::WIDTH`).
     #[inline(always)]
@@ -89,9 +87,13 @@ impl<B: Batch> Particles<B> {
             for pair in self.noise.chunks_exact_mut(2) {
                 (pair[0], pair[1]) = normals.pair();
             }
+            let mut finiteness = B::constant(0.0);
             for (v, ((&x, &rate), &noise)) in self.batch.iter().zip(&self.batch_rate).zip(&self.noise).enumerate() {
-                (x + rate.scale(dt) + noise.scale(sigma_w)).store(&mut self.states[v * stride + start..]);
+                let next = x + rate.scale(dt) + noise.scale(sigma_w);
+                finiteness += next.finiteness_term();
+                next.store(&mut self.states[v * stride + start..]);
             }
+            finiteness.store_f64(&mut self.finiteness[start..]);
         }
     }
 

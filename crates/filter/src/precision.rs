@@ -53,6 +53,12 @@ pub trait Batch: Scalar + 'static {
     fn load(from: &[Self::Elem]) -> Self;
     /// Writes the batch to `to[..WIDTH]`.
     fn store(self, to: &mut [Self::Elem]);
+    /// Writes the batch to `to[..WIDTH]`, widened to f64.
+    fn store_f64(self, to: &mut [f64]);
+    /// A term whose sum over a particle's variables is non-finite iff one of them
+    /// is: the value itself in f64 (the state sum, which cannot overflow for any
+    /// state that means anything), x − x (0 or NaN) in f32, where sums could.
+    fn finiteness_term(self) -> Self;
 }
 
 /// A generator of standard normal batches, two per call.
@@ -64,7 +70,7 @@ pub trait NormalPairs<B>: Clone + Debug + Send {
 }
 
 macro_rules! batch {
-    ($lanes:ident, $elem:ty, $width:expr, $normals:ident) => {
+    ($lanes:ident, $elem:ty, $width:expr, $normals:ident, |$x:ident| $finiteness_term:expr) => {
         impl Batch for $lanes {
             type Elem = $elem;
             const WIDTH: usize = $width;
@@ -82,9 +88,20 @@ macro_rules! batch {
             fn store(self, to: &mut [$elem]) {
                 to[..$width].copy_from_slice(&self.0);
             }
+            #[inline(always)]
+            fn store_f64(self, to: &mut [f64]) {
+                for (t, &x) in to[..$width].iter_mut().zip(&self.0) {
+                    *t = x.into();
+                }
+            }
+            #[inline(always)]
+            fn finiteness_term(self) -> Self {
+                let $x = self;
+                $finiteness_term
+            }
         }
     };
 }
 
-batch!(Lanes, f64, LANES, NormalLanes);
-batch!(Lanes32, f32, LANES32, NormalLanes32);
+batch!(Lanes, f64, LANES, NormalLanes, |x| x);
+batch!(Lanes32, f32, LANES32, NormalLanes32, |x| x - x);
