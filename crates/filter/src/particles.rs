@@ -66,7 +66,7 @@ impl<B: Batch> Particles<B> {
     }
 
     /// Per particle, a value that is finite iff its state is, as of the last
-    /// [`Self::propagate`]: Σ_v x_v in f64, Σ_v (x_v − x_v) in f32
+    /// [`Self::propagate`]: Σ_v x_v in f64, Σ_v 0 · x_v in f32
     /// ([`Batch::finiteness_term`]); padding slots included.
     pub fn finiteness(&self) -> &[f64] {
         &self.finiteness

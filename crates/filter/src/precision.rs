@@ -57,7 +57,7 @@ pub trait Batch: Scalar + 'static {
     fn store_f64(self, to: &mut [f64]);
     /// A term whose sum over a particle's variables is non-finite iff one of them
     /// is: the value itself in f64 (the state sum, which cannot overflow for any
-    /// state that means anything), x − x (0 or NaN) in f32, where sums could.
+    /// state that means anything), 0 · x (0 or NaN) in f32, where sums could.
     fn finiteness_term(self) -> Self;
 }
 
@@ -104,4 +104,4 @@ macro_rules! batch {
 }
 
 batch!(Lanes, f64, LANES, NormalLanes, |x| x);
-batch!(Lanes32, f32, LANES32, NormalLanes32, |x| x - x);
+batch!(Lanes32, f32, LANES32, NormalLanes32, |x| x.scale(0.0));
