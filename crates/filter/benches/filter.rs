@@ -1,10 +1,12 @@
 //! Criterion benches of the filter's hot parts: `cargo bench -p netobs-filter`.
-//! Throughput is reported in node-steps (particles × nodes per propagation).
+//! Throughput is reported in node-steps (particles × nodes per propagation), or in
+//! particles for the weight update and the resamplers.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use netobs_dynamics::stream::seeded;
 use netobs_dynamics::{KuramotoParams, Model, RosslerParams, VectorField};
 use netobs_filter::precision::NormalPairs;
+use netobs_filter::weights;
 use netobs_filter::{Batch, FilterParams, Lanes, Lanes32, ParticleFilter, Particles, Precision, Resampler};
 use netobs_topology::Graph;
 use rand::RngExt;
@@ -134,6 +136,59 @@ fn filter_step(c: &mut Criterion) {
     filter_step_in::<Lanes32>(c, Precision::F32);
 }
 
+/// One step's weight update, dispatched like the step (which inlines it): the
+/// log-likelihood of two measured variables added to zeroed log-weights (as
+/// after a resampling), then the log-sum-exp normalisation and N_eff.
+#[multiversion::multiversion(targets(
+    "x86_64+avx512f+avx512bw+avx512cd+avx512dq+avx512vl",
+    "x86_64+avx2+fma",
+    "x86_64+sse4.1",
+))]
+fn weight_update_dispatch<E: Copy + Into<f64>>(
+    measured: [&[E]; 2],
+    y: [f64; 2],
+    log_weights: &mut [f64],
+    weights: &mut [f64],
+) -> Option<weights::Normalised> {
+    log_weights.fill(0.0);
+    for (x, y) in measured.into_iter().zip(y) {
+        weights::add_log_likelihood(log_weights, x, y, 0.5 / (0.1 * 0.1));
+    }
+    weights::normalise(log_weights, weights)
+}
+
+/// Kuramoto chain15 particles after 50 filter-free propagation steps from x0,
+/// so the measured phases spread as a run's do; nodes 1 and 15 are measured.
+fn weight_update_in<B: Batch>(c: &mut Criterion, precision: Precision) {
+    let mut group = c.benchmark_group(format!("weight_update_{}", precision.name()));
+    let model = kuramoto15();
+    let x0 = model.initial_state(1);
+    let mut particles = Particles::<B>::new(500, &x0);
+    let mut normals = B::Normals::from_rng(&mut seeded(6));
+    for _ in 0..50 {
+        propagate_dispatch(&mut particles, &model, 0.1, 0.1, &mut normals);
+    }
+    let (mut log_weights, mut weights) = (vec![0.0; 500], vec![0.0; 500]);
+    let y = [x0[0] + 5.0, x0[14] + 5.0];
+    group.throughput(Throughput::Elements(500));
+    group.bench_function("kuramoto15_500", |b| {
+        b.iter(|| {
+            weight_update_dispatch(
+                [particles.variable(0), particles.variable(14)],
+                y,
+                &mut log_weights,
+                &mut weights,
+            )
+        })
+    });
+    group.finish();
+}
+
+fn weight_update(c: &mut Criterion) {
+    weight_update_in::<Lanes>(c, Precision::F64);
+    weight_update_in::<Lanes32>(c, Precision::F32);
+}
+
 /// The resampler compiled and dispatched like the filter step (which inlines it).
 #[multiversion::multiversion(targets(
     "x86_64+avx512f+avx512bw+avx512cd+avx512dq+avx512vl",
@@ -182,5 +237,5 @@ fn resamplers(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, propagation, parts, filter_step, resamplers);
+criterion_group!(benches, propagation, parts, filter_step, weight_update, resamplers);
 criterion_main!(benches);

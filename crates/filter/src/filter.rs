@@ -3,8 +3,9 @@
 use netobs_dynamics::VectorField;
 use rand::Rng;
 
-use crate::lanes::{self, Lanes, exp_nonpositive};
+use crate::lanes::{self, Lanes};
 use crate::precision::{Batch, NormalPairs};
+use crate::weights::{self, Normalised};
 use crate::{FilterConfig, Particles};
 
 /// What one filter step did.
@@ -89,10 +90,7 @@ impl<'m, F: VectorField, B: Batch> ParticleFilter<'m, F, B> {
 
         let inv_two_var = 0.5 / (cfg.sigma_v() * cfg.sigma_v());
         for (&row, &yj) in self.rows.iter().zip(y) {
-            for (lw, &x) in self.log_weights.iter_mut().zip(self.particles.variable(row)) {
-                let r = yj - x.into();
-                *lw -= inv_two_var * r * r;
-            }
+            weights::add_log_likelihood(&mut self.log_weights, self.particles.variable(row), yj, inv_two_var);
         }
         if !lanes::all_finite(&self.particles.finiteness()[..n]) {
             for p in 0..n {
@@ -103,19 +101,9 @@ impl<'m, F: VectorField, B: Batch> ParticleFilter<'m, F, B> {
             }
         }
 
-        let max = lanes::max(&self.log_weights);
-        if max == f64::NEG_INFINITY {
+        let Some(Normalised { max, total, ess }) = weights::normalise(&self.log_weights, &mut self.weights) else {
             return StepOutcome::Diverged;
-        }
-        for (w, &lw) in self.weights.iter_mut().zip(&self.log_weights) {
-            *w = exp_nonpositive(lw - max);
-        }
-        let total = lanes::sum(&self.weights);
-        let inv_total = 1.0 / total;
-        for w in &mut self.weights {
-            *w *= inv_total;
-        }
-        let ess = 1.0 / lanes::dot(&self.weights, &self.weights);
+        };
 
         for (v, est) in self.estimate.iter_mut().enumerate() {
             *est = lanes::dot(&self.weights, self.particles.variable(v));

@@ -20,6 +20,7 @@ mod particles;
 pub mod precision;
 mod resample;
 mod score;
+pub mod weights;
 
 pub use config::{FilterConfig, FilterParams};
 pub use error::FilterError;
