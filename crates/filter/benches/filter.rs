@@ -35,7 +35,7 @@ fn propagate_dispatch<B: Batch>(
     sigma: f64,
     normals: &mut B::Normals,
 ) {
-    particles.propagate(model, dt, sigma, normals)
+    particles.propagate(None, model, dt, sigma, normals)
 }
 
 fn propagate_in<B: Batch>(c: &mut Criterion, precision: Precision) {

@@ -22,7 +22,8 @@ pub enum StepOutcome {
 /// Per step k: propagate through the Euler model with process noise, add the
 /// Gaussian log-likelihood −|y − C x|²/(2σ_v²), normalise with log-sum-exp,
 /// N_eff = 1/Σ W̄², estimate x̂ = Σ W̄_p x_p (before resampling), and resample
-/// when N_eff < threshold · N_p. Particles whose state turns non-finite get zero
+/// when N_eff < threshold · N_p (the ancestors drawn now are copied by step k + 1's
+/// propagation, in the same pass). Particles whose state turns non-finite get zero
 /// weight (their state is reset to 0 so it cannot poison the weighted sums).
 /// The particles are stored in the precision of `B` (what [`crate::Experiment`]
 /// runs with, see [`crate::Experiment::precision`]); everything else is f64.
@@ -37,6 +38,9 @@ pub struct ParticleFilter<'m, F, B: Batch = Lanes> {
     log_weights: Vec<f64>,
     weights: Vec<f64>,
     ancestors: Vec<usize>,
+    /// The last step resampled: `ancestors` select the particles, which the next
+    /// propagation applies.
+    selection_pending: bool,
     scratch: Vec<f64>,
     estimate: Vec<f64>,
 }
@@ -57,6 +61,7 @@ impl<'m, F: VectorField, B: Batch> ParticleFilter<'m, F, B> {
             log_weights: vec![0.0; n],
             weights: vec![1.0 / n as f64; n],
             ancestors: vec![0; n],
+            selection_pending: false,
             scratch: vec![0.0; 2 * n],
             estimate: x0.to_vec(),
         }
@@ -67,6 +72,8 @@ impl<'m, F: VectorField, B: Batch> ParticleFilter<'m, F, B> {
         &self.estimate
     }
 
+    /// The particles of the last step, the cloud [`Self::weights`] weights (a
+    /// resampling that ended the step is applied by the next propagation).
     pub fn particles(&self) -> &Particles<B> {
         &self.particles
     }
@@ -85,8 +92,9 @@ impl<'m, F: VectorField, B: Batch> ParticleFilter<'m, F, B> {
     fn step_body<R: Rng>(&mut self, y: &[f64], rng: &mut R) -> StepOutcome {
         let cfg = self.config;
         let n = cfg.particles();
+        let selection = std::mem::take(&mut self.selection_pending).then_some(&self.ancestors[..]);
         self.particles
-            .propagate(self.model, self.dt, cfg.sigma_w(), &mut self.normals);
+            .propagate(selection, self.model, self.dt, cfg.sigma_w(), &mut self.normals);
 
         let inv_two_var = 0.5 / (cfg.sigma_v() * cfg.sigma_v());
         for (&row, &yj) in self.rows.iter().zip(y) {
@@ -113,7 +121,7 @@ impl<'m, F: VectorField, B: Batch> ParticleFilter<'m, F, B> {
         if resampled {
             cfg.resampler()
                 .resample(&self.weights, &mut self.ancestors, &mut self.scratch, rng);
-            self.particles.select(&self.ancestors);
+            self.selection_pending = true;
             self.log_weights.fill(0.0);
         } else {
             let shift = max + total.ln();

@@ -1,58 +1,70 @@
-//! The ancestor copy of resampling, `to[v][p] = from[v][ancestors[p]]` for every
-//! state variable v (buffers of `stride` values per variable, as [`crate::Particles`]
-//! stores them).
+//! The ancestor copy of resampling, fused into the next propagation: the batch of
+//! particles `first..first + W` is loaded as `to[v]`, lane l holding variable v
+//! of particle a_l (`ancestors[l]`), from buffers of `stride` values per
+//! variable as [`crate::Particles`] stores them.
 //!
-//! Resampled ancestors come in ascending order, so a block of W consecutive
-//! outputs (W = 16 f32 or 8 f64, one AVX-512 register) usually draws on fewer than
-//! 2W consecutive particles. For such a block the offsets into that window are
+//! Resampled ancestors come in ascending order, so a batch of W outputs (W = 16
+//! f32 or 8 f64, one AVX-512 register) usually draws on fewer than 2W
+//! consecutive particles. For such a batch the offsets into that window are
 //! computed once, and each variable is then two vector loads and one
 //! two-register permute (`vpermt2ps`/`vpermt2pd`) instead of W dependent scalar
-//! loads; any other block, and machines without AVX-512, copy element by
+//! loads; any other batch, and machines without AVX-512, copy element by
 //! element. A copy is a copy: every path gives the same bits.
 
-/// A particle element type with an ancestor copy.
-pub trait Gather: Copy + Sized {
-    /// `to[v * stride + p] = from[v * stride + ancestors[p]]` for every variable
-    /// v < `from.len() / stride` and p < `ancestors.len()` (≤ `stride`).
-    fn gather(from: &[Self], stride: usize, ancestors: &[usize], to: &mut [Self]);
-}
+use crate::lanes::{LANES, LANES32, Lanes, Lanes32};
 
-/// The element-by-element copy of the outputs `first..first + block.len()`.
-fn gather_scalar<E: Copy>(from: &[E], stride: usize, first: usize, block: &[usize], to: &mut [E]) {
-    for (from, to) in from.chunks_exact(stride).zip(to.chunks_exact_mut(stride)) {
-        for (slot, &a) in to[first..first + block.len()].iter_mut().zip(block) {
-            *slot = from[a];
+/// `to[v].0[l] = from[v * stride + a_l]` for every variable v < `to.len()`, with
+/// a_l = `ancestors[l]` for l < `ancestors.len()` and `first + l` beyond it (the
+/// padding lanes of a last, partial batch keep their own values).
+fn gather_scalar<E: Copy, const W: usize>(
+    from: &[E],
+    stride: usize,
+    first: usize,
+    ancestors: &[usize],
+    to: &mut [impl AsMut<[E; W]>],
+) {
+    for (v, lanes) in to.iter_mut().enumerate() {
+        let from = &from[v * stride..(v + 1) * stride];
+        for (l, slot) in lanes.as_mut().iter_mut().enumerate() {
+            *slot = from[ancestors.get(l).copied().unwrap_or(first + l)];
         }
     }
 }
 
 macro_rules! gather_impl {
-    ($elem:ty, $kernel:ident) => {
-        impl Gather for $elem {
-            #[inline]
-            fn gather(from: &[$elem], stride: usize, ancestors: &[usize], to: &mut [$elem]) {
+    ($lanes:ident, $elem:ty, $width:expr, $kernel:ident) => {
+        impl AsMut<[$elem; $width]> for $lanes {
+            fn as_mut(&mut self) -> &mut [$elem; $width] {
+                &mut self.0
+            }
+        }
+
+        impl $lanes {
+            /// One batch of selected particles (see the module docs); `ancestors`
+            /// holds at most one batch and `to` one batch per variable.
+            #[inline(always)]
+            pub(crate) fn gather(from: &[$elem], stride: usize, first: usize, ancestors: &[usize], to: &mut [$lanes]) {
                 assert!(
-                    ancestors.len() <= stride && from.len() % stride == 0 && to.len() == from.len(),
-                    "whole variables of `stride` slots, one slot per ancestor"
+                    ancestors.len() <= $width && first + $width <= stride && from.len() >= to.len() * stride,
+                    "one batch of ancestors within whole variables of `stride` slots"
                 );
                 #[cfg(target_arch = "x86_64")]
-                if std::arch::is_x86_feature_detected!("avx512f") {
+                if ancestors.len() == $width && std::arch::is_x86_feature_detected!("avx512f") {
                     // SAFETY: the kernel's only requirement beyond its safe
                     // signature is AVX-512F, detected on this CPU just now.
                     #[allow(unsafe_code)]
-                    unsafe {
-                        avx512::$kernel(from, stride, ancestors, to)
-                    };
-                    return;
+                    if unsafe { avx512::$kernel(from, stride, ancestors, to) } {
+                        return;
+                    }
                 }
-                gather_scalar(from, stride, 0, ancestors, to);
+                gather_scalar(from, stride, first, ancestors, to);
             }
         }
     };
 }
 
-gather_impl!(f32, gather_f32);
-gather_impl!(f64, gather_f64);
+gather_impl!(Lanes32, f32, LANES32, gather_f32);
+gather_impl!(Lanes, f64, LANES, gather_f64);
 
 #[cfg(target_arch = "x86_64")]
 mod avx512 {
@@ -63,7 +75,7 @@ mod avx512 {
 
     use bytemuck::cast;
 
-    use super::gather_scalar;
+    use crate::lanes::{LANES, LANES32, Lanes, Lanes32};
 
     /// `ancestors − base` lane-wise, or `None` when one lies outside `base..base + window`
     /// (below `base` included: the subtraction wraps).
@@ -74,72 +86,62 @@ mod avx512 {
         (outside == 0).then_some(offsets)
     }
 
-    /// f64 blocks of 8: 64-bit offsets, as `vpermt2pd` takes them.
+    /// f64 batches of 8: 64-bit offsets, as `vpermt2pd` takes them.
     #[target_feature(enable = "avx512f")]
     fn offsets8(block: &[usize], base: usize) -> Option<__m512i> {
-        offsets(block.try_into().expect("a block of 8"), base, 16)
+        offsets(block.try_into().expect("a batch of 8"), base, 16)
     }
 
-    /// f32 blocks of 16: two halves' offsets narrowed to 32 bits.
+    /// f32 batches of 16: two halves' offsets narrowed to 32 bits.
     #[target_feature(enable = "avx512f")]
     fn offsets16(block: &[usize], base: usize) -> Option<__m512i> {
-        let low = offsets(block[..8].try_into().expect("a half block"), base, 32)?;
-        let high = offsets(block[8..].try_into().expect("a half block"), base, 32)?;
+        let low = offsets(block[..8].try_into().expect("a half batch"), base, 32)?;
+        let high = offsets(block[8..].try_into().expect("a half batch"), base, 32)?;
         let low = _mm512_zextsi256_si512(_mm512_cvtepi64_epi32(low));
         Some(_mm512_inserti64x4::<1>(low, _mm512_cvtepi64_epi32(high)))
     }
 
-    /// Blocks whose offsets are computed before any variable is copied: each
-    /// variable then reads and writes GROUP·W consecutive slots (variables are
-    /// whole pages apart, and visiting all of them per block thrashes L1 sets).
-    const GROUP: usize = 8;
-
-    /// The kernel for W-wide blocks: a block whose ancestors all lie in the 2W
-    /// particles from its first one (or in the variable's last 2W slots) is, in
-    /// each variable, `$permute` of the two registers there; any other block
-    /// falls back to the plain copy.
+    /// The kernel for a whole batch: when its ancestors all lie in the 2W
+    /// particles from its first one (or in a variable's last 2W slots), each
+    /// variable is `$permute` of the two registers there and it returns true;
+    /// otherwise it does nothing and returns false.
     macro_rules! window_kernel {
-        ($name:ident, $elem:ty, $width:expr, $vector:ty, $offsets:ident, $permute:ident) => {
+        ($name:ident, $lanes:ident, $elem:ty, $width:expr, $vector:ty, $offsets:ident, $permute:ident) => {
             #[target_feature(enable = "avx512f")]
-            pub(super) fn $name(from: &[$elem], stride: usize, ancestors: &[usize], to: &mut [$elem]) {
+            pub(super) fn $name(from: &[$elem], stride: usize, ancestors: &[usize], to: &mut [$lanes]) -> bool {
                 const W: usize = $width;
                 if stride < 2 * W {
-                    return gather_scalar(from, stride, 0, ancestors, to);
+                    return false;
                 }
-                let last_base = stride - 2 * W;
-                let blocks = ancestors.len() / W * W;
-                for (group_first, group) in (0..blocks)
-                    .step_by(GROUP * W)
-                    .zip(ancestors[..blocks].chunks(GROUP * W))
-                {
-                    let mut windows: [Option<(usize, __m512i)>; GROUP] = [None; GROUP];
-                    for (window, block) in windows.iter_mut().zip(group.chunks_exact(W)) {
-                        let base = block[0].min(last_base);
-                        *window = $offsets(block, base).map(|idx| (base, idx));
-                    }
-                    for (from, to) in from.chunks_exact(stride).zip(to.chunks_exact_mut(stride)) {
-                        for (b, window) in windows[..group.len() / W].iter().enumerate() {
-                            let first = group_first + b * W;
-                            let Some((base, idx)) = *window else { continue };
-                            let low: [$elem; W] = from[base..base + W].try_into().expect("a whole window");
-                            let high: [$elem; W] = from[base + W..base + 2 * W].try_into().expect("a whole window");
-                            let picked = $permute(cast::<_, $vector>(low), idx, cast::<_, $vector>(high));
-                            to[first..first + W].copy_from_slice(&cast::<$vector, [$elem; W]>(picked));
-                        }
-                    }
-                    for (b, (window, block)) in windows.iter().zip(group.chunks_exact(W)).enumerate() {
-                        if window.is_none() {
-                            gather_scalar(from, stride, group_first + b * W, block, to);
-                        }
-                    }
+                let base = ancestors[0].min(stride - 2 * W);
+                let Some(idx) = $offsets(ancestors, base) else {
+                    return false;
+                };
+                for (v, lanes) in to.iter_mut().enumerate() {
+                    let window = &from[v * stride + base..v * stride + base + 2 * W];
+                    let low: [$elem; W] = window[..W].try_into().expect("a whole register");
+                    let high: [$elem; W] = window[W..].try_into().expect("a whole register");
+                    *lanes = $lanes(cast($permute(
+                        cast::<_, $vector>(low),
+                        idx,
+                        cast::<_, $vector>(high),
+                    )));
                 }
-                gather_scalar(from, stride, blocks, &ancestors[blocks..], to);
+                true
             }
         };
     }
 
-    window_kernel!(gather_f32, f32, 16, __m512, offsets16, _mm512_permutex2var_ps);
-    window_kernel!(gather_f64, f64, 8, __m512d, offsets8, _mm512_permutex2var_pd);
+    window_kernel!(
+        gather_f32,
+        Lanes32,
+        f32,
+        LANES32,
+        __m512,
+        offsets16,
+        _mm512_permutex2var_ps
+    );
+    window_kernel!(gather_f64, Lanes, f64, LANES, __m512d, offsets8, _mm512_permutex2var_pd);
 }
 
 #[cfg(test)]
@@ -147,22 +149,44 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    /// Two variables of `stride` slots (the second offset by 1000, so a read from
-    /// the wrong variable shows), copied by `ancestors`, against the plain loop.
-    fn check<E: Gather + PartialEq + std::fmt::Debug + From<u16>>(stride: usize, ancestors: &[usize]) {
-        let from: Vec<E> = (0..2 * stride)
-            .map(|i| E::from((i % stride + 1000 * (i / stride)) as u16))
+    /// Three variables of `stride` slots (offset by 1000 each, so a read from the
+    /// wrong variable shows), every batch gathered by `ancestors`, against the
+    /// plain formula.
+    fn check(count: usize, padding: usize, ancestors: &[usize]) {
+        let stride = (count + padding).div_ceil(LANES32) * LANES32;
+        let from64: Vec<f64> = (0..3 * stride)
+            .map(|i| (i % stride + 1000 * (i / stride)) as f64)
             .collect();
-        let mut to = vec![E::from(u16::MAX); 2 * stride];
-        E::gather(&from, stride, ancestors, &mut to);
-        for v in 0..2 {
-            let want: Vec<E> = ancestors.iter().map(|&a| from[v * stride + a]).collect();
-            assert_eq!(&to[v * stride..v * stride + ancestors.len()], &want[..], "variable {v}");
-            assert!(
-                to[v * stride + ancestors.len()..(v + 1) * stride]
-                    .iter()
-                    .all(|&x| x == E::from(u16::MAX))
-            );
+        let from32: Vec<f32> = from64.iter().map(|&x| x as f32).collect();
+        for first in (0..stride).step_by(LANES32) {
+            let batch = &ancestors[first.min(count)..(first + LANES32).min(count)];
+            let mut to = [Lanes32([f32::NAN; LANES32]); 3];
+            Lanes32::gather(&from32, stride, first, batch, &mut to);
+            for (v, lanes) in to.iter().enumerate() {
+                for l in 0..LANES32 {
+                    let a = batch.get(l).copied().unwrap_or(first + l);
+                    assert_eq!(
+                        lanes.0[l],
+                        from32[v * stride + a],
+                        "f32 variable {v}, lane {first} + {l}"
+                    );
+                }
+            }
+        }
+        for first in (0..stride).step_by(LANES) {
+            let batch = &ancestors[first.min(count)..(first + LANES).min(count)];
+            let mut to = [Lanes([f64::NAN; LANES]); 3];
+            Lanes::gather(&from64, stride, first, batch, &mut to);
+            for (v, lanes) in to.iter().enumerate() {
+                for l in 0..LANES {
+                    let a = batch.get(l).copied().unwrap_or(first + l);
+                    assert_eq!(
+                        lanes.0[l],
+                        from64[v * stride + a],
+                        "f64 variable {v}, lane {first} + {l}"
+                    );
+                }
+            }
         }
     }
 
@@ -183,21 +207,19 @@ mod tests {
             if sorted {
                 ancestors.sort_unstable();
             }
-            check::<f32>(count + padding, &ancestors);
-            check::<f64>(count + padding, &ancestors);
+            check(count, padding, &ancestors);
         }
     }
 
     #[test]
     fn windows_at_the_end_of_a_variable_and_wide_spans() {
-        let stride = 64;
-        let tail: Vec<usize> = (0..32).map(|i| stride - 1 - i / 4).collect();
-        let spread: Vec<usize> = (0..32).map(|i| 2 * i).collect();
+        let count = 64;
+        let tail: Vec<usize> = (0..count).map(|i| count - 1 - i / 4).collect();
+        let spread: Vec<usize> = (0..count).map(|i| (2 * i) % count).collect();
         let mut tail_sorted = tail.clone();
         tail_sorted.sort_unstable();
-        for a in [tail, tail_sorted, spread, vec![0; 40], vec![stride - 1; 17]] {
-            check::<f32>(stride, &a);
-            check::<f64>(stride, &a);
+        for a in [tail, tail_sorted, spread, vec![0; count], vec![count - 1; count]] {
+            check(count, 0, &a);
         }
     }
 }

@@ -3,7 +3,6 @@
 
 use netobs_dynamics::VectorField;
 
-use crate::gather::Gather;
 use crate::lanes::Lanes;
 use crate::precision::{Batch, NormalPairs};
 
@@ -72,35 +71,54 @@ impl<B: Batch> Particles<B> {
         &self.finiteness
     }
 
-    /// One Euler step of every particle: x ← x + Δt f(x) + σ_w ξ, ξ ~ N(0, I),
-    /// recording each particle's [`Self::finiteness`];
-    /// the draws taken batch by batch, a pair of variables per refill (padding
-    /// lanes draw too, so the order never depends on N_p mod `B::WIDTH`).
+    /// One Euler step of every particle, x_p ← x_{a_p} + Δt f(x_{a_p}) + σ_w ξ_p
+    /// with ξ ~ N(0, I), where a_p = `selection[p]`, the ancestors drawn by the
+    /// resampling that ended the previous step (copying them is fused into this
+    /// pass), or p itself for `None`. Records each particle's
+    /// [`Self::finiteness`]. The draws are taken batch by batch, a pair of
+    /// variables per refill (padding lanes draw too, so the order never depends on
+    /// N_p mod `B::WIDTH`).
     #[inline(always)]
-    pub fn propagate<F: VectorField>(&mut self, f: &F, dt: f64, sigma_w: f64, normals: &mut B::Normals) {
-        let (stride, width) = (self.stride, B::WIDTH);
+    pub fn propagate<F: VectorField>(
+        &mut self,
+        selection: Option<&[usize]>,
+        f: &F,
+        dt: f64,
+        sigma_w: f64,
+        normals: &mut B::Normals,
+    ) {
+        let (stride, width, count) = (self.stride, B::WIDTH, self.count);
         for start in (0..stride).step_by(width) {
-            for (v, x) in self.batch.iter_mut().enumerate() {
-                *x = B::load(&self.states[v * stride + start..]);
+            match selection {
+                Some(ancestors) => {
+                    let batch = &ancestors[start.min(count)..(start + width).min(count)];
+                    B::gather(&self.states, stride, start, batch, &mut self.batch);
+                }
+                None => {
+                    for (v, x) in self.batch.iter_mut().enumerate() {
+                        *x = B::load(&self.states[v * stride + start..]);
+                    }
+                }
             }
             f.eval(&self.batch, &mut self.batch_rate);
             for pair in self.noise.chunks_exact_mut(2) {
                 (pair[0], pair[1]) = normals.pair();
             }
+            let target = if selection.is_some() {
+                &mut self.spare
+            } else {
+                &mut self.states
+            };
             let mut finiteness = B::constant(0.0);
             for (v, ((&x, &rate), &noise)) in self.batch.iter().zip(&self.batch_rate).zip(&self.noise).enumerate() {
                 let next = x + rate.scale(dt) + noise.scale(sigma_w);
                 finiteness += next.finiteness_term();
-                next.store(&mut self.states[v * stride + start..]);
+                next.store(&mut target[v * stride + start..]);
             }
             finiteness.store_f64(&mut self.finiteness[start..]);
         }
-    }
-
-    #[inline(always)]
-    /// Replaces particle p by a copy of particle `ancestors[p]`.
-    pub fn select(&mut self, ancestors: &[usize]) {
-        B::Elem::gather(&self.states, self.stride, ancestors, &mut self.spare);
-        std::mem::swap(&mut self.states, &mut self.spare);
+        if selection.is_some() {
+            std::mem::swap(&mut self.states, &mut self.spare);
+        }
     }
 }

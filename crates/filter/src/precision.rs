@@ -10,7 +10,6 @@ use std::fmt::Debug;
 use netobs_dynamics::Scalar;
 use rand::Rng;
 
-use crate::gather::Gather;
 use crate::lanes::{LANES, LANES32, Lanes, Lanes32};
 use crate::normal::{NormalLanes, NormalLanes32};
 
@@ -41,7 +40,7 @@ impl Precision {
 /// A batch of `WIDTH` particles' values of one state variable, as one [`Scalar`].
 pub trait Batch: Scalar + 'static {
     /// One particle's value of one variable.
-    type Elem: Copy + Debug + Send + Sync + Into<f64> + Gather + 'static;
+    type Elem: Copy + Debug + Send + Sync + Into<f64> + 'static;
     /// Particles per batch.
     const WIDTH: usize;
     /// The process-noise generator for this precision.
@@ -53,6 +52,11 @@ pub trait Batch: Scalar + 'static {
     fn load(from: &[Self::Elem]) -> Self;
     /// Writes the batch to `to[..WIDTH]`.
     fn store(self, to: &mut [Self::Elem]);
+    /// Loads the batch of particles `first..first + WIDTH` as the copies of their
+    /// `ancestors` (the resampling selection), one batch per variable into `to`,
+    /// from buffers of `stride` values per variable; lanes past
+    /// `ancestors.len()` keep their own particle.
+    fn gather(from: &[Self::Elem], stride: usize, first: usize, ancestors: &[usize], to: &mut [Self]);
     /// Writes the batch to `to[..WIDTH]`, widened to f64.
     fn store_f64(self, to: &mut [f64]);
     /// A term whose sum over a particle's variables is non-finite iff one of them
@@ -87,6 +91,10 @@ macro_rules! batch {
             #[inline(always)]
             fn store(self, to: &mut [$elem]) {
                 to[..$width].copy_from_slice(&self.0);
+            }
+            #[inline(always)]
+            fn gather(from: &[$elem], stride: usize, first: usize, ancestors: &[usize], to: &mut [Self]) {
+                $lanes::gather(from, stride, first, ancestors, to)
             }
             #[inline(always)]
             fn store_f64(self, to: &mut [f64]) {
