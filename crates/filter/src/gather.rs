@@ -154,40 +154,31 @@ mod tests {
     /// plain formula.
     fn check(count: usize, padding: usize, ancestors: &[usize]) {
         let stride = (count + padding).div_ceil(LANES32) * LANES32;
-        let from64: Vec<f64> = (0..3 * stride)
+        let values: Vec<f64> = (0..3 * stride)
             .map(|i| (i % stride + 1000 * (i / stride)) as f64)
             .collect();
-        let from32: Vec<f32> = from64.iter().map(|&x| x as f32).collect();
-        for first in (0..stride).step_by(LANES32) {
-            let batch = &ancestors[first.min(count)..(first + LANES32).min(count)];
-            let mut to = [Lanes32([f32::NAN; LANES32]); 3];
-            Lanes32::gather(&from32, stride, first, batch, &mut to);
-            for (v, lanes) in to.iter().enumerate() {
-                for l in 0..LANES32 {
-                    let a = batch.get(l).copied().unwrap_or(first + l);
-                    assert_eq!(
-                        lanes.0[l],
-                        from32[v * stride + a],
-                        "f32 variable {v}, lane {first} + {l}"
-                    );
+        macro_rules! check_lanes {
+            ($lanes:ident, $elem:ty, $width:expr) => {
+                let from: Vec<$elem> = values.iter().map(|&x| x as $elem).collect();
+                for first in (0..stride).step_by($width) {
+                    let batch = &ancestors[first.min(count)..(first + $width).min(count)];
+                    let mut to = [$lanes([<$elem>::NAN; $width]); 3];
+                    $lanes::gather(&from, stride, first, batch, &mut to);
+                    for (v, lanes) in to.iter().enumerate() {
+                        for l in 0..$width {
+                            let a = batch.get(l).copied().unwrap_or(first + l);
+                            assert_eq!(
+                                lanes.0[l],
+                                from[v * stride + a],
+                                "variable {v}, lane {first} + {l}"
+                            );
+                        }
+                    }
                 }
-            }
+            };
         }
-        for first in (0..stride).step_by(LANES) {
-            let batch = &ancestors[first.min(count)..(first + LANES).min(count)];
-            let mut to = [Lanes([f64::NAN; LANES]); 3];
-            Lanes::gather(&from64, stride, first, batch, &mut to);
-            for (v, lanes) in to.iter().enumerate() {
-                for l in 0..LANES {
-                    let a = batch.get(l).copied().unwrap_or(first + l);
-                    assert_eq!(
-                        lanes.0[l],
-                        from64[v * stride + a],
-                        "f64 variable {v}, lane {first} + {l}"
-                    );
-                }
-            }
-        }
+        check_lanes!(Lanes32, f32, LANES32);
+        check_lanes!(Lanes, f64, LANES);
     }
 
     proptest! {
