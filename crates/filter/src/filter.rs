@@ -38,8 +38,8 @@ pub struct ParticleFilter<'m, F, B: Batch = Lanes> {
     log_weights: Vec<f64>,
     weights: Vec<f64>,
     ancestors: Vec<usize>,
-    /// The last step resampled: `ancestors` select the particles, which the next
-    /// propagation applies.
+    /// The last step resampled and `ancestors` is not applied yet: the next
+    /// propagation copies them.
     selection_pending: bool,
     scratch: Vec<f64>,
     estimate: Vec<f64>,
@@ -73,7 +73,8 @@ impl<'m, F: VectorField, B: Batch> ParticleFilter<'m, F, B> {
     }
 
     /// The particles of the last step, the cloud [`Self::weights`] weights (a
-    /// resampling that ended the step is applied by the next propagation).
+    /// resampling that ended the step is applied by the next propagation; after
+    /// [`StepOutcome::Diverged`] the weights are still the step before's).
     pub fn particles(&self) -> &Particles<B> {
         &self.particles
     }
@@ -100,7 +101,7 @@ impl<'m, F: VectorField, B: Batch> ParticleFilter<'m, F, B> {
         for (&row, &yj) in self.rows.iter().zip(y) {
             weights::add_log_likelihood(&mut self.log_weights, self.particles.variable(row), yj, inv_two_var);
         }
-        if !lanes::all_finite(&self.particles.finiteness()[..n]) {
+        if !lanes::all_finite(self.particles.finiteness()) {
             for p in 0..n {
                 if !self.particles.finiteness()[p].is_finite() {
                     self.log_weights[p] = f64::NEG_INFINITY;

@@ -13,37 +13,21 @@
 
 use crate::lanes::{LANES, LANES32, Lanes, Lanes32};
 
-/// `to[v].0[l] = from[v * stride + a_l]` for every variable v < `to.len()`, with
-/// a_l = `ancestors[l]` for l < `ancestors.len()` and `first + l` beyond it (the
-/// padding lanes of a last, partial batch keep their own values).
-fn gather_scalar<E: Copy, const W: usize>(
-    from: &[E],
-    stride: usize,
-    first: usize,
-    ancestors: &[usize],
-    to: &mut [impl AsMut<[E; W]>],
-) {
-    for (v, lanes) in to.iter_mut().enumerate() {
-        let from = &from[v * stride..(v + 1) * stride];
-        for (l, slot) in lanes.as_mut().iter_mut().enumerate() {
-            *slot = from[ancestors.get(l).copied().unwrap_or(first + l)];
-        }
-    }
-}
-
 macro_rules! gather_impl {
     ($lanes:ident, $elem:ty, $width:expr, $kernel:ident) => {
-        impl AsMut<[$elem; $width]> for $lanes {
-            fn as_mut(&mut self) -> &mut [$elem; $width] {
-                &mut self.0
-            }
-        }
-
         impl $lanes {
-            /// One batch of selected particles (see the module docs); `ancestors`
-            /// holds at most one batch and `to` one batch per variable.
+            /// One batch of selected particles: `to[v].0[l] = from[v * stride + a_l]`
+            /// for every variable v < `to.len()`, with a_l = `ancestors[l]` for
+            /// l < `ancestors.len()` (at most one batch) and `first + l` beyond it
+            /// (the padding lanes of a last, partial batch keep their own values).
             #[inline(always)]
-            pub(crate) fn gather(from: &[$elem], stride: usize, first: usize, ancestors: &[usize], to: &mut [$lanes]) {
+            pub(crate) fn gather_selected(
+                from: &[$elem],
+                stride: usize,
+                first: usize,
+                ancestors: &[usize],
+                to: &mut [$lanes],
+            ) {
                 assert!(
                     ancestors.len() <= $width && first + $width <= stride && from.len() >= to.len() * stride,
                     "one batch of ancestors within whole variables of `stride` slots"
@@ -57,7 +41,12 @@ macro_rules! gather_impl {
                         return;
                     }
                 }
-                gather_scalar(from, stride, first, ancestors, to);
+                for (v, lanes) in to.iter_mut().enumerate() {
+                    let from = &from[v * stride..(v + 1) * stride];
+                    for (l, slot) in lanes.0.iter_mut().enumerate() {
+                        *slot = from[ancestors.get(l).copied().unwrap_or(first + l)];
+                    }
+                }
             }
         }
     };
@@ -67,7 +56,7 @@ gather_impl!(Lanes32, f32, LANES32, gather_f32);
 gather_impl!(Lanes, f64, LANES, gather_f64);
 
 #[cfg(target_arch = "x86_64")]
-mod avx512 {
+pub(crate) mod avx512 {
     use std::arch::x86_64::{
         __m512, __m512d, __m512i, _mm512_cmpge_epu64_mask, _mm512_cvtepi64_epi32, _mm512_inserti64x4,
         _mm512_permutex2var_pd, _mm512_permutex2var_ps, _mm512_set1_epi64, _mm512_sub_epi64, _mm512_zextsi256_si512,
@@ -102,13 +91,13 @@ mod avx512 {
     }
 
     /// The kernel for a whole batch: when its ancestors all lie in the 2W
-    /// particles from its first one (or in a variable's last 2W slots), each
-    /// variable is `$permute` of the two registers there and it returns true;
-    /// otherwise it does nothing and returns false.
+    /// particles from its first one (clamped to a variable's last 2W slots, so
+    /// it needs `stride` ≥ 2W), each variable is `$permute` of the two registers
+    /// there and it returns true; otherwise it does nothing and returns false.
     macro_rules! window_kernel {
         ($name:ident, $lanes:ident, $elem:ty, $width:expr, $vector:ty, $offsets:ident, $permute:ident) => {
             #[target_feature(enable = "avx512f")]
-            pub(super) fn $name(from: &[$elem], stride: usize, ancestors: &[usize], to: &mut [$lanes]) -> bool {
+            pub(crate) fn $name(from: &[$elem], stride: usize, ancestors: &[usize], to: &mut [$lanes]) -> bool {
                 const W: usize = $width;
                 if stride < 2 * W {
                     return false;
@@ -153,17 +142,17 @@ mod tests {
     /// wrong variable shows), every batch gathered by `ancestors`, against the
     /// plain formula.
     fn check(count: usize, padding: usize, ancestors: &[usize]) {
-        let stride = (count + padding).div_ceil(LANES32) * LANES32;
-        let values: Vec<f64> = (0..3 * stride)
-            .map(|i| (i % stride + 1000 * (i / stride)) as f64)
-            .collect();
         macro_rules! check_lanes {
             ($lanes:ident, $elem:ty, $width:expr) => {
-                let from: Vec<$elem> = values.iter().map(|&x| x as $elem).collect();
+                // Padded to whole batches of this lane type, as `Particles` does.
+                let stride = (count + padding).div_ceil($width) * $width;
+                let from: Vec<$elem> = (0..3 * stride)
+                    .map(|i| (i % stride + 1000 * (i / stride)) as $elem)
+                    .collect();
                 for first in (0..stride).step_by($width) {
                     let batch = &ancestors[first.min(count)..(first + $width).min(count)];
                     let mut to = [$lanes([<$elem>::NAN; $width]); 3];
-                    $lanes::gather(&from, stride, first, batch, &mut to);
+                    $lanes::gather_selected(&from, stride, first, batch, &mut to);
                     for (v, lanes) in to.iter().enumerate() {
                         for l in 0..$width {
                             let a = batch.get(l).copied().unwrap_or(first + l);
@@ -200,6 +189,72 @@ mod tests {
             }
             check(count, padding, &ancestors);
         }
+    }
+
+    /// The permute path itself runs (where the CPU has it): it takes dense and
+    /// clamped batches and refuses wide ones, ancestors below the window and
+    /// variables shorter than two registers.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_window_kernel_takes_the_batches_it_should() {
+        if !std::arch::is_x86_feature_detected!("avx512f") {
+            return;
+        }
+        /// Whether the kernel takes `ancestors` (checking its copy when it does).
+        macro_rules! takes {
+            ($lanes:ident, $elem:ty, $width:expr, $kernel:ident, $stride:expr, $ancestors:expr) => {{
+                let from: Vec<$elem> = (0..2 * $stride).map(|i| i as $elem).collect();
+                let ancestors: Vec<usize> = $ancestors;
+                let mut to = [$lanes([<$elem>::NAN; $width]); 2];
+                // SAFETY: AVX-512F was detected above.
+                #[allow(unsafe_code)]
+                let taken = unsafe { avx512::$kernel(&from, $stride, &ancestors, &mut to) };
+                for v in 0..2 {
+                    for l in 0..$width {
+                        assert!(!taken || to[v].0[l] == from[v * $stride + ancestors[l]]);
+                    }
+                }
+                taken
+            }};
+        }
+        macro_rules! cases {
+            ($lanes:ident, $elem:ty, $width:expr, $kernel:ident) => {
+                // 504: the f64 layout of 500 particles (not a multiple of 16).
+                for stride in [64, 504] {
+                    let batch = |a: fn(usize) -> usize| (0..$width).map(a).collect::<Vec<usize>>();
+                    assert!(takes!(
+                        $lanes,
+                        $elem,
+                        $width,
+                        $kernel,
+                        stride,
+                        batch(|l| 3 + l * 3 / 2)
+                    ));
+                    let tail = (0..$width).map(|l| stride - $width + l).collect();
+                    assert!(takes!($lanes, $elem, $width, $kernel, stride, tail));
+                    assert!(!takes!(
+                        $lanes,
+                        $elem,
+                        $width,
+                        $kernel,
+                        stride,
+                        batch(|l| 3 + l * 3)
+                    ));
+                    let below = batch(|l| if l == 5 { 2 } else { 10 + l });
+                    assert!(!takes!($lanes, $elem, $width, $kernel, stride, below));
+                }
+                assert!(!takes!(
+                    $lanes,
+                    $elem,
+                    $width,
+                    $kernel,
+                    $width,
+                    (0..$width).collect()
+                ));
+            };
+        }
+        cases!(Lanes32, f32, LANES32, gather_f32);
+        cases!(Lanes, f64, LANES, gather_f64);
     }
 
     #[test]

@@ -64,17 +64,18 @@ impl<B: Batch> Particles<B> {
         }
     }
 
-    /// Per particle, a value that is finite iff its state is, as of the last
-    /// [`Self::propagate`]: Σ_v x_v in f64, Σ_v 0 · x_v in f32
-    /// ([`Batch::finiteness_term`]); padding slots included.
+    /// Per particle (padding excluded), a value that is finite iff its state is,
+    /// as of the last [`Self::propagate`]: Σ_v x_v for f64 particles, Σ_v 0 · x_v
+    /// for f32 ones ([`Batch::finiteness_term`]).
     pub fn finiteness(&self) -> &[f64] {
-        &self.finiteness
+        &self.finiteness[..self.count]
     }
 
     /// One Euler step of every particle, x_p ← x_{a_p} + Δt f(x_{a_p}) + σ_w ξ_p
     /// with ξ ~ N(0, I), where a_p = `selection[p]`, the ancestors drawn by the
     /// resampling that ended the previous step (copying them is fused into this
-    /// pass), or p itself for `None`. Records each particle's
+    /// pass; one ancestor below N_p per particle), or p itself for `None`.
+    /// Records each particle's
     /// [`Self::finiteness`]. The draws are taken batch by batch, a pair of
     /// variables per refill (padding lanes draw too, so the order never depends on
     /// N_p mod `B::WIDTH`).
@@ -88,6 +89,10 @@ impl<B: Batch> Particles<B> {
         normals: &mut B::Normals,
     ) {
         let (stride, width, count) = (self.stride, B::WIDTH, self.count);
+        if let Some(ancestors) = selection {
+            assert_eq!(ancestors.len(), count, "one ancestor per particle");
+            debug_assert!(ancestors.iter().all(|&a| a < count), "ancestors are particles");
+        }
         for start in (0..stride).step_by(width) {
             match selection {
                 Some(ancestors) => {
@@ -120,5 +125,63 @@ impl<B: Batch> Particles<B> {
         if selection.is_some() {
             std::mem::swap(&mut self.states, &mut self.spare);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use netobs_dynamics::stream::seeded;
+    use netobs_dynamics::{KuramotoParams, Model};
+    use netobs_topology::Graph;
+
+    use super::*;
+    use crate::lanes::Lanes32;
+    use crate::precision::NormalPairs;
+
+    /// Propagating with a selection gives, bit for bit, what copying the
+    /// ancestors first and then propagating gives, for whole and partial last
+    /// batches, in both precisions.
+    fn fused_selection_is_copy_then_propagate<B: Batch>() {
+        let g = Graph::from_spec_str("chain5").unwrap();
+        let model = Model::Kuramoto(KuramotoParams::default().check(&g, 0).unwrap());
+        for count in [1, 7, 17, 20, 33, 500] {
+            let mut fused = Particles::<B>::new(count, &model.initial_state(1));
+            let mut normals = B::Normals::from_rng(&mut seeded(1));
+            // Spread the particles first.
+            for _ in 0..5 {
+                fused.propagate(None, &model, 0.1, 0.3, &mut normals);
+            }
+            let ancestors: Vec<usize> = (0..count).map(|p| (p * p + 3) % count).collect();
+            let mut copied = fused.clone();
+            for v in 0..copied.dim {
+                for (p, &a) in ancestors.iter().enumerate() {
+                    copied.states[v * copied.stride + p] = fused.states[v * fused.stride + a];
+                }
+            }
+            let mut copied_normals = normals.clone();
+            fused.propagate(Some(&ancestors), &model, 0.1, 0.3, &mut normals);
+            copied.propagate(None, &model, 0.1, 0.3, &mut copied_normals);
+            for v in 0..fused.dim {
+                let (a, b): (Vec<f64>, Vec<f64>) = (
+                    fused.variable(v).iter().map(|&x| x.into()).collect(),
+                    copied.variable(v).iter().map(|&x| x.into()).collect(),
+                );
+                assert!(
+                    a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
+                    "N_p {count}, variable {v}"
+                );
+            }
+            assert_eq!(fused.finiteness(), copied.finiteness());
+        }
+    }
+
+    #[test]
+    fn fused_selection_f64() {
+        fused_selection_is_copy_then_propagate::<Lanes>();
+    }
+
+    #[test]
+    fn fused_selection_f32() {
+        fused_selection_is_copy_then_propagate::<Lanes32>();
     }
 }

@@ -53,9 +53,10 @@ pub trait Batch: Scalar + 'static {
     /// Writes the batch to `to[..WIDTH]`.
     fn store(self, to: &mut [Self::Elem]);
     /// Loads the batch of particles `first..first + WIDTH` as the copies of their
-    /// `ancestors` (the resampling selection), one batch per variable into `to`,
-    /// from buffers of `stride` values per variable; lanes past
-    /// `ancestors.len()` keep their own particle.
+    /// `ancestors` (the resampling selection; at most `WIDTH`), one batch per
+    /// variable into `to`, from buffers of `stride` values per variable
+    /// (`first + WIDTH` ≤ `stride`); lanes past `ancestors.len()` keep their own
+    /// particle.
     fn gather(from: &[Self::Elem], stride: usize, first: usize, ancestors: &[usize], to: &mut [Self]);
     /// Writes the batch to `to[..WIDTH]`, widened to f64.
     fn store_f64(self, to: &mut [f64]);
@@ -94,7 +95,7 @@ macro_rules! batch {
             }
             #[inline(always)]
             fn gather(from: &[$elem], stride: usize, first: usize, ancestors: &[usize], to: &mut [Self]) {
-                $lanes::gather(from, stride, first, ancestors, to)
+                $lanes::gather_selected(from, stride, first, ancestors, to)
             }
             #[inline(always)]
             fn store_f64(self, to: &mut [f64]) {

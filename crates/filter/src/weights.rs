@@ -48,24 +48,33 @@ pub fn normalise(log_weights: &[f64], weights: &mut [f64]) -> Option<Normalised>
 mod tests {
     use super::*;
 
+    /// Eleven log-weights (past one whole lane batch, so the lane-wise max, sum
+    /// and dot and their remainders all run), the largest in the last slot.
     #[test]
     fn normalise_is_log_sum_exp() {
-        let log_weights = [-1000.0, -1001.0, f64::NEG_INFINITY, -1000.0 - 2f64.ln()];
-        let mut weights = [0.0; 4];
+        let mut log_weights = [f64::NEG_INFINITY; 11];
+        for (slot, &lw) in [3, 0, 6, 10]
+            .iter()
+            .zip(&[-1001.0, -1000.0 - 2f64.ln(), -1003.0, -1000.0])
+        {
+            log_weights[*slot] = lw;
+        }
+        let mut weights = [1.0; 11];
         let n = normalise(&log_weights, &mut weights).unwrap();
-        // e^0 + e^-1 + 0 + 1/2 (ℓ near −1000 carries 1e-13 of rounding)
-        let total = 1.5 + (-1.0f64).exp();
+        // e^-1 + 1/2 + e^-3 + e^0 (ℓ near −1000 carries 1e-13 of rounding)
+        let total = 1.5 + (-1.0f64).exp() + (-3.0f64).exp();
         assert_eq!(n.max, -1000.0);
         approx::assert_relative_eq!(n.total, total, max_relative = 1e-12);
-        for (w, want) in weights
-            .iter()
-            .zip([1.0 / total, (-1.0f64).exp() / total, 0.0, 0.5 / total])
-        {
+        let mut want = [0.0; 11];
+        for (slot, w) in [(3, (-1.0f64).exp()), (0, 0.5), (6, (-3.0f64).exp()), (10, 1.0)] {
+            want[slot] = w / total;
+        }
+        for (w, want) in weights.iter().zip(want) {
             approx::assert_relative_eq!(*w, want, max_relative = 1e-12);
         }
-        let sum_sq: f64 = weights.iter().map(|w| w * w).sum();
+        let sum_sq: f64 = want.iter().map(|w| w * w).sum();
         approx::assert_relative_eq!(n.ess, 1.0 / sum_sq, max_relative = 1e-12);
-        assert_eq!(normalise(&[f64::NEG_INFINITY; 3], &mut [0.0; 3]), None);
+        assert_eq!(normalise(&[f64::NEG_INFINITY; 11], &mut [0.0; 11]), None);
     }
 
     #[test]
