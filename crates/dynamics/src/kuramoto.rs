@@ -86,22 +86,28 @@ impl KuramotoParams {
             }
         };
         let edges = graph.edges().to_vec();
-        let mut last_edge = vec![None; n];
+        let (mut first_edge, mut last_edge) = (vec![None; n], vec![None; n]);
         for (e, &(i, j)) in edges.iter().enumerate() {
-            last_edge[i] = Some(e);
-            last_edge[j] = Some(e);
+            for node in [i, j] {
+                first_edge[node].get_or_insert(e);
+                last_edge[node] = Some(e);
+            }
         }
-        let completes = edges
+        let place = |node: usize, e: usize| EdgePlace {
+            first: first_edge[node] == Some(e),
+            last: last_edge[node] == Some(e),
+        };
+        let places = edges
             .iter()
             .enumerate()
-            .map(|(e, &(i, j))| (last_edge[i] == Some(e), last_edge[j] == Some(e)))
+            .map(|(e, &(i, j))| (place(i, e), place(j, e)))
             .collect();
         let isolated = (0..n).filter(|&i| last_edge[i].is_none()).collect();
         Ok(Kuramoto {
             omega,
             coupling: self.coupling,
             edges,
-            completes,
+            places,
             isolated,
         })
     }
@@ -141,8 +147,8 @@ pub struct Kuramoto {
     coupling: f64,
     /// Undirected edges (i, j), i < j.
     edges: Vec<(usize, usize)>,
-    /// Per edge: whether it is the last edge of node i, of node j.
-    completes: Vec<(bool, bool)>,
+    /// Per edge, where it falls in the edge lists of node i and of node j.
+    places: Vec<(EdgePlace, EdgePlace)>,
     /// Nodes without edges.
     isolated: Vec<usize>,
 }
@@ -163,31 +169,33 @@ impl VectorField for Kuramoto {
     }
 
     /// One sine per undirected edge: s = sin(x_j − x_i) pulls x_i by +s and x_j
-    /// by −s, since sin is odd. A node's ẋ = ω + ρ Σ is formed right after its
-    /// last edge, not in a pass over the nodes of its own: on the particles' lane
-    /// type the compiler vectorised such a pass across nodes, with a gather and a
-    /// scatter per lane, and it cost as much as the sines.
+    /// by −s, since sin is odd. A node's sum starts at its first edge and its
+    /// ẋ = ω + ρ Σ is formed at its last, so each edge stores each end once and
+    /// never reads back a value it has just stored (a pass over the nodes of their
+    /// own was vectorised by the compiler across nodes, with a gather and a scatter
+    /// per lane, and cost as much as the sines).
     #[inline(always)]
     fn eval<S: Scalar>(&self, x: &[S], dx: &mut [S]) {
+        let zero = S::constant(0.0);
         let finish = |d: S, i: usize| S::constant(self.omega[i]) + d.scale(self.coupling);
-        for d in dx.iter_mut() {
-            *d = S::constant(0.0);
-        }
         for &i in &self.isolated {
-            dx[i] = finish(dx[i], i);
+            dx[i] = finish(zero, i);
         }
-        for (&(i, j), &(i_done, j_done)) in self.edges.iter().zip(&self.completes) {
+        for (&(i, j), &(at_i, at_j)) in self.edges.iter().zip(&self.places) {
             let s = (x[j] - x[i]).sin();
-            dx[i] += s;
-            dx[j] -= s;
-            if i_done {
-                dx[i] = finish(dx[i], i);
-            }
-            if j_done {
-                dx[j] = finish(dx[j], j);
-            }
+            let sum_i = if at_i.first { zero } else { dx[i] } + s;
+            dx[i] = if at_i.last { finish(sum_i, i) } else { sum_i };
+            let sum_j = if at_j.first { zero } else { dx[j] } - s;
+            dx[j] = if at_j.last { finish(sum_j, j) } else { sum_j };
         }
     }
+}
+
+/// Where an edge falls in the edge list of one of its nodes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct EdgePlace {
+    first: bool,
+    last: bool,
 }
 
 #[cfg(test)]

@@ -68,8 +68,8 @@ fn propagation(c: &mut Criterion) {
     "x86_64+sse4.1",
 ))]
 fn draw_normals<B: Batch>(normals: &mut B::Normals, out: &mut [B]) {
-    for pair in out.chunks_exact_mut(2) {
-        (pair[0], pair[1]) = normals.pair();
+    for variables in out.chunks_exact_mut(16) {
+        normals.fill(variables);
     }
 }
 

@@ -54,7 +54,7 @@ macro_rules! lane_type {
             }
             #[inline(always)]
             fn sin(self) -> Self {
-                self.sin_cos().0
+                self.sine()
             }
             #[inline(always)]
             fn cos(self) -> Self {
@@ -101,46 +101,63 @@ lane_type!(
     Lanes32, f32, LANES32
 );
 
-/// `sin_cos` of a lane type: Cody–Waite reduction by π/2 in three parts, the
-/// polynomials `(sin, cos)` of r ∈ [−π/4, π/4] with z = r², then the quadrant's
-/// swap and signs by bit masks. Branch-free, one loop per stage: the shape the
-/// auto-vectoriser turns into full-width SIMD. `FRAC_2_PI`, `ROUNDER` and
-/// `PIO2_1..3` are the calling module's constants for the element type.
+/// `sin_cos` of a lane type, and `$array_fn`, the same for an array of any
+/// width (so callers can interleave several batches' independent chains): the
+/// quadrant q = round(x · 2/π) (`$shifted` is x · 2/π + `ROUNDER`), Cody–Waite
+/// reduction r = x − q · π/2 in three parts (`$reduced`), the polynomials
+/// `(sin, cos)` of r ∈ [−π/4, π/4] with z = r², then the quadrant's swap and
+/// signs by bit masks.
+/// Branch-free, one loop per stage: the shape the auto-vectoriser turns into
+/// full-width SIMD. `FRAC_2_PI`, `ROUNDER` and `PIO2_1..3` are the calling
+/// module's constants for the element type.
 macro_rules! lane_sin_cos {
-    ($(#[$doc:meta])* $name:ident, $elem:ty, $bits:ty, $width:expr, |$r:ident, $z:ident| ($sin:expr, $cos:expr)) => {
+    ($(#[$doc:meta])* $name:ident, $array_fn:ident, $elem:ty, $bits:ty,
+     |$x:ident| $shifted:expr, |$xr:ident, $q:ident| $reduced:expr,
+     |$r:ident, $z:ident| ($sin:expr, $cos:expr)) => {
         impl $name {
             $(#[$doc])*
             #[inline(always)]
             pub fn sin_cos(self) -> ($name, $name) {
-                let x = self.0;
-                let mut quadrant: [$bits; $width] = [0; $width];
-                let mut r: [$elem; $width] = [0.0; $width];
-                for l in 0..$width {
-                    let shifted = x[l] * FRAC_2_PI + ROUNDER;
-                    quadrant[l] = shifted.to_bits();
-                    let q = shifted - ROUNDER;
-                    r[l] = ((x[l] - q * PIO2_1) - q * PIO2_2) - q * PIO2_3;
-                }
-                let mut s: [$elem; $width] = [0.0; $width];
-                let mut c: [$elem; $width] = [0.0; $width];
-                for l in 0..$width {
-                    let $r = r[l];
-                    let $z = $r * $r;
-                    (s[l], c[l]) = ($sin, $cos);
-                }
-                let mut sin: [$elem; $width] = [0.0; $width];
-                let mut cos: [$elem; $width] = [0.0; $width];
-                let sign_shift = <$bits>::BITS - 2;
-                for l in 0..$width {
-                    let swap = (0 as $bits).wrapping_sub(quadrant[l] & 1);
-                    let (sb, cb) = (s[l].to_bits(), c[l].to_bits());
-                    let sin_sign = (quadrant[l] & 2) << sign_shift;
-                    let cos_sign = (quadrant[l].wrapping_add(1) & 2) << sign_shift;
-                    sin[l] = <$elem>::from_bits(((sb & !swap) | (cb & swap)) ^ sin_sign);
-                    cos[l] = <$elem>::from_bits(((cb & !swap) | (sb & swap)) ^ cos_sign);
-                }
+                let (sin, cos) = $array_fn(self.0);
                 ($name(sin), $name(cos))
             }
+        }
+
+        /// (sin, cos) of every element, as [`
+        #[doc = stringify!($name)]
+        /// ::sin_cos`].
+        #[inline(always)]
+        pub(crate) fn $array_fn<const W: usize>(x: [$elem; W]) -> ([$elem; W], [$elem; W]) {
+            let mut quadrant: [$bits; W] = [0; W];
+            let mut r: [$elem; W] = [0.0; W];
+            for l in 0..W {
+                let shifted = {
+                    let $x = x[l];
+                    $shifted
+                };
+                quadrant[l] = shifted.to_bits();
+                let ($xr, $q) = (x[l], shifted - ROUNDER);
+                r[l] = $reduced;
+            }
+            let mut s: [$elem; W] = [0.0; W];
+            let mut c: [$elem; W] = [0.0; W];
+            for l in 0..W {
+                let $r = r[l];
+                let $z = $r * $r;
+                (s[l], c[l]) = ($sin, $cos);
+            }
+            let mut sin: [$elem; W] = [0.0; W];
+            let mut cos: [$elem; W] = [0.0; W];
+            let sign_shift = <$bits>::BITS - 2;
+            for l in 0..W {
+                let swap = (0 as $bits).wrapping_sub(quadrant[l] & 1);
+                let (sb, cb) = (s[l].to_bits(), c[l].to_bits());
+                let sin_sign = (quadrant[l] & 2) << sign_shift;
+                let cos_sign = (quadrant[l].wrapping_add(1) & 2) << sign_shift;
+                sin[l] = <$elem>::from_bits(((sb & !swap) | (cb & swap)) ^ sin_sign);
+                cos[l] = <$elem>::from_bits(((cb & !swap) | (sb & swap)) ^ cos_sign);
+            }
+            (sin, cos)
         }
     };
 }
@@ -149,9 +166,19 @@ pub(crate) use lane_sin_cos;
 lane_sin_cos!(
     /// (sin, cos) of every lane for |x| < 2⁵⁰; non-finite lanes give non-finite
     /// results.
-    Lanes, f64, u64, LANES,
+    Lanes, sin_cos_f64, f64, u64,
+    |x| x * FRAC_2_PI + ROUNDER,
+    |x, q| ((x - q * PIO2_1) - q * PIO2_2) - q * PIO2_3,
     |r, z| (r + r * z * horner(z, &SIN), 1.0 - 0.5 * z + z * z * horner(z, &COS))
 );
+
+impl Lanes {
+    /// sin of every lane: the first half of [`Lanes::sin_cos`].
+    #[inline(always)]
+    pub fn sine(self) -> Lanes {
+        self.sin_cos().0
+    }
+}
 
 const FRAC_2_PI: f64 = std::f64::consts::FRAC_2_PI;
 /// π/2 split into three parts whose first two have 33 significant bits (fdlibm).

@@ -10,7 +10,8 @@
 
 use rand::Rng;
 
-use crate::lanes::{LANES, LANES32, Lanes, Lanes32};
+use crate::lanes::{LANES, LANES32, Lanes, Lanes32, sin_cos_f64};
+use crate::lanes32::sin_cos_f32;
 use crate::precision::NormalPairs;
 
 /// Eight xoshiro256+ generators, one per 64-bit lane.
@@ -55,26 +56,82 @@ impl Xoshiro8 {
 #[derive(Debug, Clone)]
 pub struct NormalLanes(Xoshiro8);
 
+/// Box–Muller in f64 on `W` lanes: u₁ ∈ (0, 1] and u₂ ∈ [0, 1), 52 random bits
+/// each from `a` and `b`, give (r cos θ, r sin θ) with r = √(−2 ln u₁), θ = 2πu₂.
+/// One loop per stage, so every stage vectorises.
+#[inline(always)]
+fn box_muller<const W: usize>(a: [u64; W], b: [u64; W]) -> ([f64; W], [f64; W]) {
+    let mut radius = [0.0; W];
+    let mut angle = [0.0; W];
+    for l in 0..W {
+        let u1 = 2.0 - f64::from_bits(0x3ff0_0000_0000_0000 | (a[l] >> 12));
+        radius[l] = (-2.0 * ln_unit(u1)).sqrt();
+        angle[l] = std::f64::consts::TAU * (f64::from_bits(0x3ff0_0000_0000_0000 | (b[l] >> 12)) - 1.0);
+    }
+    let (s, c) = sin_cos_f64(angle);
+    (
+        std::array::from_fn(|l| radius[l] * c[l]),
+        std::array::from_fn(|l| radius[l] * s[l]),
+    )
+}
+
+/// Box–Muller in f32 on `W` lanes, as [`box_muller`] with 23 random bits per
+/// uniform.
+#[inline(always)]
+fn box_muller32<const W: usize>(a: [u32; W], b: [u32; W]) -> ([f32; W], [f32; W]) {
+    let mut radius = [0.0f32; W];
+    let mut angle = [0.0f32; W];
+    for l in 0..W {
+        let u1 = 2.0 - f32::from_bits(0x3f80_0000 | (a[l] >> 9));
+        radius[l] = (-2.0 * ln_unit32(u1)).sqrt();
+        angle[l] = std::f32::consts::TAU * (f32::from_bits(0x3f80_0000 | (b[l] >> 9)) - 1.0);
+    }
+    let (s, c) = sin_cos_f32(angle);
+    (
+        std::array::from_fn(|l| radius[l] * c[l]),
+        std::array::from_fn(|l| radius[l] * s[l]),
+    )
+}
+
+/// `N` batches as one array.
+#[inline(always)]
+fn joined<T: Copy + Default, const N: usize, const W: usize>(parts: [[T; N]; 2]) -> [T; W] {
+    std::array::from_fn(|l| parts[l / N][l % N])
+}
+
+/// Splits `2 · N` values into two batches.
+#[inline(always)]
+fn split<T: Copy, const N: usize, const W: usize>(all: [T; W]) -> [[T; N]; 2] {
+    std::array::from_fn(|h| std::array::from_fn(|l| all[h * N + l]))
+}
+
 impl NormalPairs<Lanes> for NormalLanes {
     fn from_rng<R: Rng>(rng: &mut R) -> Self {
         NormalLanes(Xoshiro8::from_rng(rng))
     }
 
     #[inline(always)]
-    fn pair(&mut self) -> (Lanes, Lanes) {
-        let a = self.0.next_bits();
-        let b = self.0.next_bits();
-        // u1 ∈ (0, 1], u2 ∈ [0, 1), 52 random bits each; one loop per stage so
-        // every stage vectorises.
-        let mut radius = [0.0; LANES];
-        let mut angle = [0.0; LANES];
-        for l in 0..LANES {
-            let u1 = 2.0 - f64::from_bits(0x3ff0_0000_0000_0000 | (a[l] >> 12));
-            radius[l] = (-2.0 * ln_unit(u1)).sqrt();
-            angle[l] = std::f64::consts::TAU * (f64::from_bits(0x3ff0_0000_0000_0000 | (b[l] >> 12)) - 1.0);
+    fn fill(&mut self, out: &mut [Lanes]) {
+        assert!(out.len().is_multiple_of(2), "normals come in pairs of batches");
+        let mut quads = out.chunks_exact_mut(4);
+        for quad in &mut quads {
+            // Two refills on one array of 2 · LANES: the same draws as two pairs
+            // in turn, with twice the independent work per instruction window.
+            let (a0, b0, a1, b1) = (
+                self.0.next_bits(),
+                self.0.next_bits(),
+                self.0.next_bits(),
+                self.0.next_bits(),
+            );
+            let (c, s) = box_muller::<{ 2 * LANES }>(joined([a0, a1]), joined([b0, b1]));
+            let ([c0, c1], [s0, s1]) = (split::<_, LANES, { 2 * LANES }>(c), split::<_, LANES, { 2 * LANES }>(s));
+            quad.copy_from_slice(&[Lanes(c0), Lanes(s0), Lanes(c1), Lanes(s1)]);
         }
-        let (s, c) = Lanes(angle).sin_cos();
-        (Lanes(radius) * c, Lanes(radius) * s)
+        for pair in quads.into_remainder().chunks_exact_mut(2) {
+            let (a, b) = (self.0.next_bits(), self.0.next_bits());
+            let (c, s) = box_muller(a, b);
+            pair.copy_from_slice(&[Lanes(c), Lanes(s)]);
+        }
     }
 }
 
@@ -100,18 +157,24 @@ impl NormalPairs<Lanes32> for NormalLanes32 {
     }
 
     #[inline(always)]
-    fn pair(&mut self) -> (Lanes32, Lanes32) {
-        let a = halves(self.0.next_bits());
-        let b = halves(self.0.next_bits());
-        let mut radius = [0.0f32; LANES32];
-        let mut angle = [0.0f32; LANES32];
-        for l in 0..LANES32 {
-            let u1 = 2.0 - f32::from_bits(0x3f80_0000 | (a[l] >> 9));
-            radius[l] = (-2.0 * ln_unit32(u1)).sqrt();
-            angle[l] = std::f32::consts::TAU * (f32::from_bits(0x3f80_0000 | (b[l] >> 9)) - 1.0);
+    fn fill(&mut self, out: &mut [Lanes32]) {
+        assert!(out.len().is_multiple_of(2), "normals come in pairs of batches");
+        let mut next = || halves(self.0.next_bits());
+        let mut quads = out.chunks_exact_mut(4);
+        for quad in &mut quads {
+            let (a0, b0, a1, b1) = (next(), next(), next(), next());
+            let (c, s) = box_muller32::<{ 2 * LANES32 }>(joined([a0, a1]), joined([b0, b1]));
+            let ([c0, c1], [s0, s1]) = (
+                split::<_, LANES32, { 2 * LANES32 }>(c),
+                split::<_, LANES32, { 2 * LANES32 }>(s),
+            );
+            quad.copy_from_slice(&[Lanes32(c0), Lanes32(s0), Lanes32(c1), Lanes32(s1)]);
         }
-        let (s, c) = Lanes32(angle).sin_cos();
-        (Lanes32(radius) * c, Lanes32(radius) * s)
+        for pair in quads.into_remainder().chunks_exact_mut(2) {
+            let (a, b) = (next(), next());
+            let (c, s) = box_muller32(a, b);
+            pair.copy_from_slice(&[Lanes32(c), Lanes32(s)]);
+        }
     }
 }
 
@@ -216,12 +279,11 @@ mod tests {
         let mut g = B::Normals::from_rng(&mut seeded(seed));
         let mut out = Vec::with_capacity(pairs * 2 * B::WIDTH);
         let mut buf = vec![B::elem(0.0); B::WIDTH];
-        for _ in 0..pairs {
-            let (a, b) = g.pair();
-            for batch in [a, b] {
-                batch.store(&mut buf);
-                out.extend(buf.iter().map(|&x| x.into()));
-            }
+        let mut batches = vec![B::constant(0.0); 2 * pairs];
+        g.fill(&mut batches);
+        for batch in batches {
+            batch.store(&mut buf);
+            out.extend(buf.iter().map(|&x| x.into()));
         }
         out
     }

@@ -106,9 +106,7 @@ impl<B: Batch> Particles<B> {
                 }
             }
             f.eval(&self.batch, &mut self.batch_rate);
-            for pair in self.noise.chunks_exact_mut(2) {
-                (pair[0], pair[1]) = normals.pair();
-            }
+            normals.fill(&mut self.noise);
             let target = if selection.is_some() {
                 &mut self.spare
             } else {

@@ -66,12 +66,13 @@ pub trait Batch: Scalar + 'static {
     fn finiteness_term(self) -> Self;
 }
 
-/// A generator of standard normal batches, two per call.
+/// A generator of standard normal batches, two per refill.
 pub trait NormalPairs<B>: Clone + Debug + Send {
     /// Seeds the generator from `rng`.
     fn from_rng<R: Rng>(rng: &mut R) -> Self;
-    /// Two batches of independent N(0, 1) draws.
-    fn pair(&mut self) -> (B, B);
+    /// Fills `out` (an even number of batches) with independent N(0, 1) draws,
+    /// two batches per generator refill, in order.
+    fn fill(&mut self, out: &mut [B]);
 }
 
 macro_rules! batch {
