@@ -111,9 +111,9 @@ lane_type!(
 /// full-width SIMD. `FRAC_2_PI`, `ROUNDER` and `PIO2_1..3` are the calling
 /// module's constants for the element type.
 macro_rules! lane_sin_cos {
-    ($(#[$doc:meta])* $name:ident, $array_fn:ident, $elem:ty, $bits:ty,
+    ($(#[$doc:meta])* $name:ident, $array_fn:ident, $rotate_fn:ident, $elem:ty, $bits:ty,
      |$x:ident| $shifted:expr, |$xr:ident, $q:ident| $reduced:expr,
-     |$r:ident, $z:ident| ($sin:expr, $cos:expr)) => {
+     |$r:ident, $z:ident| $sin_cos:expr) => {
         impl $name {
             $(#[$doc])*
             #[inline(always)]
@@ -144,20 +144,29 @@ macro_rules! lane_sin_cos {
             for l in 0..W {
                 let $r = r[l];
                 let $z = $r * $r;
-                (s[l], c[l]) = ($sin, $cos);
+                (s[l], c[l]) = $sin_cos;
             }
             let mut sin: [$elem; W] = [0.0; W];
             let mut cos: [$elem; W] = [0.0; W];
-            let sign_shift = <$bits>::BITS - 2;
             for l in 0..W {
-                let swap = (0 as $bits).wrapping_sub(quadrant[l] & 1);
-                let (sb, cb) = (s[l].to_bits(), c[l].to_bits());
-                let sin_sign = (quadrant[l] & 2) << sign_shift;
-                let cos_sign = (quadrant[l].wrapping_add(1) & 2) << sign_shift;
-                sin[l] = <$elem>::from_bits(((sb & !swap) | (cb & swap)) ^ sin_sign);
-                cos[l] = <$elem>::from_bits(((cb & !swap) | (sb & swap)) ^ cos_sign);
+                (sin[l], cos[l]) = $rotate_fn(quadrant[l], s[l], c[l]);
             }
             (sin, cos)
+        }
+
+        /// (sin, cos) of r + q · π/2 from (sin r, cos r) and the low two bits of
+        /// `quadrant` (q mod 4): a swap and signs by bit masks.
+        #[inline(always)]
+        pub(crate) fn $rotate_fn(quadrant: $bits, sin_r: $elem, cos_r: $elem) -> ($elem, $elem) {
+            let sign_shift = <$bits>::BITS - 2;
+            let swap = (0 as $bits).wrapping_sub(quadrant & 1);
+            let (sb, cb) = (sin_r.to_bits(), cos_r.to_bits());
+            let sin_sign = (quadrant & 2) << sign_shift;
+            let cos_sign = (quadrant.wrapping_add(1) & 2) << sign_shift;
+            (
+                <$elem>::from_bits(((sb & !swap) | (cb & swap)) ^ sin_sign),
+                <$elem>::from_bits(((cb & !swap) | (sb & swap)) ^ cos_sign),
+            )
         }
     };
 }
@@ -166,7 +175,7 @@ pub(crate) use lane_sin_cos;
 lane_sin_cos!(
     /// (sin, cos) of every lane for |x| < 2⁵⁰; non-finite lanes give non-finite
     /// results.
-    Lanes, sin_cos_f64, f64, u64,
+    Lanes, sin_cos_f64, rotate_f64, f64, u64,
     |x| x * FRAC_2_PI + ROUNDER,
     |x, q| ((x - q * PIO2_1) - q * PIO2_2) - q * PIO2_3,
     |r, z| (r + r * z * horner(z, &SIN), 1.0 - 0.5 * z + z * z * horner(z, &COS))

@@ -13,14 +13,20 @@ use crate::lanes::{LANES32, Lanes32, lane_sin_cos};
 
 lane_sin_cos!(
     /// (sin, cos) of every lane; non-finite lanes give non-finite results.
-    Lanes32, sin_cos_f32, f32, u32,
+    Lanes32, sin_cos_f32, rotate_f32, f32, u32,
     |x| x.mul_add(FRAC_2_PI, ROUNDER),
     |x, q| (-q).mul_add(PIO2_3, (-q).mul_add(PIO2_2, (-q).mul_add(PIO2_1, x))),
-    |r, z| (
-        (r * z).mul_add(SIN[0].mul_add(z, SIN[1]).mul_add(z, SIN[2]), r),
-        (z * z).mul_add(COS[0].mul_add(z, COS[1]).mul_add(z, COS[2]), (-0.5f32).mul_add(z, 1.0))
-    )
+    |r, z| sin_cos_reduced(r, z)
 );
+
+/// (sin r, cos r) for |r| ≤ π/4 and z = r² (the Cephes polynomials).
+#[inline(always)]
+pub(crate) fn sin_cos_reduced(r: f32, z: f32) -> (f32, f32) {
+    (
+        (r * z).mul_add(SIN[0].mul_add(z, SIN[1]).mul_add(z, SIN[2]), r),
+        (z * z).mul_add(COS[0].mul_add(z, COS[1]).mul_add(z, COS[2]), (-0.5f32).mul_add(z, 1.0)),
+    )
+}
 
 impl Lanes32 {
     /// sin of every lane: q = round(x/π), r = x − qπ in three parts (|r| ≤ π/2),

@@ -4,14 +4,15 @@
 //! all vectorisable); their top bits become uniforms by exponent stuffing, and
 //! Box–Muller turns pairs (u₁, u₂) into sqrt(−2 ln u₁)·(cos 2πu₂, sin 2πu₂) with
 //! a branch-free fdlibm-style log and the lane sin/cos. In f64 every uniform
-//! takes 52 bits of one output; in f32 each output gives two uniforms of 23 bits
-//! (so |ξ| ≤ 5.6: the mass beyond is 2·10⁻⁸). The generators are seeded from the
-//! run's keyed stream, so the draws are as reproducible as it is.
+//! takes 52 bits of one output. In f32 each output gives two 32-bit halves: u₁
+//! takes 23 bits of one (so |ξ| ≤ 5.6: the mass beyond is 2·10⁻⁸), the angle 25
+//! bits of another, 2 for its quadrant and 23 within it. The generators are
+//! seeded from the run's keyed stream, so the draws are as reproducible as it is.
 
 use rand::Rng;
 
 use crate::lanes::{LANES, LANES32, Lanes, Lanes32, sin_cos_f64};
-use crate::lanes32::sin_cos_f32;
+use crate::lanes32::{rotate_f32, sin_cos_reduced};
 use crate::precision::NormalPairs;
 
 /// Eight xoshiro256+ generators, one per 64-bit lane.
@@ -75,22 +76,32 @@ fn box_muller<const W: usize>(a: [u64; W], b: [u64; W]) -> ([f64; W], [f64; W]) 
     )
 }
 
-/// Box–Muller in f32 on `W` lanes, as [`box_muller`] with 23 random bits per
-/// uniform.
+/// Box–Muller in f32 on `W` lanes: u₁ ∈ (0, 1] from the top 23 bits of `a`
+/// gives r = √(−2 ln u₁); the angle θ = q · π/2 + t comes straight from the bits
+/// of `b`, its top two as the quadrant q and the next 23 as t ∈ [−π/4, π/4) (a
+/// signed fraction of a quadrant), so sin t and cos t need no range reduction.
 #[inline(always)]
 fn box_muller32<const W: usize>(a: [u32; W], b: [u32; W]) -> ([f32; W], [f32; W]) {
+    const QUADRANT_STEP: f32 = std::f32::consts::FRAC_PI_2 / 8_388_608.0;
     let mut radius = [0.0f32; W];
-    let mut angle = [0.0f32; W];
+    let mut t = [0.0f32; W];
     for l in 0..W {
         let u1 = 2.0 - f32::from_bits(0x3f80_0000 | (a[l] >> 9));
         radius[l] = (-2.0 * ln_unit32(u1)).sqrt();
-        angle[l] = std::f32::consts::TAU * (f32::from_bits(0x3f80_0000 | (b[l] >> 9)) - 1.0);
+        t[l] = (((b[l] << 2) as i32) >> 9) as f32 * QUADRANT_STEP;
     }
-    let (s, c) = sin_cos_f32(angle);
-    (
-        std::array::from_fn(|l| radius[l] * c[l]),
-        std::array::from_fn(|l| radius[l] * s[l]),
-    )
+    let mut sin_t = [0.0f32; W];
+    let mut cos_t = [0.0f32; W];
+    for l in 0..W {
+        (sin_t[l], cos_t[l]) = sin_cos_reduced(t[l], t[l] * t[l]);
+    }
+    let mut x = [0.0f32; W];
+    let mut y = [0.0f32; W];
+    for l in 0..W {
+        let (sin, cos) = rotate_f32(b[l] >> 30, sin_t[l], cos_t[l]);
+        (x[l], y[l]) = (radius[l] * cos, radius[l] * sin);
+    }
+    (x, y)
 }
 
 /// `N` batches as one array.
@@ -332,5 +343,22 @@ mod tests {
             cross::<Lanes32>(0, LANES).abs() < bound,
             "low and high half of one output"
         );
+        // The two coordinates of one Box–Muller pair (a lane of the first batch
+        // and the same lane of the second): uncorrelated, and E[x² y²] = 1 as for
+        // independent normals (Var x²y² = 8), which a skewed angle would break.
+        assert!(cross::<Lanes>(3, 3 + LANES).abs() < bound);
+        assert!(cross::<Lanes32>(3, 3 + LANES32).abs() < bound);
+        fn squares<B: Batch>(a: usize, b: usize) -> f64 {
+            let z = draws::<B>(5, 20_000);
+            let per = 2 * B::WIDTH;
+            let reps = z.len() / per;
+            (0..reps)
+                .map(|r| (z[r * per + a] * z[r * per + b]).powi(2))
+                .sum::<f64>()
+                / reps as f64
+        }
+        let bound = 5.0 * (8.0 / 20_000f64).sqrt();
+        assert!((squares::<Lanes>(3, 3 + LANES) - 1.0).abs() < bound);
+        assert!((squares::<Lanes32>(3, 3 + LANES32) - 1.0).abs() < bound);
     }
 }
