@@ -87,7 +87,7 @@ fn box_muller32<const W: usize>(a: [u32; W], b: [u32; W]) -> ([f32; W], [f32; W]
     let mut t = [0.0f32; W];
     for l in 0..W {
         let u1 = 2.0 - f32::from_bits(0x3f80_0000 | (a[l] >> 9));
-        radius[l] = (-2.0 * ln_unit32(u1)).sqrt();
+        radius[l] = minus_two_ln_unit32(u1).sqrt();
         t[l] = (((b[l] << 2) as i32) >> 9) as f32 * QUADRANT_STEP;
     }
     let mut sin_t = [0.0f32; W];
@@ -227,25 +227,25 @@ const LN2_HI32: f32 = 6.931_381e-1;
 const LN2_LO32: f32 = 9.058_001e-6;
 const LG32: [f32; 4] = [6.666_666e-1, 4.000_097_2e-1, 2.849_878_7e-1, 2.427_907_9e-1];
 
-/// ln x in f32 for normal positive finite x: the same reduction as [`ln_unit`]
-/// with fdlibm's `logf` polynomial.
+/// −2 ln x in f32 for normal positive finite x (Box–Muller's r²): x = 2^k (1 + f)
+/// with √½ ≤ 1 + f < √2, s = f / (2 + f), and fdlibm's `logf`,
+/// ln(1 + f) = f − s (f − R) with R = z (L₁ + L₂ z + L₃ z² + L₄ z³), z = s²;
+/// the factor −2 is folded into the last steps (exact scalings) and every
+/// a·b + c is fused.
 #[inline(always)]
-pub fn ln_unit32(x: f32) -> f32 {
+pub fn minus_two_ln_unit32(x: f32) -> f32 {
     let bits = x.to_bits();
-    let mantissa = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000);
+    let big = (bits & 0x007f_ffff) > 0x0035_04f3; // mantissa > √2
+    // Halve a big mantissa in its exponent bits (1 + f ∈ [√½, √2)).
+    let mantissa = f32::from_bits((bits & 0x007f_ffff) | if big { 0x3f00_0000 } else { 0x3f80_0000 });
     let biased = f32::from_bits(0x4b00_0000 | (bits >> 23)) - 8_388_608.0;
-    let big = mantissa > std::f32::consts::SQRT_2;
-    let m = if big { 0.5 * mantissa } else { mantissa };
-    let k = biased - 127.0 + if big { 1.0 } else { 0.0 };
-    let f = m - 1.0;
+    let k = biased - if big { 126.0 } else { 127.0 };
+    let f = mantissa - 1.0;
     let s = f / (2.0 + f);
     let z = s * s;
-    let w = z * z;
-    let t1 = w * (LG32[1] + w * LG32[3]);
-    let t2 = z * (LG32[0] + w * LG32[2]);
-    let r = t2 + t1;
-    let hfsq = 0.5 * f * f;
-    k * LN2_HI32 - ((hfsq - (s * (hfsq + r) + k * LN2_LO32)) - f)
+    let r = z * LG32[3].mul_add(z, LG32[2]).mul_add(z, LG32[1]).mul_add(z, LG32[0]);
+    let ln1p_times_minus_two = (s + s).mul_add(f - r, -(f + f));
+    k.mul_add(-2.0 * LN2_HI32, k.mul_add(-2.0 * LN2_LO32, ln1p_times_minus_two))
 }
 
 #[cfg(test)]
@@ -266,23 +266,27 @@ mod tests {
         assert!((ln_unit(0.5) + std::f64::consts::LN_2).abs() < 1e-16);
     }
 
+    /// −2 ln x against f64 libm: within 2 f32 ulp relative (absolute below 1).
     #[test]
-    fn f32_log_matches_libm() {
+    fn f32_minus_two_log_matches_libm() {
         let mut x = 1e-37f32;
         while x <= 1.0 {
-            let want = f64::from(x).ln();
-            let err = (f64::from(ln_unit32(x)) - want).abs() / want.abs().max(1.0);
-            assert!(
-                err < 2.0 * f64::from(f32::EPSILON),
-                "ln({x}) = {} vs {want}",
-                ln_unit32(x)
-            );
+            let want = -2.0 * f64::from(x).ln();
+            let got = minus_two_ln_unit32(x);
+            let err = (f64::from(got) - want).abs() / want.abs().max(1.0);
+            assert!(err < 2.0 * f64::from(f32::EPSILON), "-2 ln({x}) = {got} vs {want}");
             x *= 1.000_37;
         }
-        assert_eq!(ln_unit32(1.0), 0.0);
-        // The smallest u₁ Box–Muller sees.
-        let tiny = f32::EPSILON;
-        assert!((f64::from(ln_unit32(tiny)) - f64::from(tiny).ln()).abs() < 1e-5);
+        assert_eq!(minus_two_ln_unit32(1.0), 0.0);
+        assert_eq!(minus_two_ln_unit32(0.5), (2.0 * std::f64::consts::LN_2) as f32);
+        // Either side of the √2 split of the mantissa.
+        for x in [0.707_106_7f32, 0.707_106_8, 1.414_213_5 / 2.0, 0.353_553_4] {
+            let want = -2.0 * f64::from(x).ln();
+            assert!(
+                (f64::from(minus_two_ln_unit32(x)) - want).abs() < 2.0 * f64::from(f32::EPSILON) * want,
+                "{x}"
+            );
+        }
     }
 
     /// Every draw of `pairs` refills, as f64.
