@@ -280,7 +280,13 @@ mod tests {
         assert_eq!(minus_two_ln_unit32(1.0), 0.0);
         assert_eq!(minus_two_ln_unit32(0.5), (2.0 * std::f64::consts::LN_2) as f32);
         // Either side of the √2 split of the mantissa.
-        for x in [0.707_106_7f32, 0.707_106_8, 1.414_213_5 / 2.0, 0.353_553_4] {
+        let half_sqrt2 = std::f32::consts::FRAC_1_SQRT_2;
+        for x in [
+            half_sqrt2,
+            half_sqrt2.next_up(),
+            half_sqrt2.next_down(),
+            0.5 * half_sqrt2,
+        ] {
             let want = -2.0 * f64::from(x).ln();
             assert!(
                 (f64::from(minus_two_ln_unit32(x)) - want).abs() < 2.0 * f64::from(f32::EPSILON) * want,
