@@ -20,7 +20,12 @@ pub const LANES32: usize = 16;
 macro_rules! lane_type {
     ($(#[$doc:meta])* $name:ident, $elem:ty, $width:expr) => {
         $(#[$doc])*
+        ///
+        /// Aligned to 64 bytes (a cache line): the filter's batch buffers are
+        /// `Vec`s of lanes, and a batch that straddles two lines makes each load
+        /// and store split, and a store reloaded at once miss forwarding.
         #[derive(Debug, Clone, Copy, PartialEq)]
+        #[repr(align(64))]
         pub struct $name(pub [$elem; $width]);
 
         lane_type!(@op $name, Add, add, AddAssign, add_assign, +=);
@@ -401,6 +406,16 @@ mod tests {
             let (s, c) = sin_cos(x);
             assert!(!s.is_finite() && !c.is_finite());
         }
+    }
+
+    /// Every lane type fills exactly one cache line and starts on one, so a
+    /// `Vec` of batches never has a batch straddling two lines.
+    #[test]
+    fn lanes_are_one_aligned_cache_line() {
+        assert_eq!((size_of::<Lanes>(), align_of::<Lanes>()), (64, 64));
+        assert_eq!((size_of::<Lanes32>(), align_of::<Lanes32>()), (64, 64));
+        let v = vec![Lanes32::constant(0.0); 3];
+        assert!(v.iter().all(|b| std::ptr::from_ref(b) as usize % 64 == 0));
     }
 
     #[test]
