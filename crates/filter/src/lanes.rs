@@ -414,8 +414,8 @@ mod tests {
     fn lanes_are_one_aligned_cache_line() {
         assert_eq!((size_of::<Lanes>(), align_of::<Lanes>()), (64, 64));
         assert_eq!((size_of::<Lanes32>(), align_of::<Lanes32>()), (64, 64));
-        let v = vec![Lanes32::constant(0.0); 3];
-        assert!(v.iter().all(|b| std::ptr::from_ref(b) as usize % 64 == 0));
+        let v: Vec<Lanes32> = (0..3).map(|i| Lanes32::constant(f64::from(i))).collect();
+        assert!(v.iter().all(|b| (std::ptr::from_ref(b) as usize).is_multiple_of(64)));
     }
 
     #[test]
