@@ -93,21 +93,22 @@ impl KuramotoParams {
                 last_edge[node] = Some(e);
             }
         }
-        let place = |node: usize, e: usize| EdgePlace {
+        let end = |node: usize, e: usize| EdgeEnd {
+            node,
             first: first_edge[node] == Some(e),
             last: last_edge[node] == Some(e),
+            omega: omega[node],
         };
-        let places = edges
+        let ends = edges
             .iter()
             .enumerate()
-            .map(|(e, &(i, j))| (place(i, e), place(j, e)))
+            .map(|(e, &(i, j))| [end(i, e), end(j, e)])
             .collect();
         let isolated = (0..n).filter(|&i| last_edge[i].is_none()).collect();
         Ok(Kuramoto {
             omega,
             coupling: self.coupling,
-            edges,
-            places,
+            ends,
             isolated,
         })
     }
@@ -145,10 +146,8 @@ fn unimodal(w: Vec<f64>) -> Vec<f64> {
 pub struct Kuramoto {
     omega: Vec<f64>,
     coupling: f64,
-    /// Undirected edges (i, j), i < j.
-    edges: Vec<(usize, usize)>,
-    /// Per edge, where it falls in the edge lists of node i and of node j.
-    places: Vec<(EdgePlace, EdgePlace)>,
+    /// The two ends (i, j), i < j, of every undirected edge, in edge order.
+    ends: Vec<[EdgeEnd; 2]>,
     /// Nodes without edges.
     isolated: Vec<usize>,
 }
@@ -176,26 +175,29 @@ impl VectorField for Kuramoto {
     /// per lane, and cost as much as the sines).
     #[inline(always)]
     fn eval<S: Scalar>(&self, x: &[S], dx: &mut [S]) {
-        let zero = S::constant(0.0);
-        let finish = |d: S, i: usize| S::constant(self.omega[i]) + d.scale(self.coupling);
+        let (zero, coupling) = (S::constant(0.0), self.coupling);
+        let finish = |d: S, omega: f64| S::constant(omega) + d.scale(coupling);
         for &i in &self.isolated {
-            dx[i] = finish(zero, i);
+            dx[i] = finish(zero, self.omega[i]);
         }
-        for (&(i, j), &(at_i, at_j)) in self.edges.iter().zip(&self.places) {
-            let s = (x[j] - x[i]).sin();
-            let sum_i = if at_i.first { zero } else { dx[i] } + s;
-            dx[i] = if at_i.last { finish(sum_i, i) } else { sum_i };
-            let sum_j = if at_j.first { zero } else { dx[j] } - s;
-            dx[j] = if at_j.last { finish(sum_j, j) } else { sum_j };
+        for [a, b] in &self.ends {
+            let s = (x[b.node] - x[a.node]).sin();
+            let sum = if a.first { zero } else { dx[a.node] } + s;
+            dx[a.node] = if a.last { finish(sum, a.omega) } else { sum };
+            let sum = if b.first { zero } else { dx[b.node] } - s;
+            dx[b.node] = if b.last { finish(sum, b.omega) } else { sum };
         }
     }
 }
 
-/// Where an edge falls in the edge list of one of its nodes.
+/// One end of an edge: its node, whether the edge is the node's first and
+/// last in edge order, and the node's ω (read where its ẋ is formed).
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct EdgePlace {
+struct EdgeEnd {
+    node: usize,
     first: bool,
     last: bool,
+    omega: f64,
 }
 
 #[cfg(test)]
