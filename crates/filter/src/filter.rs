@@ -3,6 +3,7 @@
 use netobs_dynamics::VectorField;
 use rand::Rng;
 
+use crate::aligned::Aligned;
 use crate::lanes::{self, Lanes};
 use crate::precision::{Batch, NormalPairs};
 use crate::weights::{self, Normalised};
@@ -35,13 +36,13 @@ pub struct ParticleFilter<'m, F, B: Batch = Lanes> {
     rows: Vec<usize>,
     particles: Particles<B>,
     normals: B::Normals,
-    log_weights: Vec<f64>,
-    weights: Vec<f64>,
+    log_weights: Aligned<f64>,
+    weights: Aligned<f64>,
     ancestors: Vec<usize>,
     /// The last step resampled and `ancestors` is not applied yet: the next
     /// propagation copies them.
     selection_pending: bool,
-    scratch: Vec<f64>,
+    scratch: Aligned<f64>,
     estimate: Vec<f64>,
 }
 
@@ -58,11 +59,11 @@ impl<'m, F: VectorField, B: Batch> ParticleFilter<'m, F, B> {
             rows: rows.to_vec(),
             particles: Particles::new(n, x0),
             normals: B::Normals::from_rng(rng),
-            log_weights: vec![0.0; n],
-            weights: vec![1.0 / n as f64; n],
+            log_weights: Aligned::new(n, 0.0),
+            weights: Aligned::new(n, 1.0 / n as f64),
             ancestors: vec![0; n],
             selection_pending: false,
-            scratch: vec![0.0; 2 * n],
+            scratch: Aligned::new(2 * n, 0.0),
             estimate: x0.to_vec(),
         }
     }
@@ -126,7 +127,7 @@ impl<'m, F: VectorField, B: Batch> ParticleFilter<'m, F, B> {
             self.log_weights.fill(0.0);
         } else {
             let shift = max + total.ln();
-            for lw in &mut self.log_weights {
+            for lw in self.log_weights.iter_mut() {
                 *lw -= shift;
             }
         }

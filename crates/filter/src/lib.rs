@@ -7,6 +7,7 @@
 //! seed; [`MonteCarlo`] runs many (set, run) items on its own rayon pool; and
 //! [`EtaScore`] turns the runs into η_i, quartiles and η.
 
+mod aligned;
 mod config;
 mod error;
 mod experiment;

@@ -3,6 +3,7 @@
 
 use netobs_dynamics::VectorField;
 
+use crate::aligned::Aligned;
 use crate::lanes::Lanes;
 use crate::precision::{Batch, NormalPairs};
 
@@ -19,7 +20,7 @@ pub struct Particles<B: Batch = Lanes> {
     batch: Vec<B>,
     batch_rate: Vec<B>,
     noise: Vec<B>,
-    finiteness: Vec<f64>,
+    finiteness: Aligned<f64>,
 }
 
 impl<B: Batch> Particles<B> {
@@ -40,7 +41,7 @@ impl<B: Batch> Particles<B> {
             batch: vec![B::constant(0.0); dim],
             batch_rate: vec![B::constant(0.0); dim],
             noise: vec![B::constant(0.0); dim.div_ceil(2) * 2],
-            finiteness: vec![0.0; stride],
+            finiteness: Aligned::new(stride, 0.0),
         }
     }
 
