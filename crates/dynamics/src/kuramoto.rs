@@ -169,10 +169,10 @@ impl VectorField for Kuramoto {
 
     /// One sine per undirected edge: s = sin(x_j − x_i) pulls x_i by +s and x_j
     /// by −s, since sin is odd. A node's sum starts at its first edge and its
-    /// ẋ = ω + ρ Σ is formed at its last, so each edge stores each end once and
-    /// never reads back a value it has just stored (a pass over the nodes of their
-    /// own was vectorised by the compiler across nodes, with a gather and a scatter
-    /// per lane, and cost as much as the sines).
+    /// ẋ = ω + ρ Σ is formed at its last, so each edge loads and stores each of
+    /// its ends once (a pass over the nodes of their own was vectorised by the
+    /// compiler across nodes, with a gather and a scatter per lane, and cost as
+    /// much as the sines).
     #[inline(always)]
     fn eval<S: Scalar>(&self, x: &[S], dx: &mut [S]) {
         let (zero, coupling) = (S::constant(0.0), self.coupling);

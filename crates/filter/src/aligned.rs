@@ -13,7 +13,7 @@ pub struct Aligned<E> {
     len: usize,
 }
 
-impl<E: Copy + Default> Aligned<E> {
+impl<E: Copy> Aligned<E> {
     /// `len` copies of `value`.
     pub fn new(len: usize, value: E) -> Self {
         let slack = (64 / size_of::<E>().max(1)).max(1);

@@ -138,7 +138,8 @@ impl<'m, F: VectorField, B: Batch> ParticleFilter<'m, F, B> {
 /// The step compiled for several x86-64 feature levels and chosen at run time
 /// (one binary, every machine). Rust never contracts a·b + c, and the f32
 /// lanes' `mul_add` is fused on every level (the FMA instruction, or libm's
-/// `fmaf` where there is none), so every level computes bit-identical results.
+/// correctly rounded `fmaf` where there is none), so every level computes
+/// bit-identical results.
 #[multiversion::multiversion(targets(
     "x86_64+avx512f+avx512bw+avx512cd+avx512dq+avx512vl",
     "x86_64+avx2+fma",

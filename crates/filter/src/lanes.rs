@@ -15,15 +15,15 @@ pub const LANES: usize = 8;
 pub const LANES32: usize = 16;
 
 /// A lane type: `$width` values of one state variable, one per particle, with
-/// lane-wise arithmetic and the [`Scalar`] functions (sin/cos from the type's
-/// own `sin_cos`).
+/// lane-wise arithmetic and the [`Scalar`] functions (sin from the type's own
+/// `sine`, cos from its `sin_cos`).
 macro_rules! lane_type {
     ($(#[$doc:meta])* $name:ident, $elem:ty, $width:expr) => {
         $(#[$doc])*
         ///
         /// Aligned to 64 bytes (a cache line): the filter's batch buffers are
         /// `Vec`s of lanes, and a batch that straddles two lines makes each load
-        /// and store split, and a store reloaded at once miss forwarding.
+        /// and store split, and a store reloaded at once misses forwarding.
         #[derive(Debug, Clone, Copy, PartialEq)]
         #[repr(align(64))]
         pub struct $name(pub [$elem; $width]);
@@ -111,10 +111,10 @@ lane_type!(
 /// quadrant q = round(x · 2/π) (`$shifted` is x · 2/π + `ROUNDER`), Cody–Waite
 /// reduction r = x − q · π/2 in three parts (`$reduced`), the polynomials
 /// `(sin, cos)` of r ∈ [−π/4, π/4] with z = r², then the quadrant's swap and
-/// signs by bit masks.
+/// signs by bit masks (`$rotate_fn`, also used on its own).
 /// Branch-free, one loop per stage: the shape the auto-vectoriser turns into
-/// full-width SIMD. `FRAC_2_PI`, `ROUNDER` and `PIO2_1..3` are the calling
-/// module's constants for the element type.
+/// full-width SIMD. `ROUNDER` is the calling module's constant for the element
+/// type; `$shifted` and `$reduced` bring their own.
 macro_rules! lane_sin_cos {
     ($(#[$doc:meta])* $name:ident, $array_fn:ident, $rotate_fn:ident, $elem:ty, $bits:ty,
      |$x:ident| $shifted:expr, |$xr:ident, $q:ident| $reduced:expr,
@@ -128,9 +128,7 @@ macro_rules! lane_sin_cos {
             }
         }
 
-        /// (sin, cos) of every element, as [`
-        #[doc = stringify!($name)]
-        /// ::sin_cos`].
+        #[doc = concat!("(sin, cos) of every element, as [`", stringify!($name), "::sin_cos`].")]
         #[inline(always)]
         pub(crate) fn $array_fn<const W: usize>(x: [$elem; W]) -> ([$elem; W], [$elem; W]) {
             let mut quadrant: [$bits; W] = [0; W];

@@ -6,8 +6,8 @@
 //! - `sine`, sin alone (the models' `sin`): reduction by π, so that one odd
 //!   polynomial on [−π/2, π/2] and a sign do, at about half the instructions.
 //!
-//! Both are accurate to a couple of f32 ulp for |x| ≤ 10⁴ (tested against libm);
-//! arguments in the filter are phase differences and Box–Muller angles in [0, 2π).
+//! Both are within 2 ulp of 1 (absolute) of libm for |x| ≤ 10⁴ (tested); the
+//! arguments in the filter are phase differences.
 
 use crate::lanes::{LANES32, Lanes32, lane_sin_cos};
 
@@ -31,7 +31,9 @@ pub(crate) fn sin_cos_reduced(r: f32, z: f32) -> (f32, f32) {
 impl Lanes32 {
     /// sin of every lane: q = round(x/π), r = x − qπ in three parts (|r| ≤ π/2),
     /// sin x = (−1)^q · (r + r z P(z)) with z = r² and P of degree 3 (a minimax
-    /// fit, 5·10⁻⁹ from sin before rounding). Non-finite lanes give NaN.
+    /// fit, 1.7·10⁻⁸ from sin with its f32 coefficients, before rounding). For
+    /// |x| < π · 2²² (≈ 1.3·10⁷), beyond which q's parity is lost; non-finite
+    /// lanes give NaN.
     #[inline(always)]
     pub fn sine(self) -> Lanes32 {
         let x = self.0;
@@ -46,7 +48,7 @@ impl Lanes32 {
         let mut sin = [0.0f32; LANES32];
         for l in 0..LANES32 {
             let (r, z) = (r[l], r[l] * r[l]);
-            let p = SIN9[3].mul_add(z, SIN9[2]).mul_add(z, SIN9[1]).mul_add(z, SIN9[0]);
+            let p = SIN9[0].mul_add(z, SIN9[1]).mul_add(z, SIN9[2]).mul_add(z, SIN9[3]);
             sin[l] = f32::from_bits((r * z).mul_add(p, r).to_bits() ^ (half_turns[l] << 31));
         }
         Lanes32(sin)
@@ -71,8 +73,8 @@ const ROUNDER: f32 = 12_582_912.0;
 const SIN: [f32; 3] = [-1.951_529_6e-4, 8.332_161e-3, -1.666_665_5e-1];
 /// cos r ≈ 1 − z/2 + z² (C₀ z² + C₁ z + C₂).
 const COS: [f32; 3] = [2.443_315_7e-5, -1.388_731_6e-3, 4.166_664_6e-2];
-/// sin r ≈ r + r z P(z) on |r| ≤ π/2, P(z) = S₀ + S₁ z + S₂ z² + S₃ z³.
-const SIN9: [f32; 4] = [-1.666_665_7e-1, 8.333_017e-3, -1.980_661_5e-4, 2.600_054_1e-6];
+/// sin r ≈ r + r z P(z) on |r| ≤ π/2, P(z) = S₀ z³ + S₁ z² + S₂ z + S₃.
+const SIN9: [f32; 4] = [2.600_054_1e-6, -1.980_661_5e-4, 8.333_017e-3, -1.666_665_7e-1];
 
 #[cfg(test)]
 mod tests {
@@ -135,13 +137,13 @@ mod tests {
         }
         assert_eq!(sin_cos(0.0), (0.0, 1.0));
         assert_eq!(sine(0.0), 0.0);
-        // Half-turn boundaries: the sign flips with q.
-        for k in 1..6 {
-            let x = k as f32 * std::f32::consts::PI + 0.25;
-            assert!(
-                (f64::from(sine(x)) - f64::from(x).sin()).abs() < 2.0 * f64::from(f32::EPSILON),
-                "sine({x})"
-            );
+        // Where q steps, at (k + ½)π: |r| ≈ π/2 on either side, the sign flips.
+        for k in -6..6 {
+            let mid = (k as f32 + 0.5) * std::f32::consts::PI;
+            for x in [mid.next_down(), mid, mid.next_up()] {
+                let err = (f64::from(sine(x)) - f64::from(x).sin()).abs();
+                assert!(err < 2.0 * f64::from(f32::EPSILON), "sine({x}) = {}", sine(x));
+            }
         }
     }
 

@@ -2,11 +2,12 @@
 //!
 //! Eight xoshiro256+ generators advance in lock step (add, xor, shift, rotate:
 //! all vectorisable); their top bits become uniforms by exponent stuffing, and
-//! Box–Muller turns pairs (u₁, u₂) into sqrt(−2 ln u₁)·(cos 2πu₂, sin 2πu₂) with
-//! a branch-free fdlibm-style log and the lane sin/cos. In f64 every uniform
-//! takes 52 bits of one output. In f32 each output gives two 32-bit halves: u₁
-//! takes 23 bits of one (so |ξ| ≤ 5.6: the mass beyond is 2·10⁻⁸), the angle 25
-//! bits of another, 2 for its quadrant and 23 within it. The generators are
+//! Box–Muller turns pairs (u₁, θ) into sqrt(−2 ln u₁)·(cos θ, sin θ) with a
+//! branch-free fdlibm-style log. In f64 every uniform takes 52 bits of one
+//! output and θ = 2πu₂ goes through the lane sin/cos. In f32 each output gives
+//! two 32-bit halves: u₁ takes 23 bits of one (so |ξ| ≤ 5.6: the mass beyond is
+//! 2·10⁻⁸), θ = q·π/2 + t 25 bits of another, 2 for the quadrant q and 23 for
+//! t ∈ [−π/4, π/4), whose sin and cos need no range reduction. The generators are
 //! seeded from the run's keyed stream, so the draws are as reproducible as it is.
 
 use rand::Rng;
@@ -104,15 +105,17 @@ fn box_muller32<const W: usize>(a: [u32; W], b: [u32; W]) -> ([f32; W], [f32; W]
     (x, y)
 }
 
-/// `N` batches as one array.
+/// Two batches of `N` as one array of `W` = 2N.
 #[inline(always)]
-fn joined<T: Copy + Default, const N: usize, const W: usize>(parts: [[T; N]; 2]) -> [T; W] {
+fn joined<T: Copy, const N: usize, const W: usize>(parts: [[T; N]; 2]) -> [T; W] {
+    const { assert!(W == 2 * N) };
     std::array::from_fn(|l| parts[l / N][l % N])
 }
 
-/// Splits `2 · N` values into two batches.
+/// Splits `W` = 2N values into two batches.
 #[inline(always)]
 fn split<T: Copy, const N: usize, const W: usize>(all: [T; W]) -> [[T; N]; 2] {
+    const { assert!(W == 2 * N) };
     std::array::from_fn(|h| std::array::from_fn(|l| all[h * N + l]))
 }
 
@@ -151,7 +154,7 @@ impl NormalPairs<Lanes> for NormalLanes {
 pub struct NormalLanes32(Xoshiro8);
 
 /// The 2 · LANES 32-bit halves of one generator step, low halves first (their
-/// top 23 bits are used: xoshiro256+'s weak bits are the lowest few).
+/// top 23 or 25 bits are used: xoshiro256+'s weak bits are the lowest few).
 #[inline(always)]
 fn halves(bits: [u64; LANES]) -> [u32; LANES32] {
     let mut out = [0u32; LANES32];
@@ -330,10 +333,83 @@ mod tests {
         assert!((p - 0.002_699_8).abs() < 5.0 * (0.0027 / nf).sqrt(), "tail {p}");
     }
 
+    /// The draws of one coordinate of the Box–Muller pairs: the first (r cos θ)
+    /// or second (r sin θ) batch of every refill.
+    fn coordinate<B: Batch>(z: &[f64], second: bool) -> Vec<f64> {
+        z.chunks_exact(B::WIDTH)
+            .skip(usize::from(second))
+            .step_by(2)
+            .flatten()
+            .copied()
+            .collect()
+    }
+
+    /// Each coordinate on its own, so an angle confined to the wrong quadrants
+    /// (which can leave the pooled draws standard normal) fails.
     #[test]
     fn draws_are_standard_normal() {
-        assert_standard_normal(&draws::<Lanes>(11, 100_000));
-        assert_standard_normal(&draws::<Lanes32>(11, 50_000));
+        for second in [false, true] {
+            assert_standard_normal(&coordinate::<Lanes>(&draws::<Lanes>(11, 100_000), second));
+            assert_standard_normal(&coordinate::<Lanes32>(&draws::<Lanes32>(11, 100_000), second));
+        }
+    }
+
+    /// f32 Box–Muller against f64 at chosen bits: quadrant q from the top two
+    /// bits of b, offset k (a signed 23-bit count of (π/2)/2²³) from the next 23.
+    #[test]
+    fn f32_angle_is_the_quadrant_plus_the_offset() {
+        // a's top 23 bits 1 followed by zeros: u₁ = 2 − 1.5 = 0.5.
+        let a = [0x8000_0000u32; LANES32];
+        let r = (-2.0 * 0.5f64.ln()).sqrt();
+        for q in 0..4u32 {
+            for k in [-(1i32 << 22), -12_345, -1, 0, 1, 777_777, (1 << 22) - 1] {
+                let b = [(q << 30) | (((k as u32) & 0x007f_ffff) << 7); LANES32];
+                let (x, y) = box_muller32(a, b);
+                let theta = f64::from(q) * std::f64::consts::FRAC_PI_2
+                    + f64::from(k) * std::f64::consts::FRAC_PI_2 / 8_388_608.0;
+                let tol = 4.0 * f64::from(f32::EPSILON);
+                assert!(
+                    (f64::from(x[0]) - r * theta.cos()).abs() < tol,
+                    "q {q}, k {k}: x {}",
+                    x[0]
+                );
+                assert!(
+                    (f64::from(y[0]) - r * theta.sin()).abs() < tol,
+                    "q {q}, k {k}: y {}",
+                    y[0]
+                );
+            }
+        }
+    }
+
+    /// Filling four or six batches at once gives the draws of filling two at a
+    /// time (the interleaved loop and the remainder are the same stream).
+    fn fill_is_refills_in_turn<B: Batch>() {
+        for len in [4, 6] {
+            let mut whole = vec![B::constant(0.0); len];
+            B::Normals::from_rng(&mut seeded(9)).fill(&mut whole);
+            let mut g = B::Normals::from_rng(&mut seeded(9));
+            let mut pairs = vec![B::constant(0.0); len];
+            for pair in pairs.chunks_exact_mut(2) {
+                g.fill(pair);
+            }
+            let bits = |batches: &[B]| {
+                let mut buf = vec![B::elem(0.0); B::WIDTH];
+                let mut out = Vec::new();
+                for &batch in batches {
+                    batch.store(&mut buf);
+                    out.extend(buf.iter().map(|&x| Into::<f64>::into(x).to_bits()));
+                }
+                out
+            };
+            assert_eq!(bits(&whole), bits(&pairs), "{len} batches");
+        }
+    }
+
+    #[test]
+    fn fill_draws_refills_in_order() {
+        fill_is_refills_in_turn::<Lanes>();
+        fill_is_refills_in_turn::<Lanes32>();
     }
 
     /// Neighbouring lanes (and, in f32, the two halves of one generator output)
@@ -355,7 +431,8 @@ mod tests {
         );
         // The two coordinates of one Box–Muller pair (a lane of the first batch
         // and the same lane of the second): uncorrelated, and E[x² y²] = 1 as for
-        // independent normals (Var x²y² = 8), which a skewed angle would break.
+        // independent normals (Var x²y² = 8), which an angle offset spanning
+        // less or more than a quadrant would break.
         assert!(cross::<Lanes>(3, 3 + LANES).abs() < bound);
         assert!(cross::<Lanes32>(3, 3 + LANES32).abs() < bound);
         fn squares<B: Batch>(a: usize, b: usize) -> f64 {

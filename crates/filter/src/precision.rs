@@ -70,8 +70,8 @@ pub trait Batch: Scalar + 'static {
 pub trait NormalPairs<B>: Clone + Debug + Send {
     /// Seeds the generator from `rng`.
     fn from_rng<R: Rng>(rng: &mut R) -> Self;
-    /// Fills `out` (an even number of batches) with independent N(0, 1) draws,
-    /// two batches per generator refill, in order.
+    /// Fills `out` with independent N(0, 1) draws, two batches per generator
+    /// refill, in order. Panics if `out` holds an odd number of batches.
     fn fill(&mut self, out: &mut [B]);
 }
 
