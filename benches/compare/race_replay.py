@@ -1,0 +1,137 @@
+#!/usr/bin/env python3
+"""Replays racing (crates/search/src/racing.rs) on the runs of a --fixed-runs ranking.
+
+Common random numbers make run r of a set the same whether racing or not, so the
+journal of a fixed-runs ranking holds every run racing could ask for. This
+replays racing's rounds and eliminations on it for any per-elimination level
+alpha, and reports the runs it would spend and whether the fixed ranking's
+top `keep` all keep their full runs. With --racing it also checks the replay
+against a real racing result (its per-set `runs`).
+
+Usage (chain15, Kuramoto, one variable per node):
+  sensor-search simulate --graph chain15 --csv truth.csv
+  python3 benches/compare/race_replay.py truth.csv results/chain15-k2-f32-fixed \
+      --racing results/chain15-k2-f32/result.json
+"""
+import argparse
+import csv
+import json
+import math
+import struct
+
+
+def per_run_eta(truth_csv, fixed_dir, vars_per_node):
+    rows = list(csv.reader(open(truth_csv)))
+    data = [[float(v) for v in r[1:]] for r in rows[1:]]  # drop the time column
+    nodes = len(data[0]) // vars_per_node
+
+    def node_value(x, i):
+        part = x[i * vars_per_node:(i + 1) * vars_per_node]
+        return part[0] if vars_per_node == 1 else math.sqrt(sum(p * p for p in part))
+
+    ranges = [max(node_value(x, i) for x in data) - min(node_value(x, i) for x in data) for i in range(nodes)]
+    etas = {}
+    for line in open(f"{fixed_dir}/progress.jsonl"):
+        block = json.loads(line)
+        if "outcomes" not in block:
+            continue
+        runs = etas.setdefault(tuple(int(v) for v in block["set"].split(",")), {})
+        for k, o in enumerate(block["outcomes"]):
+            se = [struct.unpack("<d", struct.pack("<Q", b))[0] for b in o["squared_error_bits"]]
+            runs[block["runs"][0] + k] = None if o["diverged"] else sum(
+                math.sqrt(sum(se[i * vars_per_node:(i + 1) * vars_per_node]) / o["steps"]) / ranges[i]
+                for i in range(nodes)) / nodes
+    return {s: [r[k] for k in sorted(r)] for s, r in etas.items()}
+
+
+def student_t_quantile(p, nu):
+    """Inverse CDF of Student's t by bisection on the regularised incomplete beta."""
+    def betacf(a, b, x):
+        tiny = 1e-300
+        c, d = 1.0, 1.0 - (a + b) * x / (a + 1)
+        d = 1.0 / (d if abs(d) > tiny else tiny)
+        h = d
+        for m in range(1, 300):
+            for aa in (m * (b - m) * x / ((a - 1 + 2 * m) * (a + 2 * m)),
+                       -(a + m) * (a + b + m) * x / ((a + 2 * m) * (a + 1 + 2 * m))):
+                d = 1.0 + aa * d
+                d = 1.0 / (d if abs(d) > tiny else tiny)
+                c = 1.0 + aa / c
+                c = c if abs(c) > tiny else tiny
+                h *= d * c
+            if abs(d * c - 1.0) < 3e-16:
+                break
+        return h
+
+    def cdf(t):
+        x = nu / (nu + t * t)
+        a, b = nu / 2, 0.5
+        front = math.exp(math.lgamma(a + b) - math.lgamma(a) - math.lgamma(b) + a * math.log(x) + b * math.log(1 - x))
+        tail = front * betacf(a, b, x) / a if x < (a + 1) / (a + b + 2) else 1 - front * betacf(b, a, 1 - x) / b
+        return 1 - 0.5 * tail if t > 0 else 0.5 * tail
+
+    lo, hi = 0.0, 1e3
+    for _ in range(200):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if cdf(mid) < p else (lo, mid)
+    return (lo + hi) / 2
+
+
+def significantly_lower(better, worse, alpha, quantiles):
+    d = [math.log(w) - math.log(b) for b, w in zip(better, worse) if b and w and b > 0 and w > 0]
+    if len(d) < 3:
+        return False
+    n = len(d)
+    mean = sum(d) / n
+    var = sum((v - mean) ** 2 for v in d) / (n - 1)
+    if var == 0:
+        return mean > 0
+    key = (alpha, n - 1)
+    if key not in quantiles:
+        quantiles[key] = student_t_quantile(1 - alpha, n - 1)
+    return mean - quantiles[key] * math.sqrt(var / n) > 0
+
+
+def race(etas, alpha, keep, round_runs, runs):
+    alive, got, done, quantiles = sorted(etas), {s: 0 for s in etas}, 0, {}
+    while done < runs:
+        done = min(done + round_runs, runs)
+        for s in alive:
+            got[s] = done
+        if done < runs and len(alive) > keep:
+            so_far = {s: etas[s][:done] for s in alive}
+            alive = [c for c in alive
+                     if sum(1 for b in alive if b != c and significantly_lower(so_far[b], so_far[c], alpha, quantiles)) < keep]
+    return got
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("truth_csv")
+    ap.add_argument("fixed_dir")
+    ap.add_argument("--racing", help="a racing result.json to check the replay against")
+    ap.add_argument("--vars-per-node", type=int, default=1)
+    ap.add_argument("--keep", type=int, default=10)
+    ap.add_argument("--round", type=int, default=10)
+    ap.add_argument("--confidence", type=float, default=0.99)
+    args = ap.parse_args()
+    etas = per_run_eta(args.truth_csv, args.fixed_dir, args.vars_per_node)
+    runs = min(len(v) for v in etas.values())
+    fixed = json.load(open(f"{args.fixed_dir}/result.json"))
+    top = {tuple(s["sensors"]) for s in fixed["sets"] if s["rank"] <= args.keep}
+    actual = {tuple(s["sensors"]): s["runs"] for s in json.load(open(args.racing))["sets"]} if args.racing else None
+    m = len(etas)
+    for label, alpha in [("per elimination (as implemented)", 1 - args.confidence),
+                         (f"divided by the {m} sets (Bonferroni)", (1 - args.confidence) / m),
+                         (f"divided by keep = {args.keep}", (1 - args.confidence) / args.keep)]:
+        got = race(etas, alpha, args.keep, args.round, runs)
+        full = {s for s, g in got.items() if g == runs}
+        line = (f"alpha {alpha:.3g} {label}: {sum(got.values())} of {m * runs} runs, {len(full)} sets with all {runs}, "
+                f"fixed top {args.keep} all kept: {top <= full}")
+        if actual is not None and label.startswith("per elimination"):
+            line += f"; replay {'equals' if got == actual else 'differs from'} the racing result"
+        print(line)
+
+
+if __name__ == "__main__":
+    main()
