@@ -2,6 +2,7 @@
 //! Throughput is reported in node-steps (particles × nodes per propagation), or in
 //! particles for the weight update and the resamplers.
 
+use aligned_vec::{AVec, ConstAlign};
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use netobs_dynamics::stream::seeded;
 use netobs_dynamics::{KuramotoParams, Model, RosslerParams, VectorField};
@@ -168,7 +169,9 @@ fn weight_update_in<B: Batch>(c: &mut Criterion, precision: Precision) {
     for _ in 0..50 {
         propagate_dispatch(&mut particles, &model, 0.1, 0.1, &mut normals);
     }
-    let (mut log_weights, mut weights) = (vec![0.0; 500], vec![0.0; 500]);
+    // Cache-line aligned, as the filter's own buffers are.
+    let zeros = || AVec::<f64, ConstAlign<64>>::from_iter(64, std::iter::repeat_n(0.0, 500));
+    let (mut log_weights, mut weights) = (zeros(), zeros());
     let y = [x0[0] + 5.0, x0[14] + 5.0];
     group.throughput(Throughput::Elements(500));
     group.bench_function("kuramoto15_500", |b| {

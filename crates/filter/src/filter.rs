@@ -3,7 +3,7 @@
 use netobs_dynamics::VectorField;
 use rand::Rng;
 
-use crate::aligned::Aligned;
+use crate::aligned::{Aligned, aligned};
 use crate::lanes::{self, Lanes};
 use crate::precision::{Batch, NormalPairs};
 use crate::weights::{self, Normalised};
@@ -59,11 +59,11 @@ impl<'m, F: VectorField, B: Batch> ParticleFilter<'m, F, B> {
             rows: rows.to_vec(),
             particles: Particles::new(n, x0),
             normals: B::Normals::from_rng(rng),
-            log_weights: Aligned::new(n, 0.0),
-            weights: Aligned::new(n, 1.0 / n as f64),
+            log_weights: aligned(n, 0.0),
+            weights: aligned(n, 1.0 / n as f64),
             ancestors: vec![0; n],
             selection_pending: false,
-            scratch: Aligned::new(2 * n, 0.0),
+            scratch: aligned(2 * n, 0.0),
             estimate: x0.to_vec(),
         }
     }

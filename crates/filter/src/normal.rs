@@ -124,6 +124,9 @@ impl NormalPairs<Lanes> for NormalLanes {
         NormalLanes(Xoshiro8::from_rng(rng))
     }
 
+    /// Written out here and for f32 rather than shared through a helper that
+    /// takes the kernels as closures: called through closures they are not
+    /// inlined into the dispatched step (`normals_one_step` f64 12.3 → 47.4 µs).
     #[inline(always)]
     fn fill(&mut self, out: &mut [Lanes]) {
         assert!(out.len().is_multiple_of(2), "normals come in pairs of batches");
@@ -298,18 +301,22 @@ mod tests {
         }
     }
 
-    /// Every draw of `pairs` refills, as f64.
-    fn draws<B: Batch>(seed: u64, pairs: usize) -> Vec<f64> {
-        let mut g = B::Normals::from_rng(&mut seeded(seed));
-        let mut out = Vec::with_capacity(pairs * 2 * B::WIDTH);
+    /// Every value of `batches`, in order, as f64.
+    fn values<B: Batch>(batches: &[B]) -> Vec<f64> {
         let mut buf = vec![B::elem(0.0); B::WIDTH];
-        let mut batches = vec![B::constant(0.0); 2 * pairs];
-        g.fill(&mut batches);
-        for batch in batches {
+        let mut out = Vec::with_capacity(batches.len() * B::WIDTH);
+        for &batch in batches {
             batch.store(&mut buf);
             out.extend(buf.iter().map(|&x| x.into()));
         }
         out
+    }
+
+    /// Every draw of `pairs` refills, as f64.
+    fn draws<B: Batch>(seed: u64, pairs: usize) -> Vec<f64> {
+        let mut batches = vec![B::constant(0.0); 2 * pairs];
+        B::Normals::from_rng(&mut seeded(seed)).fill(&mut batches);
+        values(&batches)
     }
 
     /// Mean, variance, skewness, kurtosis and tail masses of 1.6 million draws.
@@ -393,15 +400,7 @@ mod tests {
             for pair in pairs.chunks_exact_mut(2) {
                 g.fill(pair);
             }
-            let bits = |batches: &[B]| {
-                let mut buf = vec![B::elem(0.0); B::WIDTH];
-                let mut out = Vec::new();
-                for &batch in batches {
-                    batch.store(&mut buf);
-                    out.extend(buf.iter().map(|&x| Into::<f64>::into(x).to_bits()));
-                }
-                out
-            };
+            let bits = |batches: &[B]| values(batches).iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&whole), bits(&pairs), "{len} batches");
         }
     }
@@ -416,11 +415,15 @@ mod tests {
     /// are uncorrelated.
     #[test]
     fn lanes_are_independent_streams() {
-        fn cross<B: Batch>(a: usize, b: usize) -> f64 {
-            let z = draws::<B>(3, 20_000);
+        /// The mean over 20 000 refills of g(z_a z_b), a and b positions within a refill.
+        fn pair_mean<B: Batch>(seed: u64, a: usize, b: usize, g: fn(f64) -> f64) -> f64 {
+            let z = draws::<B>(seed, 20_000);
             let per = 2 * B::WIDTH;
             let reps = z.len() / per;
-            (0..reps).map(|r| z[r * per + a] * z[r * per + b]).sum::<f64>() / reps as f64
+            (0..reps).map(|r| g(z[r * per + a] * z[r * per + b])).sum::<f64>() / reps as f64
+        }
+        fn cross<B: Batch>(a: usize, b: usize) -> f64 {
+            pair_mean::<B>(3, a, b, |p| p)
         }
         let bound = 5.0 / 20_000f64.sqrt();
         assert!(cross::<Lanes>(0, 1).abs() < bound);
@@ -436,13 +439,7 @@ mod tests {
         assert!(cross::<Lanes>(3, 3 + LANES).abs() < bound);
         assert!(cross::<Lanes32>(3, 3 + LANES32).abs() < bound);
         fn squares<B: Batch>(a: usize, b: usize) -> f64 {
-            let z = draws::<B>(5, 20_000);
-            let per = 2 * B::WIDTH;
-            let reps = z.len() / per;
-            (0..reps)
-                .map(|r| (z[r * per + a] * z[r * per + b]).powi(2))
-                .sum::<f64>()
-                / reps as f64
+            pair_mean::<B>(5, a, b, |p| p * p)
         }
         let bound = 5.0 * (8.0 / 20_000f64).sqrt();
         assert!((squares::<Lanes>(3, 3 + LANES) - 1.0).abs() < bound);

@@ -3,7 +3,7 @@
 
 use netobs_dynamics::VectorField;
 
-use crate::aligned::Aligned;
+use crate::aligned::{Aligned, aligned};
 use crate::lanes::Lanes;
 use crate::precision::{Batch, NormalPairs};
 
@@ -41,7 +41,7 @@ impl<B: Batch> Particles<B> {
             batch: vec![B::constant(0.0); dim],
             batch_rate: vec![B::constant(0.0); dim],
             noise: vec![B::constant(0.0); dim.div_ceil(2) * 2],
-            finiteness: Aligned::new(stride, 0.0),
+            finiteness: aligned(stride, 0.0),
         }
     }
 
