@@ -3,9 +3,10 @@
 
 Common random numbers make run r of a set the same whether racing or not, so the
 journal of a fixed-runs ranking holds every run racing could ask for. This
-replays racing's rounds and eliminations on it for any per-elimination level
-alpha, and reports the runs it would spend and whether the fixed ranking's
-top `keep` all keep their full runs. With --racing it also checks the replay
+replays racing's rounds and eliminations on it with each paired test at
+racing's level alpha = (1 - confidence)/keep and at two others, and reports the
+runs each would spend and whether the fixed ranking's top `keep` all keep
+their full runs. With --racing it also checks the replay
 against a real racing result (its per-set `runs`).
 
 Usage (chain15, Kuramoto, one variable per node):
@@ -121,14 +122,14 @@ def main():
     top = {tuple(s["sensors"]) for s in fixed["sets"] if s["rank"] <= args.keep}
     actual = {tuple(s["sensors"]): s["runs"] for s in json.load(open(args.racing))["sets"]} if args.racing else None
     m = len(etas)
-    for label, alpha in [("per elimination (as implemented)", 1 - args.confidence),
-                         (f"divided by the {m} sets (Bonferroni)", (1 - args.confidence) / m),
-                         (f"divided by keep = {args.keep}", (1 - args.confidence) / args.keep)]:
+    for label, alpha in [(f"divided by keep = {args.keep} (as implemented)", (1 - args.confidence) / args.keep),
+                         ("undivided (the level before 2026-12-14)", 1 - args.confidence),
+                         (f"divided by the {m} sets (Bonferroni)", (1 - args.confidence) / m)]:
         got = race(etas, alpha, args.keep, args.round, runs)
         full = {s for s, g in got.items() if g == runs}
         line = (f"alpha {alpha:.3g} {label}: {sum(got.values())} of {m * runs} runs, {len(full)} sets with all {runs}, "
                 f"fixed top {args.keep} all kept: {top <= full}")
-        if actual is not None and label.startswith("per elimination"):
+        if actual is not None and label.endswith("(as implemented)"):
             line += f"; replay {'equals' if got == actual else 'differs from'} the racing result"
         print(line)
 

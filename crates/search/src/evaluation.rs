@@ -176,7 +176,7 @@ impl Watch for Recorder<'_> {
 mod tests {
     use std::collections::HashMap;
 
-    use netobs_dynamics::VarMask;
+    use netobs_dynamics::{Model, VarMask};
     use netobs_filter::{Normalization, Ranges};
 
     use super::*;
@@ -213,8 +213,8 @@ mod tests {
         }
     }
 
-    #[test]
-    fn an_interrupted_race_resumed_from_its_journal_ends_as_an_uninterrupted_one() {
+    /// chain6 with one single-node set per node, racing for the best 2 at 0.9 in rounds of 3.
+    fn chain6_race() -> (Experiment<Model>, Vec<SensorSet>, Ranges, Racing) {
         let (experiment, _) = experiment("chain6");
         let layout = experiment.layout().clone();
         let sets: Vec<SensorSet> = (0..6)
@@ -226,6 +226,12 @@ mod tests {
             confidence: 0.9,
             round: 3,
         };
+        (experiment, sets, ranges, racing)
+    }
+
+    #[test]
+    fn an_interrupted_race_resumed_from_its_journal_ends_as_an_uninterrupted_one() {
+        let (experiment, sets, ranges, racing) = chain6_race();
         let mc = MonteCarlo::new(2).unwrap();
         let whole = race(&experiment, &mc, &sets, 12, racing, &ranges, Control::unsupervised()).unwrap();
 
@@ -256,6 +262,38 @@ mod tests {
         let again = race(&experiment, &mc, &sets, 12, racing, &ranges, control).unwrap();
         assert_eq!(again, whole);
         assert_eq!(*journal.recorded.lock().unwrap(), recorded_before);
+    }
+
+    #[test]
+    fn the_progress_total_shrinks_as_racing_drops_sets_and_ends_at_the_runs_done() {
+        #[derive(Default)]
+        struct Recording {
+            advanced: std::sync::atomic::AtomicU64,
+            totals: Mutex<Vec<u64>>,
+        }
+        impl Progress for Recording {
+            fn advance(&self) {
+                self.advanced.fetch_add(1, Ordering::Relaxed);
+            }
+            fn set_total(&self, total: u64) {
+                self.totals.lock().unwrap().push(total);
+            }
+        }
+        let (experiment, sets, ranges, racing) = chain6_race();
+        let progress = Recording::default();
+        let control = Control {
+            progress: &progress,
+            ..Control::unsupervised()
+        };
+        let mc = MonteCarlo::new(2).unwrap();
+        let outcomes = race(&experiment, &mc, &sets, 12, racing, &ranges, control).unwrap();
+        let done: u64 = outcomes.iter().map(|o| o.len() as u64).sum();
+        let totals = progress.totals.into_inner().unwrap();
+        assert_eq!(totals[0], 6 * 12);
+        assert!(totals.windows(2).all(|w| w[1] <= w[0]), "totals {totals:?}");
+        assert!(done < 6 * 12, "some set was dropped");
+        assert_eq!(*totals.last().unwrap(), done, "the bar ends full");
+        assert_eq!(progress.advanced.into_inner(), done);
     }
 
     #[test]

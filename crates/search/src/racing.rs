@@ -3,11 +3,14 @@
 //! others are better than it, so it cannot be among the best `keep`. Survivors
 //! always get the full number of runs.
 //!
-//! "b is better than c" is a one-sided paired t-test at the stated confidence on
-//! d_r = ln η_r(c) − ln η_r(b), η_r the run's mean NRMSE over nodes, over the runs
-//! both finished: common random numbers make run r of every set see the same
-//! truth and measurement noise, and the logarithm tames the heavy right tail of
-//! runs in which the filter briefly loses track.
+//! "b is better than c" is a one-sided paired t-test on d_r = ln η_r(c) − ln η_r(b),
+//! η_r the run's mean NRMSE over nodes, over the runs both finished: common random
+//! numbers make run r of every set see the same truth and measurement noise, and
+//! the logarithm tames the heavy right tail of runs in which the filter briefly
+//! loses track. An elimination rests on `keep` such claims, so each is tested at
+//! level α = (1 − confidence)/keep and the `keep` hold jointly at the confidence
+//! (Bonferroni). Neither the choice of which `keep` nor the repeated looks over
+//! rounds is corrected for.
 
 use netobs_dynamics::{SensorSet, VectorField};
 use netobs_filter::{Experiment, MonteCarlo, Ranges, RunOutcome};
@@ -55,6 +58,12 @@ impl Racing {
         }
         Ok(self)
     }
+
+    /// Level of each paired test: (1 − confidence)/keep, so that the `keep`
+    /// claims one elimination rests on hold jointly at the confidence.
+    fn test_level(self) -> f64 {
+        (1.0 - self.confidence) / self.keep as f64
+    }
 }
 
 /// Runs 0..`runs` on every set, racing them; returns each set's outcomes in run
@@ -91,7 +100,7 @@ pub fn race<F: VectorField>(
                 .map(|&i| outcomes[i].iter().map(|o| o.eta(experiment.layout(), ranges)).collect())
                 .collect();
             let keep: Vec<bool> = (0..alive.len())
-                .map(|c| beaten_by(c, &etas, racing.confidence) < racing.keep)
+                .map(|c| beaten_by(c, &etas, racing.test_level()) < racing.keep)
                 .collect();
             alive = alive.iter().zip(&keep).filter(|(_, k)| **k).map(|(i, _)| *i).collect();
             progress.set_total(finished_items + alive.len() as u64 * (runs - done));
@@ -100,9 +109,8 @@ pub fn race<F: VectorField>(
     Ok(outcomes)
 }
 
-/// How many other candidates are, at `confidence`, better than candidate `c`.
-fn beaten_by(c: usize, etas: &[Vec<Option<f64>>], confidence: f64) -> usize {
-    let alpha = 1.0 - confidence;
+/// How many other candidates are, each by a test at level `alpha`, better than candidate `c`.
+fn beaten_by(c: usize, etas: &[Vec<Option<f64>>], alpha: f64) -> usize {
     (0..etas.len())
         .filter(|&b| b != c && significantly_lower(&etas[b], &etas[c], alpha))
         .count()
@@ -160,14 +168,33 @@ mod tests {
                 .collect()
         };
         let etas = vec![series(1.0, 0), series(2.0, 0), series(3.0, 0), series(3.0 + 1e-9, 1)];
-        assert_eq!(beaten_by(0, &etas, 0.99), 0);
-        assert_eq!(beaten_by(1, &etas, 0.99), 1);
-        assert_eq!(beaten_by(2, &etas, 0.99), 2);
+        assert_eq!(beaten_by(0, &etas, 0.01), 0);
+        assert_eq!(beaten_by(1, &etas, 0.01), 1);
+        assert_eq!(beaten_by(2, &etas, 0.01), 2);
         assert_eq!(
-            beaten_by(3, &etas, 0.99),
+            beaten_by(3, &etas, 0.01),
             2,
             "a difference of 1e-9 within noise 1e-3 is not significant"
         );
+    }
+
+    #[test]
+    fn each_claim_of_an_elimination_is_tested_at_the_confidence_shared_over_keep() {
+        // ln-differences 1 ± 0.857: t ≈ 3.50 on 9 degrees of freedom, between the
+        // one-sided quantiles at 0.99 (2.82) and 0.999 (4.30).
+        let better = vec![Some(1.0); 10];
+        let worse: Vec<Option<f64>> = (0..10)
+            .map(|r| Some(f64::exp(if r % 2 == 0 { 1.857 } else { 0.143 })))
+            .collect();
+        let racing = |keep| Racing {
+            keep,
+            confidence: 0.99,
+            round: 10,
+        };
+        assert!((racing(1).test_level() - 0.01).abs() < 1e-15);
+        assert!((racing(10).test_level() - 0.001).abs() < 1e-15);
+        assert!(significantly_lower(&better, &worse, racing(1).test_level()));
+        assert!(!significantly_lower(&better, &worse, racing(10).test_level()));
     }
 
     #[test]
