@@ -8,7 +8,9 @@ use anyhow::{Context, Result};
 use clap::Args;
 use netobs_dynamics::{SensorSet, StateLayout};
 use netobs_filter::{EtaScore, MonteCarlo, Ranges};
-use netobs_search::{Greedy, GreedySettings, HeuristicChoice, Heuristics, Objective, evaluate, greedy, heuristic_set};
+use netobs_search::{
+    Greedy, GreedySettings, HeuristicChoice, Heuristics, Objective, PartProgress, evaluate, greedy, heuristic_set,
+};
 use serde::Serialize;
 
 use crate::args::{FilterArgs, ModelArgs, OutputArgs, RacingArgs, WindowArgs};
@@ -147,12 +149,14 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
         .then(|| setup::observability_scorer(&experiment, &model, transient, args.window.stride))
         .transpose()?;
     let runs = filter.runs;
+    // The path-length and closeness sets, evaluated after the search.
+    let compare_items = 2 * runs;
     let estimate: u64 = match objective {
         Objective::Eta => (0..args.k)
             .map(|s| (n - s).min(args.shortlist.unwrap_or(n)) as u64 * runs)
             .sum(),
         _ => args.k as u64 * runs,
-    } + 2 * runs;
+    } + compare_items;
     let bar = output::Bar(output::progress_bar(estimate, args.output.quiet, "filter runs"));
     let settings = GreedySettings {
         k: args.k,
@@ -175,14 +179,19 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
     };
     let header = Header::new("greedy", serde_json::to_value(&config)?, serde_json::Value::Null, None);
     let checkpoint = checkpoint::for_output(&args.output, &header, &layout)?;
-    let control = checkpoint::control(&bar, &checkpoint);
+    // The heuristics' sets follow the search, so the bar's total only shrinks.
+    let search_bar = PartProgress {
+        inner: &bar,
+        before: 0,
+        after: compare_items,
+    };
     let result = greedy(
         &experiment,
         &monte_carlo,
         &heuristics,
         scorer.as_ref(),
         settings,
-        control,
+        checkpoint::control(&search_bar, &checkpoint),
     )
     .map_err(|e| checkpoint::interrupted(e, &args.output))?;
 
@@ -192,10 +201,15 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
         chosen(HeuristicChoice::PathLength)?,
         chosen(HeuristicChoice::Closeness)?,
     ];
-    bar.0.set_length(bar.0.position() + compare.len() as u64 * runs);
     let ranges = Ranges::of(experiment.truth(), &layout, filter.normalization).context("cannot normalise η")?;
-    let outcomes = evaluate(&experiment, &monte_carlo, &compare, 0..runs, control)
-        .map_err(|e| checkpoint::interrupted(e, &args.output))?;
+    let outcomes = evaluate(
+        &experiment,
+        &monte_carlo,
+        &compare,
+        0..runs,
+        checkpoint::control(&bar, &checkpoint),
+    )
+    .map_err(|e| checkpoint::interrupted(e, &args.output))?;
     let etas: Vec<EtaScore> = outcomes
         .iter()
         .map(|o| EtaScore::from_runs(o, &layout, &ranges))

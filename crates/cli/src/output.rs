@@ -91,6 +91,9 @@ impl netobs_search::Progress for Bar {
     fn advance(&self) {
         self.0.inc(1);
     }
+    fn advance_by(&self, items: u64) {
+        self.0.inc(items);
+    }
     fn set_total(&self, total: u64) {
         self.0.set_length(total);
     }

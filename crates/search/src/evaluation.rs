@@ -37,6 +37,35 @@ impl Progress for Silent {
     fn set_total(&self, _: u64) {}
 }
 
+/// Progress of one part of a larger job: the totals the part sets are raised by
+/// the items of the parts `before` and `after` it.
+pub struct PartProgress<'a> {
+    pub inner: &'a dyn Progress,
+    pub before: u64,
+    pub after: u64,
+}
+
+impl std::fmt::Debug for PartProgress<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PartProgress")
+            .field("before", &self.before)
+            .field("after", &self.after)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Progress for PartProgress<'_> {
+    fn advance(&self) {
+        self.inner.advance();
+    }
+    fn advance_by(&self, items: u64) {
+        self.inner.advance_by(items);
+    }
+    fn set_total(&self, total: u64) {
+        self.inner.set_total(self.before + total + self.after);
+    }
+}
+
 /// Finished blocks of runs, kept so that an interrupted evaluation loses nothing.
 pub trait Journal: Sync {
     /// The outcomes of `runs` on `set` if a block exactly covering them was recorded.
@@ -264,21 +293,39 @@ mod tests {
         assert_eq!(*journal.recorded.lock().unwrap(), recorded_before);
     }
 
+    /// A progress sink that records what it is told.
+    #[derive(Default)]
+    struct Recording {
+        advanced: std::sync::atomic::AtomicU64,
+        totals: Mutex<Vec<u64>>,
+    }
+
+    impl Progress for Recording {
+        fn advance(&self) {
+            self.advanced.fetch_add(1, Ordering::Relaxed);
+        }
+        fn set_total(&self, total: u64) {
+            self.totals.lock().unwrap().push(total);
+        }
+    }
+
+    #[test]
+    fn a_part_shifts_its_totals_by_the_parts_around_it_and_passes_its_items_on() {
+        let whole = Recording::default();
+        let part = PartProgress {
+            inner: &whole,
+            before: 100,
+            after: 80,
+        };
+        part.set_total(770);
+        part.advance_by(5);
+        part.advance();
+        assert_eq!(whole.totals.into_inner().unwrap(), vec![950]);
+        assert_eq!(whole.advanced.into_inner(), 6);
+    }
+
     #[test]
     fn the_progress_total_shrinks_as_racing_drops_sets_and_ends_at_the_runs_done() {
-        #[derive(Default)]
-        struct Recording {
-            advanced: std::sync::atomic::AtomicU64,
-            totals: Mutex<Vec<u64>>,
-        }
-        impl Progress for Recording {
-            fn advance(&self) {
-                self.advanced.fetch_add(1, Ordering::Relaxed);
-            }
-            fn set_total(&self, total: u64) {
-                self.totals.lock().unwrap().push(total);
-            }
-        }
         let (experiment, sets, ranges, racing) = chain6_race();
         let progress = Recording::default();
         let control = Control {

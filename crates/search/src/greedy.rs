@@ -12,7 +12,7 @@ use netobs_filter::{EtaScore, Experiment, MonteCarlo, Normalization, Ranges};
 use rayon::prelude::*;
 
 use crate::SearchError;
-use crate::evaluation::{Control, Progress, evaluate};
+use crate::evaluation::{Control, PartProgress, Progress, evaluate};
 use crate::heuristics::Heuristics;
 use crate::observability::ObservabilityScorer;
 use crate::racing::{Racing, race};
@@ -216,26 +216,6 @@ pub fn heuristic_set(heuristics: &Heuristics, n: usize, k: usize, which: Heurist
     }
 }
 
-/// Progress of one step inside the whole search: totals of a step are shifted by
-/// the items already finished and an estimate of the steps still to come.
-struct StepProgress<'a> {
-    inner: &'a dyn Progress,
-    before: u64,
-    after: u64,
-}
-
-impl Progress for StepProgress<'_> {
-    fn advance(&self) {
-        self.inner.advance();
-    }
-    fn advance_by(&self, items: u64) {
-        self.inner.advance_by(items);
-    }
-    fn set_total(&self, total: u64) {
-        self.inner.set_total(self.before + total + self.after);
-    }
-}
-
 /// Greedy forward selection of `settings.k` sensors by `settings.objective`.
 /// `observability` is required for δ_o and the Gramian. Every step's chosen set
 /// has η over the full runs; the result is the same for any thread count.
@@ -286,7 +266,7 @@ pub fn greedy<F: VectorField>(
     };
     let raw = forward(n, settings.k, higher, screen, |candidates| {
         let sets: Vec<SensorSet> = candidates.iter().map(|c| make_set(c)).collect::<Result<_, _>>()?;
-        let sink = StepProgress {
+        let sink = PartProgress {
             inner: progress,
             before: finished,
             after: (step + 1..settings.k).map(per_step).sum(),

@@ -17,7 +17,7 @@ mod testing;
 pub use correlation::{RankCorrelation, kendall, rank_correlation, ranks, spearman};
 pub use enumerate::{Combinations, SizeRange, all_sets, binomial};
 pub use error::SearchError;
-pub use evaluation::{Control, Journal, NoJournal, Progress, Silent, evaluate};
+pub use evaluation::{Control, Journal, NoJournal, PartProgress, Progress, Silent, evaluate};
 pub use greedy::{Greedy, GreedySettings, GreedyStep, HeuristicChoice, greedy, heuristic_set};
 pub use heuristics::{HeuristicScores, Heuristics};
 pub use observability::{ObservabilityScorer, ObservabilityScores};
