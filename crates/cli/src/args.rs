@@ -180,7 +180,7 @@ pub struct RacingArgs {
     /// Racing: the best this many candidates always get the full --runs (default: rank 10, greedy 3).
     #[arg(long)]
     pub keep: Option<usize>,
-    /// Racing: confidence with which a dropped candidate is not among the best --keep (each of the --keep paired tests an elimination rests on runs at (1 − confidence)/keep).
+    /// Racing: a candidate is dropped once --keep others each beat it in a paired test at level (1 − confidence)/keep.
     #[arg(long, default_value_t = 0.99)]
     pub confidence: f64,
     /// Racing: runs per round between decisions.

@@ -149,8 +149,14 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
         .then(|| setup::observability_scorer(&experiment, &model, transient, args.window.stride))
         .transpose()?;
     let runs = filter.runs;
-    // The path-length and closeness sets, evaluated after the search.
-    let compare_items = 2 * runs;
+    // The heuristics' own sets, evaluated after the search on the same experiment
+    // (common random numbers).
+    let chosen = |which| SensorSet::new(&heuristic_set(&heuristics, n, args.k, which), filter.measure, &layout);
+    let compare = [
+        chosen(HeuristicChoice::PathLength)?,
+        chosen(HeuristicChoice::Closeness)?,
+    ];
+    let compare_items = compare.len() as u64 * runs;
     let estimate: u64 = match objective {
         Objective::Eta => (0..args.k)
             .map(|s| (n - s).min(args.shortlist.unwrap_or(n)) as u64 * runs)
@@ -195,12 +201,6 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
     )
     .map_err(|e| checkpoint::interrupted(e, &args.output))?;
 
-    // The heuristics' own sets, on the same experiment (common random numbers).
-    let chosen = |which| SensorSet::new(&heuristic_set(&heuristics, n, args.k, which), filter.measure, &layout);
-    let compare = [
-        chosen(HeuristicChoice::PathLength)?,
-        chosen(HeuristicChoice::Closeness)?,
-    ];
     let ranges = Ranges::of(experiment.truth(), &layout, filter.normalization).context("cannot normalise η")?;
     let outcomes = evaluate(
         &experiment,

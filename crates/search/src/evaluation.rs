@@ -37,8 +37,10 @@ impl Progress for Silent {
     fn set_total(&self, _: u64) {}
 }
 
-/// Progress of one part of a larger job: the totals the part sets are raised by
-/// the items of the parts `before` and `after` it.
+/// Progress of one part of a larger job: a total `t` the part sets reaches the
+/// larger job as `before + t + after`, the items of the parts before and after it.
+/// `after` may be an estimate; if it is never below the items that follow, the
+/// job's total only shrinks.
 pub struct PartProgress<'a> {
     pub inner: &'a dyn Progress,
     pub before: u64,

@@ -24,7 +24,8 @@ use crate::evaluation::{Control, evaluate};
 pub struct Racing {
     /// How many of the best sets must keep receiving runs.
     pub keep: usize,
-    /// Confidence of each elimination, in (0, 1).
+    /// Joint confidence, in (0, 1), of the `keep` claims "b is better" that
+    /// drop a candidate: each paired test runs at (1 − confidence)/keep.
     pub confidence: f64,
     /// Runs per round (the first decision comes after one round).
     pub round: u64,
@@ -99,14 +100,20 @@ pub fn race<F: VectorField>(
                 .iter()
                 .map(|&i| outcomes[i].iter().map(|o| o.eta(experiment.layout(), ranges)).collect())
                 .collect();
-            let keep: Vec<bool> = (0..alive.len())
-                .map(|c| beaten_by(c, &etas, racing.test_level()) < racing.keep)
-                .collect();
+            let keep = survivors(&etas, racing);
             alive = alive.iter().zip(&keep).filter(|(_, k)| **k).map(|(i, _)| *i).collect();
             progress.set_total(finished_items + alive.len() as u64 * (runs - done));
         }
     }
     Ok(outcomes)
+}
+
+/// Which candidates keep receiving runs: those that fewer than `keep` others
+/// beat, each by a test at the racing's test level.
+fn survivors(etas: &[Vec<Option<f64>>], racing: Racing) -> Vec<bool> {
+    (0..etas.len())
+        .map(|c| beaten_by(c, etas, racing.test_level()) < racing.keep)
+        .collect()
 }
 
 /// How many other candidates are, each by a test at level `alpha`, better than candidate `c`.
@@ -180,21 +187,27 @@ mod tests {
 
     #[test]
     fn each_claim_of_an_elimination_is_tested_at_the_confidence_shared_over_keep() {
-        // ln-differences 1 ± 0.857: t ≈ 3.50 on 9 degrees of freedom, between the
-        // one-sided quantiles at 0.99 (2.82) and 0.999 (4.30).
-        let better = vec![Some(1.0); 10];
-        let worse: Vec<Option<f64>> = (0..10)
+        // Ten equal leaders and one set behind them by ln-differences 1 ± 0.857:
+        // t ≈ 3.50 on 9 degrees of freedom, between the one-sided quantiles at
+        // 0.99 (2.82) and 0.999 (4.30).
+        let leader = vec![Some(1.0); 10];
+        let behind: Vec<Option<f64>> = (0..10)
             .map(|r| Some(f64::exp(if r % 2 == 0 { 1.857 } else { 0.143 })))
             .collect();
-        let racing = |keep| Racing {
-            keep,
-            confidence: 0.99,
+        let mut etas = vec![leader; 10];
+        etas.push(behind);
+        let racing = |confidence| Racing {
+            keep: 10,
+            confidence,
             round: 10,
         };
-        assert!((racing(1).test_level() - 0.01).abs() < 1e-15);
-        assert!((racing(10).test_level() - 0.001).abs() < 1e-15);
-        assert!(significantly_lower(&better, &worse, racing(1).test_level()));
-        assert!(!significantly_lower(&better, &worse, racing(10).test_level()));
+        assert!((racing(0.99).test_level() - 0.001).abs() < 1e-15);
+        // Each test at 0.001: no leader beats it, so it keeps its runs.
+        assert!(survivors(&etas, racing(0.99)).iter().all(|&k| k));
+        // Each test at 0.01 (confidence 0.9 over 10 claims): all ten beat it.
+        let at_90 = survivors(&etas, racing(0.9));
+        assert!(at_90[..10].iter().all(|&k| k));
+        assert!(!at_90[10]);
     }
 
     #[test]
