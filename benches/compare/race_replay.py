@@ -9,7 +9,7 @@ runs each would spend and whether the fixed ranking's top `keep` all keep
 their full runs. With --racing it also checks the replay
 against a real racing result (its per-set `runs`).
 
-Usage (chain15, Kuramoto, one variable per node):
+Needs SciPy (`pip install scipy`). Usage (chain15, Kuramoto, one variable per node):
   sensor-search simulate --graph chain15 --csv truth.csv
   python3 benches/compare/race_replay.py truth.csv results/chain15-k2-f32-fixed \
       --racing results/chain15-k2-f32/result.json
@@ -19,6 +19,15 @@ import csv
 import json
 import math
 import struct
+from functools import cache
+
+from scipy.stats import t as student_t
+
+
+@cache
+def t_quantile(p, nu):
+    """The p-quantile of Student's t with nu degrees of freedom."""
+    return student_t.ppf(p, nu)
 
 
 def per_run_eta(truth_csv, fixed_dir, vars_per_node):
@@ -45,40 +54,7 @@ def per_run_eta(truth_csv, fixed_dir, vars_per_node):
     return {s: [r[k] for k in sorted(r)] for s, r in etas.items()}
 
 
-def student_t_quantile(p, nu):
-    """Inverse CDF of Student's t by bisection on the regularised incomplete beta."""
-    def betacf(a, b, x):
-        tiny = 1e-300
-        c, d = 1.0, 1.0 - (a + b) * x / (a + 1)
-        d = 1.0 / (d if abs(d) > tiny else tiny)
-        h = d
-        for m in range(1, 300):
-            for aa in (m * (b - m) * x / ((a - 1 + 2 * m) * (a + 2 * m)),
-                       -(a + m) * (a + b + m) * x / ((a + 2 * m) * (a + 1 + 2 * m))):
-                d = 1.0 + aa * d
-                d = 1.0 / (d if abs(d) > tiny else tiny)
-                c = 1.0 + aa / c
-                c = c if abs(c) > tiny else tiny
-                h *= d * c
-            if abs(d * c - 1.0) < 3e-16:
-                break
-        return h
-
-    def cdf(t):
-        x = nu / (nu + t * t)
-        a, b = nu / 2, 0.5
-        front = math.exp(math.lgamma(a + b) - math.lgamma(a) - math.lgamma(b) + a * math.log(x) + b * math.log(1 - x))
-        tail = front * betacf(a, b, x) / a if x < (a + 1) / (a + b + 2) else 1 - front * betacf(b, a, 1 - x) / b
-        return 1 - 0.5 * tail if t > 0 else 0.5 * tail
-
-    lo, hi = 0.0, 1e3
-    for _ in range(200):
-        mid = (lo + hi) / 2
-        lo, hi = (mid, hi) if cdf(mid) < p else (lo, mid)
-    return (lo + hi) / 2
-
-
-def significantly_lower(better, worse, alpha, quantiles):
+def significantly_lower(better, worse, alpha):
     d = [math.log(w) - math.log(b) for b, w in zip(better, worse) if b and w and b > 0 and w > 0]
     if len(d) < 3:
         return False
@@ -87,14 +63,11 @@ def significantly_lower(better, worse, alpha, quantiles):
     var = sum((v - mean) ** 2 for v in d) / (n - 1)
     if var == 0:
         return mean > 0
-    key = (alpha, n - 1)
-    if key not in quantiles:
-        quantiles[key] = student_t_quantile(1 - alpha, n - 1)
-    return mean - quantiles[key] * math.sqrt(var / n) > 0
+    return mean - t_quantile(1 - alpha, n - 1) * math.sqrt(var / n) > 0
 
 
 def race(etas, alpha, keep, round_runs, runs):
-    alive, got, done, quantiles = sorted(etas), {s: 0 for s in etas}, 0, {}
+    alive, got, done = sorted(etas), {s: 0 for s in etas}, 0
     while done < runs:
         done = min(done + round_runs, runs)
         for s in alive:
@@ -102,7 +75,7 @@ def race(etas, alpha, keep, round_runs, runs):
         if done < runs and len(alive) > keep:
             so_far = {s: etas[s][:done] for s in alive}
             alive = [c for c in alive
-                     if sum(1 for b in alive if b != c and significantly_lower(so_far[b], so_far[c], alpha, quantiles)) < keep]
+                     if sum(1 for b in alive if b != c and significantly_lower(so_far[b], so_far[c], alpha)) < keep]
     return got
 
 

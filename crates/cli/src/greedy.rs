@@ -157,13 +157,6 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
         chosen(HeuristicChoice::Closeness)?,
     ];
     let compare_items = compare.len() as u64 * runs;
-    let estimate: u64 = match objective {
-        Objective::Eta => (0..args.k)
-            .map(|s| (n - s).min(args.shortlist.unwrap_or(n)) as u64 * runs)
-            .sum(),
-        _ => args.k as u64 * runs,
-    } + compare_items;
-    let bar = output::Bar(output::progress_bar(estimate, args.output.quiet, "filter runs"));
     let settings = GreedySettings {
         k: args.k,
         runs,
@@ -173,6 +166,11 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
         measure: filter.measure,
         shortlist: args.shortlist,
     };
+    let bar = output::Bar(output::progress_bar(
+        settings.items(n) + compare_items,
+        args.output.quiet,
+        "filter runs",
+    ));
     let config = GreedyConfig {
         model: &model.record,
         filter: &filter.record,

@@ -105,7 +105,9 @@ fn box_muller32<const W: usize>(a: [u32; W], b: [u32; W]) -> ([f32; W], [f32; W]
     (x, y)
 }
 
-/// Two batches of `N` as one array of `W` = 2N.
+/// Two batches of `N` as one array of `W` = 2N. (`bytemuck::cast` does the same
+/// with the same bits, but `normals_one_step` f32 read 3–5 % slower with it in
+/// alternating criterion runs.)
 #[inline(always)]
 fn joined<T: Copy, const N: usize, const W: usize>(parts: [[T; N]; 2]) -> [T; W] {
     const { assert!(W == 2 * N) };

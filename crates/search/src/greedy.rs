@@ -38,6 +38,23 @@ pub struct GreedySettings {
     pub shortlist: Option<usize>,
 }
 
+impl GreedySettings {
+    /// Items (set, run) of step `step` (from 0) on `n` nodes before racing drops
+    /// any: every candidate's runs for η, the chosen set's runs otherwise.
+    fn step_items(&self, n: usize, step: usize) -> u64 {
+        match self.objective {
+            Objective::Eta => (n - step).min(self.shortlist.unwrap_or(n)) as u64 * self.runs,
+            _ => self.runs,
+        }
+    }
+
+    /// Items of the whole search on `n` nodes before racing drops any: the
+    /// progress total it starts from.
+    pub fn items(&self, n: usize) -> u64 {
+        (0..self.k).map(|step| self.step_items(n, step)).sum()
+    }
+}
+
 /// The `m` unused nodes whose addition to `current` gives the lowest total path
 /// length (undefined counts as worst, ties to the smaller id), ascending.
 fn path_length_shortlist(heuristics: &Heuristics, current: &[usize], unused: Vec<usize>, m: usize) -> Vec<usize> {
@@ -252,11 +269,6 @@ pub fn greedy<F: VectorField>(
     let ranges = Ranges::of(experiment.truth(), layout, settings.normalization)?;
     let runs = settings.runs;
     let make_set = |nodes: &[usize]| SensorSet::new(nodes, settings.measure, layout);
-    // Items (set, run) of the steps still to come, for the progress total.
-    let per_step = |step: usize| match objective {
-        Objective::Eta => (n - step).min(settings.shortlist.unwrap_or(n)) as u64 * runs,
-        _ => runs,
-    };
     let mut finished = 0u64;
     let mut step = 0usize;
     let higher = matches!(objective, Objective::DeltaO | Objective::Gramian);
@@ -264,12 +276,13 @@ pub fn greedy<F: VectorField>(
         Some(m) => path_length_shortlist(heuristics, current, unused, m),
         None => unused,
     };
+    progress.set_total(settings.items(n));
     let raw = forward(n, settings.k, higher, screen, |candidates| {
         let sets: Vec<SensorSet> = candidates.iter().map(|c| make_set(c)).collect::<Result<_, _>>()?;
         let sink = PartProgress {
             inner: progress,
             before: finished,
-            after: (step + 1..settings.k).map(per_step).sum(),
+            after: (step + 1..settings.k).map(|s| settings.step_items(n, s)).sum(),
         };
         let step_control = control.with_progress(&sink);
         let scored: Vec<Candidate> = match objective {
