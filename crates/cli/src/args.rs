@@ -77,6 +77,9 @@ pub enum NormalizeKind {
     PerNode,
     /// Every node's error by the largest Δx_i (the study's scripts).
     Global,
+    /// Each variable's error by its own range, averaged over the node's variables
+    /// (for nodes whose state norm barely moves, e.g. Stuart–Landau oscillators).
+    PerVariable,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
@@ -109,6 +112,12 @@ pub struct ModelArgs {
     /// Node dynamics.
     #[arg(long, value_enum, default_value_t = DynamicsKind::Kuramoto)]
     pub dynamics: DynamicsKind,
+    /// Node dynamics from a model file (TOML, see docs/MODELS.md; e.g.
+    /// configs/models/fitzhugh-nagumo.toml) instead of --dynamics; its
+    /// [defaults] set dt, horizon, sigma_w, sigma_v, measure and normalize
+    /// unless those flags are given.
+    #[arg(long, value_name = "PATH", conflicts_with_all = ["system", "dynamics", "couple", "omega", "coupling"])]
+    pub model: Option<PathBuf>,
     /// Coupling strength ρ.
     // allow_negative_numbers covers digits only: `-inf` must not read as `-i`, so
     // the model's check can say that it is not finite.
@@ -120,10 +129,10 @@ pub struct ModelArgs {
     /// Kuramoto natural frequencies: reference, sorted, unimodal, random, or v1,v2,…
     #[arg(long, value_name = "CHOICE", default_value = "reference", allow_hyphen_values = true)]
     pub omega: String,
-    /// Simulated time in seconds (default: networks 500, single systems 200).
+    /// Simulated time in seconds (default: networks 500, single systems 200, a model file's own).
     #[arg(long)]
     pub horizon: Option<f64>,
-    /// Integration and sampling step (default: Kuramoto 0.1, Rössler 0.01, systems as in the study).
+    /// Integration and sampling step (default: Kuramoto 0.1, Rössler 0.01, systems as in the study, a model file's own).
     #[arg(long)]
     pub dt: Option<f64>,
     /// The seed every random draw derives from.
@@ -134,7 +143,8 @@ pub struct ModelArgs {
 /// The particle filter and its Monte Carlo evaluation.
 #[derive(Debug, Clone, Args, Serialize, Deserialize)]
 pub struct FilterArgs {
-    /// Variables measured at each sensor node, e.g. y, xz, xyz (default: Kuramoto x, Rössler y).
+    /// Variables measured at each sensor node, e.g. y, xz, xyz, or names joined by + (v+w)
+    /// (default: Kuramoto x, Rössler y, a model file's own).
     #[arg(long, value_name = "VARS")]
     pub measure: Option<String>,
     /// Particles N_p.
@@ -143,21 +153,22 @@ pub struct FilterArgs {
     /// Monte Carlo runs R per sensor set.
     #[arg(long, default_value_t = 100)]
     pub runs: u64,
-    /// Process-noise standard deviation σ_w (default: Kuramoto 0.1, Rössler 0.01).
+    /// Process-noise standard deviation σ_w, one value or one per node variable
+    /// (v1,v2,…) (default: Kuramoto 0.1, Rössler 0.01, a model file's own).
+    #[arg(long, value_delimiter = ',', num_args = 1)]
+    pub sigma_w: Option<Vec<f64>>,
+    /// Measurement-noise standard deviation σ_v (default 0.1, or a model file's own).
     #[arg(long)]
-    pub sigma_w: Option<f64>,
-    /// Measurement-noise standard deviation σ_v.
-    #[arg(long, default_value_t = 0.1)]
-    pub sigma_v: f64,
+    pub sigma_v: Option<f64>,
     /// Resampling scheme.
     #[arg(long, value_enum, default_value_t = ResampleKind::Systematic)]
     pub resample: ResampleKind,
     /// Resample when N_eff < threshold · N_p.
     #[arg(long, default_value_t = 0.5)]
     pub threshold: f64,
-    /// Error normalisation.
-    #[arg(long, value_enum, default_value_t = NormalizeKind::PerNode)]
-    pub normalize: NormalizeKind,
+    /// Error normalisation (default per-node, or a model file's own).
+    #[arg(long, value_enum)]
+    pub normalize: Option<NormalizeKind>,
     /// Precision of the particle states (weights, truth and errors stay f64).
     #[arg(long, value_enum, default_value_t = PrecisionKind::Auto)]
     pub precision: PrecisionKind,

@@ -316,7 +316,7 @@ fn plan(args: &BenchmarksArgs, source: String, text: &str) -> Result<(ConfigReco
             particles,
             threshold,
             resampler,
-            sigma_w: spec.process_variance.sqrt(),
+            sigma_w: spec.process_variance.sqrt().into(),
             sigma_v: spec.measurement_variance.sqrt(),
             precision,
         }
@@ -389,7 +389,7 @@ fn evaluate(row: &Row, config: &ConfigRecord, monte_carlo: &MonteCarlo, done: &(
         variable: VARIABLES[row.variable],
         process_variance: row.process_variance,
         measurement_variance: row.measurement_variance,
-        sigma_w: row.filter.sigma_w(),
+        sigma_w: row.filter.sigma_w().values()[0],
         sigma_v: row.filter.sigma_v(),
         dt,
         steps: row.grid.steps(),

@@ -73,7 +73,7 @@ pub fn run(args: &DeltaoArgs) -> Result<()> {
     let layout = model.model.layout();
     let measure = match &args.measure {
         Some(spec) => VarMask::parse(spec, &layout)?,
-        None => VarMask::parse(if layout.vars_per_node() == 1 { "x" } else { "y" }, &layout)?,
+        None => VarMask::parse(&model.default_measure(), &layout)?,
     };
     let set = SensorSet::parse(&setup::sensor_spec(args.sensors.as_deref(), &model)?, measure, &layout)?;
     let dt = model.grid.dt();

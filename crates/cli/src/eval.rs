@@ -40,7 +40,7 @@ const BLOCK_RUNS: u64 = 10;
 pub fn run(args: &EvalArgs) -> Result<()> {
     let started = Instant::now();
     let model = setup::model_setup(&args.model)?;
-    let mut filter = setup::filter_setup(&args.filter, &model.model)?;
+    let mut filter = setup::filter_setup(&args.filter, &model)?;
     let layout = model.model.layout();
     let set = SensorSet::parse(
         &setup::sensor_spec(args.sensors.as_deref(), &model)?,

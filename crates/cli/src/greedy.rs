@@ -125,7 +125,7 @@ fn set_eta_record(set: &SensorSet, eta: &EtaScore, layout: &StateLayout, heurist
 pub fn run(args: &GreedyArgs) -> Result<()> {
     let started = Instant::now();
     let model = setup::model_setup(&args.model)?;
-    let mut filter = setup::filter_setup(&args.filter, &model.model)?;
+    let mut filter = setup::filter_setup(&args.filter, &model)?;
     let n = model.graph.node_count();
     if args.k == 0 || args.k > n {
         return Err(input_error(format!(

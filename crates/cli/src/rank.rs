@@ -139,7 +139,7 @@ pub struct EtaRecord {
     pub eta_nodes: Vec<f64>,
     pub eta_nodes_q1: Vec<f64>,
     pub eta_nodes_q3: Vec<f64>,
-    pub eta_variables: BTreeMap<&'static str, f64>,
+    pub eta_variables: BTreeMap<String, f64>,
     pub runs: usize,
     pub diverged: usize,
 }
@@ -156,7 +156,7 @@ impl EtaRecord {
             eta_nodes: score.nodes.iter().map(|q| q.median).collect(),
             eta_nodes_q1: score.nodes.iter().map(|q| q.q1).collect(),
             eta_nodes_q3: score.nodes.iter().map(|q| q.q3).collect(),
-            eta_variables: score.variables.iter().copied().collect(),
+            eta_variables: score.variables.iter().cloned().collect(),
             runs: score.runs,
             diverged: score.diverged,
         }
@@ -197,7 +197,7 @@ pub fn run_recalled(args: &RankArgs) -> Result<()> {
 fn execute(args: &RankArgs, recall_only: bool) -> Result<()> {
     let started = Instant::now();
     let model = setup::model_setup(&args.model)?;
-    let mut filter = setup::filter_setup(&args.filter, &model.model)?;
+    let mut filter = setup::filter_setup(&args.filter, &model)?;
     let k_spec = args
         .k
         .as_deref()

@@ -2,12 +2,14 @@
 //! every setting actually used (the `config` object of the JSON output).
 
 use std::path::Path;
+use std::sync::Arc;
 
 use anyhow::{Context, Result};
 use netobs_dynamics::{
-    ChaoticSystem, CouplingVariable, Frequencies, KuramotoParams, Model, RosslerParams, TimeGrid, VarMask,
+    ChaoticSystem, CouplingVariable, Frequencies, KuramotoParams, Model, ModelSpec, NormalizeDefault, RosslerParams,
+    TimeGrid, VarMask,
 };
-use netobs_filter::{Experiment, FilterConfig, FilterParams, Normalization, Precision, Resampler};
+use netobs_filter::{Experiment, FilterConfig, FilterParams, Normalization, Precision, ProcessNoise, Resampler};
 use netobs_search::{Objective, ObservabilityScorer, Racing};
 use netobs_topology::{Graph, GraphSpec};
 use serde::Serialize;
@@ -120,11 +122,26 @@ pub struct ModelSetup {
     pub record: ModelRecord,
 }
 
+impl ModelSetup {
+    /// The variables a sensor measures unless --measure says otherwise:
+    /// Kuramoto x, a model file's `measure`, else y.
+    pub fn default_measure(&self) -> String {
+        match &self.model {
+            Model::Kuramoto(_) => "x".into(),
+            Model::File(f) => f.spec().defaults().measure.clone(),
+            Model::Rossler(_) | Model::Chaotic(_) => "y".into(),
+        }
+    }
+}
+
 /// Every model setting actually used.
 #[derive(Debug, Clone, Serialize)]
 pub struct ModelRecord {
     pub graph: String,
-    pub dynamics: &'static str,
+    pub dynamics: String,
+    /// The model file (its name and text), for `--model`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub model_file: Option<ModelFileRecord>,
     pub coupling: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub couple: Option<&'static str>,
@@ -140,12 +157,36 @@ pub struct ModelRecord {
 
 #[derive(Debug, Clone, Serialize)]
 pub struct NodeParameterRecord {
-    pub name: &'static str,
+    pub name: String,
     pub values: Vec<f64>,
 }
 
+/// A model file as recorded: the path given and the text read, so a result
+/// says exactly which equations produced it (and a resume refuses an edited file).
+#[derive(Debug, Clone, Serialize)]
+pub struct ModelFileRecord {
+    pub path: String,
+    pub source: String,
+}
+
+/// The model file `path`, parsed and compiled (a config with an inline
+/// `[model]` table holds one too).
+pub fn load_model_file(path: &Path) -> Result<Arc<ModelSpec>> {
+    let text = read_input(path, "model file")?;
+    Ok(Arc::new(ModelSpec::parse(&path.display().to_string(), &text)?))
+}
+
 pub fn model_setup(args: &ModelArgs) -> Result<ModelSetup> {
-    let (graph, model, default_dt, default_horizon, couple, omega) = if let Some(name) = &args.system {
+    let (graph, model, default_dt, default_horizon, couple, omega) = if let Some(path) = &args.model {
+        let spec = load_model_file(path)?;
+        let graph = match &args.graph {
+            Some(g) => load_graph(g)?,
+            None => Graph::from_edges(spec.name(), 1, &[])?,
+        };
+        let model = Model::File(spec.bind(&graph, args.seed)?);
+        let d = spec.defaults();
+        (graph, model, d.dt, d.horizon, None, None)
+    } else if let Some(name) = &args.system {
         let system = ChaoticSystem::by_name(name)?;
         let graph = Graph::from_edges(name.as_str(), 1, &[])?;
         (graph, Model::Chaotic(system), system.default_step(), 200.0, None, None)
@@ -180,8 +221,15 @@ pub fn model_setup(args: &ModelArgs) -> Result<ModelSetup> {
     let x0 = model.initial_state(args.seed);
     let record = ModelRecord {
         graph: graph.name().to_string(),
-        dynamics: model.name(),
-        coupling: if matches!(model, Model::Chaotic(_)) {
+        dynamics: model.name().to_string(),
+        model_file: match &model {
+            Model::File(f) => Some(ModelFileRecord {
+                path: f.spec().file().to_string(),
+                source: f.spec().source().to_string(),
+            }),
+            _ => None,
+        },
+        coupling: if matches!(model, Model::Chaotic(_) | Model::File(_)) {
             0.0
         } else {
             args.coupling
@@ -189,7 +237,7 @@ pub fn model_setup(args: &ModelArgs) -> Result<ModelSetup> {
         couple,
         omega,
         node_parameter: model.node_parameter().map(|p| NodeParameterRecord {
-            name: p.name,
+            name: p.name.to_string(),
             values: p.values.to_vec(),
         }),
         horizon: grid.horizon(),
@@ -222,7 +270,7 @@ pub struct FilterRecord {
     pub measure: String,
     pub particles: usize,
     pub runs: u64,
-    pub sigma_w: f64,
+    pub sigma_w: SigmaRecord,
     pub sigma_v: f64,
     pub resample: &'static str,
     pub threshold: f64,
@@ -238,12 +286,47 @@ pub fn precision(kind: PrecisionKind) -> Precision {
     }
 }
 
-pub fn filter_setup(args: &FilterArgs, model: &Model) -> Result<FilterSetup> {
+/// σ_w as recorded: one number, or one per node variable.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum SigmaRecord {
+    One(f64),
+    PerVariable(std::collections::BTreeMap<String, f64>),
+}
+
+impl std::fmt::Display for SigmaRecord {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SigmaRecord::One(s) => write!(f, "{s}"),
+            SigmaRecord::PerVariable(per) => {
+                let parts: Vec<String> = per.iter().map(|(v, s)| format!("{v} {s}")).collect();
+                f.write_str(&parts.join(", "))
+            }
+        }
+    }
+}
+
+impl SigmaRecord {
+    fn of(noise: ProcessNoise, layout: &netobs_dynamics::StateLayout) -> Self {
+        match noise.single() {
+            Some(s) => SigmaRecord::One(s),
+            None => SigmaRecord::PerVariable(
+                layout
+                    .variables()
+                    .iter()
+                    .cloned()
+                    .zip(noise.values().iter().copied())
+                    .collect(),
+            ),
+        }
+    }
+}
+
+pub fn filter_setup(args: &FilterArgs, model: &ModelSetup) -> Result<FilterSetup> {
+    let setup = model;
+    let model = &setup.model;
     let layout = model.layout();
-    let measure_spec = args.measure.clone().unwrap_or_else(|| match model {
-        Model::Kuramoto(_) => "x".into(),
-        _ => "y".into(),
-    });
+    let measure_spec = args.measure.clone().unwrap_or_else(|| setup.default_measure());
     let measure = VarMask::parse(&measure_spec, &layout)?;
     check_runs(args.runs)?;
     let resampler = match args.resample {
@@ -252,20 +335,34 @@ pub fn filter_setup(args: &FilterArgs, model: &Model) -> Result<FilterSetup> {
         ResampleKind::Stratified => Resampler::Stratified,
         ResampleKind::Residual => Resampler::Residual,
     };
-    let normalization = match args.normalize {
-        NormalizeKind::PerNode => Normalization::PerNode,
-        NormalizeKind::Global => Normalization::Global,
+    let file_defaults = match model {
+        Model::File(f) => Some(f.spec().defaults()),
+        _ => None,
     };
-    let sigma_w = args.sigma_w.unwrap_or(match model {
-        Model::Rossler(_) => 0.01,
-        Model::Kuramoto(_) | Model::Chaotic(_) => 0.1,
-    });
+    let normalization = match args.normalize {
+        Some(NormalizeKind::PerNode) => Normalization::PerNode,
+        Some(NormalizeKind::Global) => Normalization::Global,
+        Some(NormalizeKind::PerVariable) => Normalization::PerVariable,
+        None => match file_defaults.map(|d| d.normalize) {
+            Some(NormalizeDefault::PerVariable) => Normalization::PerVariable,
+            Some(NormalizeDefault::PerNode) | None => Normalization::PerNode,
+        },
+    };
+    let sigma_w = match (&args.sigma_w, file_defaults) {
+        (Some(given), _) => ProcessNoise::per_variable(given)?,
+        (None, Some(d)) => ProcessNoise::per_variable(&d.sigma_w)?,
+        (None, None) => ProcessNoise::from(match model {
+            Model::Rossler(_) => 0.01,
+            _ => 0.1,
+        }),
+    };
+    let sigma_v = args.sigma_v.or(file_defaults.map(|d| d.sigma_v)).unwrap_or(0.1);
     let config = FilterParams {
         particles: args.particles,
         threshold: args.threshold,
         resampler,
         sigma_w,
-        sigma_v: args.sigma_v,
+        sigma_v,
         precision: precision(args.precision),
     }
     .check()?;
@@ -273,7 +370,7 @@ pub fn filter_setup(args: &FilterArgs, model: &Model) -> Result<FilterSetup> {
         measure: measure.letters(&layout),
         particles: config.particles(),
         runs: args.runs,
-        sigma_w,
+        sigma_w: SigmaRecord::of(sigma_w, &layout),
         sigma_v: config.sigma_v(),
         resample: resampler.name(),
         threshold: config.threshold(),

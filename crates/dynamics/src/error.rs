@@ -15,6 +15,14 @@ pub enum DynamicsError {
     /// A sensor specification cannot be used.
     #[error("sensors `{}`: {reason}", shown(.spec))]
     Sensors { spec: String, reason: String },
+    /// A model file cannot be used: where and why.
+    #[error("model file `{}` line {line}, column {column}: {reason}", shown(.file))]
+    ModelFile {
+        file: String,
+        line: usize,
+        column: usize,
+        reason: String,
+    },
     /// A measured-variable specification (`y`, `xz`, …) cannot be used.
     #[error("measure `{}`: {reason}", shown(.spec))]
     Measure { spec: String, reason: String },

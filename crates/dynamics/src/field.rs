@@ -1,5 +1,7 @@
 //! The vector-field abstraction ẋ = f(x) and how its state is laid out over nodes.
 
+use std::sync::Arc;
+
 use crate::Scalar;
 
 /// A continuous-time vector field ẋ = f(x), written once for every [`Scalar`].
@@ -13,6 +15,16 @@ pub trait VectorField: Send + Sync {
     /// Writes f(x) into `dx` (both of length [`VectorField::dim`]).
     fn eval<S: Scalar>(&self, x: &[S], dx: &mut [S]);
 
+    /// f(x) into `dx` with `scratch` as working memory, for models that need
+    /// some (a model file's registers and sums; compiled models ignore it). A
+    /// caller that evaluates repeatedly keeps one `scratch` so nothing is
+    /// allocated per call; [`VectorField::eval`] of such a model allocates it.
+    #[inline(always)]
+    fn eval_with<S: Scalar>(&self, x: &[S], dx: &mut [S], scratch: &mut Vec<S>) {
+        let _ = scratch;
+        self.eval(x, dx);
+    }
+
     /// f(x) as a new vector.
     fn eval_alloc<S: Scalar>(&self, x: &[S]) -> Vec<S> {
         let mut dx = vec![S::constant(0.0); self.dim()];
@@ -25,19 +37,25 @@ pub trait VectorField: Send + Sync {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct StateLayout {
     nodes: usize,
-    variables: &'static [&'static str],
+    variables: Arc<[String]>,
 }
 
 impl StateLayout {
-    pub fn new(nodes: usize, variables: &'static [&'static str]) -> Self {
-        StateLayout { nodes, variables }
+    pub fn new(nodes: usize, variables: &[&str]) -> Self {
+        Self::with_names(nodes, variables.iter().map(|v| v.to_string()).collect())
+    }
+    pub fn with_names(nodes: usize, variables: Vec<String>) -> Self {
+        StateLayout {
+            nodes,
+            variables: variables.into(),
+        }
     }
     pub fn nodes(&self) -> usize {
         self.nodes
     }
     /// Variables per node, e.g. `["x"]` (Kuramoto) or `["x", "y", "z"]` (Rössler).
-    pub fn variables(&self) -> &'static [&'static str] {
-        self.variables
+    pub fn variables(&self) -> &[String] {
+        &self.variables
     }
     pub fn vars_per_node(&self) -> usize {
         self.variables.len()
@@ -53,9 +71,9 @@ impl StateLayout {
     pub fn state_names(&self) -> Vec<String> {
         let mut names = Vec::with_capacity(self.dim());
         for node in 0..self.nodes {
-            for var in self.variables {
+            for var in self.variables.iter() {
                 if self.nodes == 1 {
-                    names.push((*var).to_string());
+                    names.push(var.clone());
                 } else {
                     names.push(format!("{var}{}", node + 1));
                 }

@@ -69,6 +69,7 @@ pub struct Rk4<S> {
     k3: Vec<S>,
     k4: Vec<S>,
     stage: Vec<S>,
+    scratch: Vec<S>,
 }
 
 impl<S: Scalar> Rk4<S> {
@@ -80,25 +81,26 @@ impl<S: Scalar> Rk4<S> {
             k3: z.clone(),
             k4: z.clone(),
             stage: z,
+            scratch: Vec::new(),
         }
     }
 
     /// x ← x + dt/6 (k1 + 2k2 + 2k3 + k4).
     pub fn step<F: VectorField>(&mut self, f: &F, x: &mut [S], dt: f64) {
         let n = x.len();
-        f.eval(x, &mut self.k1);
+        f.eval_with(x, &mut self.k1, &mut self.scratch);
         for i in 0..n {
             self.stage[i] = x[i] + self.k1[i].scale(0.5 * dt);
         }
-        f.eval(&self.stage, &mut self.k2);
+        f.eval_with(&self.stage, &mut self.k2, &mut self.scratch);
         for i in 0..n {
             self.stage[i] = x[i] + self.k2[i].scale(0.5 * dt);
         }
-        f.eval(&self.stage, &mut self.k3);
+        f.eval_with(&self.stage, &mut self.k3, &mut self.scratch);
         for i in 0..n {
             self.stage[i] = x[i] + self.k3[i].scale(dt);
         }
-        f.eval(&self.stage, &mut self.k4);
+        f.eval_with(&self.stage, &mut self.k4, &mut self.scratch);
         for i in 0..n {
             let sum = self.k1[i] + (self.k2[i] + self.k3[i]).scale(2.0) + self.k4[i];
             x[i] += sum.scale(dt / 6.0);
@@ -110,18 +112,20 @@ impl<S: Scalar> Rk4<S> {
 #[derive(Debug, Clone)]
 pub struct Euler<S> {
     dx: Vec<S>,
+    scratch: Vec<S>,
 }
 
 impl<S: Scalar> Euler<S> {
     pub fn new(dim: usize) -> Self {
         Euler {
             dx: vec![S::constant(0.0); dim],
+            scratch: Vec::new(),
         }
     }
 
     /// One step; `noise` is w_k (pass zeros for the deterministic step).
     pub fn step<F: VectorField>(&mut self, f: &F, x: &mut [S], dt: f64, noise: &[S]) {
-        f.eval(x, &mut self.dx);
+        f.eval_with(x, &mut self.dx, &mut self.scratch);
         for i in 0..x.len() {
             x[i] += self.dx[i].scale(dt) + noise[i];
         }
@@ -137,6 +141,12 @@ pub struct Trajectory {
 }
 
 impl Trajectory {
+    /// A trajectory from its samples (row-major, `dim` values per time, one
+    /// row per grid point t = 0, dt, …).
+    pub fn from_samples(grid: TimeGrid, dim: usize, samples: Vec<f64>) -> Self {
+        assert_eq!(samples.len(), dim * (grid.steps() + 1), "one row per grid point");
+        Trajectory { grid, dim, samples }
+    }
     pub fn grid(&self) -> TimeGrid {
         self.grid
     }

@@ -134,7 +134,7 @@ fn sorted(mut w: Vec<f64>) -> Vec<f64> {
 }
 
 /// Every other sorted value goes up the left half, the rest come down the right.
-fn unimodal(w: Vec<f64>) -> Vec<f64> {
+pub(crate) fn unimodal(w: Vec<f64>) -> Vec<f64> {
     let s = sorted(w);
     let up = s.iter().step_by(2).copied();
     let down: Vec<f64> = s.iter().skip(1).step_by(2).copied().collect();

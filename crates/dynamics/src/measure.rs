@@ -11,7 +11,9 @@ use crate::{DynamicsError, StateLayout};
 pub struct VarMask(u8);
 
 impl VarMask {
-    /// Parses letters such as `y`, `xz`, `xyz` against the layout's variable names.
+    /// Parses the measured variables against the layout's variable names: one
+    /// name (`theta`), single letters run together (`y`, `xz`, `xyz`), or names
+    /// joined by `+` (`v+w`).
     pub fn parse(spec: &str, layout: &StateLayout) -> Result<Self, DynamicsError> {
         let names = layout.variables();
         let err = |reason: String| DynamicsError::Measure {
@@ -21,17 +23,24 @@ impl VarMask {
         if spec.is_empty() {
             return Err(err("no variable given".into()));
         }
+        let items: Vec<String> = if names.iter().any(|n| n == spec) {
+            vec![spec.to_string()]
+        } else if spec.contains('+') {
+            spec.split('+').map(|s| s.trim().to_string()).collect()
+        } else {
+            spec.chars().map(String::from).collect()
+        };
         let mut bits = 0u8;
-        for ch in spec.chars() {
-            let Some(v) = names.iter().position(|n| n.len() == 1 && n.starts_with(ch)) else {
+        for item in &items {
+            let Some(v) = names.iter().position(|n| n == item) else {
                 return Err(err(format!(
                     "unknown variable `{}`; this model's variables are {}",
-                    shown(ch.encode_utf8(&mut [0; 4])),
+                    shown(item),
                     names.join(", ")
                 )));
             };
             if bits & (1 << v) != 0 {
-                return Err(err(format!("variable `{ch}` given twice")));
+                return Err(err(format!("variable `{}` given twice", shown(item))));
             }
             bits |= 1 << v;
         }
@@ -56,15 +65,22 @@ impl VarMask {
         self.0
     }
 
-    /// The measured variables' names in layout order, e.g. `xz`.
+    /// The measured variables' names in layout order, e.g. `xz`, or joined by
+    /// `+` when a name is longer than one letter (`v+w`).
     pub fn letters(self, layout: &StateLayout) -> String {
-        layout
+        let names: Vec<&str> = layout
             .variables()
             .iter()
             .enumerate()
             .filter(|(v, _)| self.contains(*v))
-            .map(|(_, n)| *n)
-            .collect()
+            .map(|(_, n)| n.as_str())
+            .collect();
+        let joiner = if layout.variables().iter().all(|n| n.chars().count() == 1) {
+            ""
+        } else {
+            "+"
+        };
+        names.join(joiner)
     }
 }
 

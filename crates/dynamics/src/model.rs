@@ -3,30 +3,34 @@
 use rand_distr::{Distribution, StandardNormal, Uniform};
 
 use crate::stream::{Purpose, stream};
-use crate::{ChaoticSystem, Kuramoto, RosslerNetwork, Scalar, StateLayout, VectorField};
+use crate::{ChaoticSystem, FileModel, Kuramoto, RosslerNetwork, Scalar, StateLayout, VectorField};
 
-/// Any model: a network of oscillators or a single chaotic system.
+/// Any model: a network of oscillators, a single chaotic system, or a network
+/// whose node dynamics come from a model file.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Model {
     Kuramoto(Kuramoto),
     Rossler(RosslerNetwork),
     Chaotic(ChaoticSystem),
+    File(FileModel),
 }
 
-/// The node parameter that differs across nodes (ω for Kuramoto, a for Rössler).
+/// The node parameter that differs across nodes (ω for Kuramoto, a for Rössler,
+/// a model file's `mismatch`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NodeParameter<'a> {
-    pub name: &'static str,
+    pub name: &'a str,
     pub values: &'a [f64],
 }
 
 impl Model {
-    /// `kuramoto`, `rossler`, or the chaotic system's name.
-    pub fn name(&self) -> &'static str {
+    /// `kuramoto`, `rossler`, the chaotic system's name, or the model file's.
+    pub fn name(&self) -> &str {
         match self {
             Model::Kuramoto(_) => "kuramoto",
             Model::Rossler(_) => "rossler",
             Model::Chaotic(s) => s.name(),
+            Model::File(f) => f.spec().name(),
         }
     }
 
@@ -35,6 +39,7 @@ impl Model {
             Model::Kuramoto(k) => StateLayout::new(k.dim(), &["x"]),
             Model::Rossler(r) => StateLayout::new(r.a().len(), &["x", "y", "z"]),
             Model::Chaotic(_) => StateLayout::new(1, &["x", "y", "z"]),
+            Model::File(f) => f.layout(),
         }
     }
 
@@ -49,12 +54,16 @@ impl Model {
                 values: r.a(),
             }),
             Model::Chaotic(_) => None,
+            Model::File(f) => f.mismatch().map(|(name, values)| NodeParameter { name, values }),
         }
     }
 
     /// Random initial state from the seed's truth stream: Kuramoto phases
-    /// U(−π, π), every other model N(0, I).
+    /// U(−π, π), a model file's declared distributions, every other model N(0, I).
     pub fn initial_state(&self, seed: u64) -> Vec<f64> {
+        if let Model::File(f) = self {
+            return f.initial_state(seed);
+        }
         let mut rng = stream(seed, Purpose::Truth, &[0]);
         match self {
             Model::Kuramoto(k) => {
@@ -72,6 +81,7 @@ impl VectorField for Model {
             Model::Kuramoto(k) => k.dim(),
             Model::Rossler(r) => r.dim(),
             Model::Chaotic(s) => s.dim(),
+            Model::File(f) => f.dim(),
         }
     }
 
@@ -81,6 +91,17 @@ impl VectorField for Model {
             Model::Kuramoto(k) => k.eval(x, dx),
             Model::Rossler(r) => r.eval(x, dx),
             Model::Chaotic(s) => s.eval(x, dx),
+            Model::File(f) => f.eval(x, dx),
+        }
+    }
+
+    #[inline(always)]
+    fn eval_with<S: Scalar>(&self, x: &[S], dx: &mut [S], scratch: &mut Vec<S>) {
+        match self {
+            Model::Kuramoto(k) => k.eval(x, dx),
+            Model::Rossler(r) => r.eval(x, dx),
+            Model::Chaotic(s) => s.eval(x, dx),
+            Model::File(f) => f.eval_with(x, dx, scratch),
         }
     }
 }

@@ -24,6 +24,8 @@ pub enum Purpose {
     Bootstrap = 5,
     /// Anything a model needs at random (e.g. structural sparsity probes).
     Probe = 6,
+    /// A model file's per-node parameters drawn at random.
+    Parameters = 7,
 }
 
 /// SplitMix64 finaliser: a bijective 64-bit mixer.

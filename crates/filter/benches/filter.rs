@@ -33,7 +33,7 @@ fn propagate_dispatch<B: Batch>(
     particles: &mut Particles<B>,
     model: &Model,
     dt: f64,
-    sigma: f64,
+    sigma: &[f64],
     normals: &mut B::Normals,
 ) {
     particles.propagate(None, model, dt, sigma, normals)
@@ -48,9 +48,10 @@ fn propagate_in<B: Batch>(c: &mut Criterion, precision: Precision) {
         let x0 = model.initial_state(1);
         let mut particles = Particles::<B>::new(500, &x0);
         let mut normals = B::Normals::from_rng(&mut seeded(2));
+        let sigma = vec![sigma; model.dim()];
         group.throughput(Throughput::Elements((500 * model.dim()) as u64));
         group.bench_function(BenchmarkId::new(name, 500), |b| {
-            b.iter(|| propagate_dispatch(&mut particles, &model, dt, sigma, &mut normals))
+            b.iter(|| propagate_dispatch(&mut particles, &model, dt, &sigma, &mut normals))
         });
     }
     group.finish();

@@ -1,6 +1,64 @@
 //! Filter settings, validated into [`FilterConfig`] before any work starts.
 
+use netobs_dynamics::MAX_VARIABLES;
+
 use crate::{FilterError, Precision, Resampler};
+
+/// σ_w: one standard deviation for every state variable, or one per node
+/// variable (in layout order, the same at every node).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProcessNoise {
+    values: [f64; MAX_VARIABLES],
+    len: usize,
+}
+
+impl From<f64> for ProcessNoise {
+    fn from(sigma: f64) -> Self {
+        let mut values = [0.0; MAX_VARIABLES];
+        values[0] = sigma;
+        ProcessNoise { values, len: 1 }
+    }
+}
+
+impl ProcessNoise {
+    /// One σ_w per node variable (1 to [`MAX_VARIABLES`] values).
+    pub fn per_variable(sigmas: &[f64]) -> Result<Self, FilterError> {
+        if sigmas.is_empty() || sigmas.len() > MAX_VARIABLES {
+            return Err(FilterError::parameter(
+                "sigma_w",
+                format!("{} values", sigmas.len()),
+                format!("give 1 to {MAX_VARIABLES}, one per node variable"),
+            ));
+        }
+        let mut values = [0.0; MAX_VARIABLES];
+        values[..sigmas.len()].copy_from_slice(sigmas);
+        Ok(ProcessNoise {
+            values,
+            len: sigmas.len(),
+        })
+    }
+
+    /// The values given: one, or one per node variable.
+    pub fn values(&self) -> &[f64] {
+        &self.values[..self.len]
+    }
+
+    /// The one value, if all variables share it.
+    pub fn single(&self) -> Option<f64> {
+        let v = self.values();
+        v.iter().all(|&s| s == v[0]).then_some(v[0])
+    }
+
+    /// σ_w of state index `state` (node · vars + variable).
+    pub fn of_state(&self, state: usize) -> f64 {
+        self.values[state % self.len]
+    }
+
+    /// The smallest σ_w.
+    pub fn smallest(&self) -> f64 {
+        self.values().iter().copied().fold(f64::INFINITY, f64::min)
+    }
+}
 
 /// Most particles a filter may have.
 pub const MAX_PARTICLES: usize = 10_000_000;
@@ -14,7 +72,7 @@ pub struct FilterParams {
     pub threshold: f64,
     pub resampler: Resampler,
     /// Process-noise standard deviation σ_w of the Euler model.
-    pub sigma_w: f64,
+    pub sigma_w: ProcessNoise,
     /// Measurement-noise standard deviation σ_v.
     pub sigma_v: f64,
     /// Precision of the particle states.
@@ -27,7 +85,7 @@ impl Default for FilterParams {
             particles: 500,
             threshold: 0.5,
             resampler: Resampler::Systematic,
-            sigma_w: 0.1,
+            sigma_w: ProcessNoise::from(0.1),
             sigma_v: 0.1,
             precision: Precision::F64,
         }
@@ -65,7 +123,12 @@ impl FilterParams {
             particles: self.particles,
             threshold: self.threshold,
             resampler: self.resampler,
-            sigma_w: positive("sigma_w", self.sigma_w)?,
+            sigma_w: {
+                for &s in self.sigma_w.values() {
+                    positive("sigma_w", s)?;
+                }
+                self.sigma_w
+            },
             sigma_v: positive("sigma_v", self.sigma_v)?,
             precision: self.precision,
         })
@@ -78,7 +141,7 @@ pub struct FilterConfig {
     particles: usize,
     threshold: f64,
     resampler: Resampler,
-    sigma_w: f64,
+    sigma_w: ProcessNoise,
     sigma_v: f64,
     precision: Precision,
 }
@@ -93,7 +156,7 @@ impl FilterConfig {
     pub fn resampler(&self) -> Resampler {
         self.resampler
     }
-    pub fn sigma_w(&self) -> f64 {
+    pub fn sigma_w(&self) -> ProcessNoise {
         self.sigma_w
     }
     pub fn sigma_v(&self) -> f64 {

@@ -88,7 +88,18 @@ impl<F: VectorField> Experiment<F> {
                 "the simulated truth is not finite; reduce dt or the horizon",
             ));
         }
-        let f32_fits = || check_f32_resolution(&truth, filter.sigma_w());
+        let sigma_w = filter.sigma_w();
+        if sigma_w.values().len() != 1 && sigma_w.values().len() != layout.vars_per_node() {
+            return Err(FilterError::parameter(
+                "sigma_w",
+                format!("{} values", sigma_w.values().len()),
+                format!(
+                    "the model has {} variables per node; give one value or one per variable",
+                    layout.vars_per_node()
+                ),
+            ));
+        }
+        let f32_fits = || check_f32_resolution(&truth, sigma_w.smallest());
         let precision = match filter.precision() {
             Precision::F64 => Precision::F64,
             Precision::F32 => {

@@ -44,6 +44,8 @@ pub struct ParticleFilter<'m, F, B: Batch = Lanes> {
     selection_pending: bool,
     scratch: Aligned<f64>,
     estimate: Vec<f64>,
+    /// σ_w of every state variable.
+    sigma_w: Vec<f64>,
 }
 
 impl<'m, F: VectorField, B: Batch> ParticleFilter<'m, F, B> {
@@ -65,6 +67,7 @@ impl<'m, F: VectorField, B: Batch> ParticleFilter<'m, F, B> {
             selection_pending: false,
             scratch: aligned(2 * n, 0.0),
             estimate: x0.to_vec(),
+            sigma_w: (0..x0.len()).map(|v| config.sigma_w().of_state(v)).collect(),
         }
     }
 
@@ -96,7 +99,7 @@ impl<'m, F: VectorField, B: Batch> ParticleFilter<'m, F, B> {
         let n = cfg.particles();
         let selection = std::mem::take(&mut self.selection_pending).then_some(&self.ancestors[..]);
         self.particles
-            .propagate(selection, self.model, self.dt, cfg.sigma_w(), &mut self.normals);
+            .propagate(selection, self.model, self.dt, &self.sigma_w, &mut self.normals);
 
         let inv_two_var = 0.5 / (cfg.sigma_v() * cfg.sigma_v());
         for (&row, &yj) in self.rows.iter().zip(y) {

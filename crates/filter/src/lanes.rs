@@ -50,6 +50,15 @@ macro_rules! lane_type {
                 }
                 $name(r)
             }
+
+            #[inline(always)]
+            fn zip(self, o: $name, f: impl Fn($elem, $elem) -> $elem) -> $name {
+                let mut r = self.0;
+                for (v, w) in r.iter_mut().zip(o.0) {
+                    *v = f(*v, w);
+                }
+                $name(r)
+            }
         }
 
         impl Scalar for $name {
@@ -68,6 +77,39 @@ macro_rules! lane_type {
             #[inline(always)]
             fn abs(self) -> Self {
                 self.map(<$elem>::abs)
+            }
+            #[inline(always)]
+            fn exp(self) -> Self {
+                self.map(<$elem>::exp)
+            }
+            #[inline(always)]
+            fn ln(self) -> Self {
+                self.map(<$elem>::ln)
+            }
+            #[inline(always)]
+            fn sqrt(self) -> Self {
+                self.map(<$elem>::sqrt)
+            }
+            #[inline(always)]
+            fn tanh(self) -> Self {
+                self.map(<$elem>::tanh)
+            }
+            #[inline(always)]
+            fn tan(self) -> Self {
+                self.map(<$elem>::tan)
+            }
+            #[inline(always)]
+            fn powf(self, r: f64) -> Self {
+                let r = r as $elem;
+                self.map(|v| v.powf(r))
+            }
+            #[inline(always)]
+            fn min(self, o: Self) -> Self {
+                self.zip(o, netobs_dynamics::nan_min)
+            }
+            #[inline(always)]
+            fn max(self, o: Self) -> Self {
+                self.zip(o, netobs_dynamics::nan_max)
             }
             #[inline(always)]
             fn scale(self, c: f64) -> Self {

@@ -23,7 +23,7 @@ mod resample;
 mod score;
 pub mod weights;
 
-pub use config::{FilterConfig, FilterParams};
+pub use config::{FilterConfig, FilterParams, ProcessNoise};
 pub use error::FilterError;
 pub use experiment::{Experiment, RunOutcome};
 pub use filter::{ParticleFilter, StepOutcome};
@@ -32,4 +32,4 @@ pub use montecarlo::{MonteCarlo, Watch};
 pub use particles::Particles;
 pub use precision::{Batch, Precision};
 pub use resample::Resampler;
-pub use score::{EtaScore, Normalization, Quartiles, Ranges, quantile_sorted};
+pub use score::{COLLAPSED_NORM, EtaScore, Normalization, Quartiles, Ranges, quantile_sorted};

@@ -21,6 +21,8 @@ pub struct Particles<B: Batch = Lanes> {
     batch_rate: Vec<B>,
     noise: Vec<B>,
     finiteness: Aligned<f64>,
+    /// The vector field's working memory (model files), reused every batch.
+    scratch: Vec<B>,
 }
 
 impl<B: Batch> Particles<B> {
@@ -42,6 +44,7 @@ impl<B: Batch> Particles<B> {
             batch_rate: vec![B::constant(0.0); dim],
             noise: vec![B::constant(0.0); dim.div_ceil(2) * 2],
             finiteness: aligned(stride, 0.0),
+            scratch: Vec::new(),
         }
     }
 
@@ -86,7 +89,7 @@ impl<B: Batch> Particles<B> {
         selection: Option<&[usize]>,
         f: &F,
         dt: f64,
-        sigma_w: f64,
+        sigma_w: &[f64],
         normals: &mut B::Normals,
     ) {
         let (stride, width, count) = (self.stride, B::WIDTH, self.count);
@@ -106,7 +109,7 @@ impl<B: Batch> Particles<B> {
                     }
                 }
             }
-            f.eval(&self.batch, &mut self.batch_rate);
+            f.eval_with(&self.batch, &mut self.batch_rate, &mut self.scratch);
             normals.fill(&mut self.noise);
             let target = if selection.is_some() {
                 &mut self.spare
@@ -114,8 +117,15 @@ impl<B: Batch> Particles<B> {
                 &mut self.states
             };
             let mut finiteness = B::constant(0.0);
-            for (v, ((&x, &rate), &noise)) in self.batch.iter().zip(&self.batch_rate).zip(&self.noise).enumerate() {
-                let next = x + rate.scale(dt) + noise.scale(sigma_w);
+            for (v, (((&x, &rate), &noise), &sigma)) in self
+                .batch
+                .iter()
+                .zip(&self.batch_rate)
+                .zip(&self.noise)
+                .zip(sigma_w)
+                .enumerate()
+            {
+                let next = x + rate.scale(dt) + noise.scale(sigma);
                 finiteness += next.finiteness_term();
                 next.store(&mut target[v * stride + start..]);
             }
@@ -148,7 +158,7 @@ mod tests {
             let mut normals = B::Normals::from_rng(&mut seeded(1));
             // Spread the particles first.
             for _ in 0..5 {
-                fused.propagate(None, &model, 0.1, 0.3, &mut normals);
+                fused.propagate(None, &model, 0.1, &[0.3; 5], &mut normals);
             }
             let ancestors: Vec<usize> = (0..count).map(|p| (p * p + 3) % count).collect();
             let mut copied = fused.clone();
@@ -158,8 +168,8 @@ mod tests {
                 }
             }
             let mut copied_normals = normals.clone();
-            fused.propagate(Some(&ancestors), &model, 0.1, 0.3, &mut normals);
-            copied.propagate(None, &model, 0.1, 0.3, &mut copied_normals);
+            fused.propagate(Some(&ancestors), &model, 0.1, &[0.3; 5], &mut normals);
+            copied.propagate(None, &model, 0.1, &[0.3; 5], &mut copied_normals);
             for v in 0..fused.dim {
                 let (a, b): (Vec<f64>, Vec<f64>) = (
                     fused.variable(v).iter().map(|&x| x.into()).collect(),

@@ -2,7 +2,8 @@
 //!
 //! Per run r and node i: NRMSE_{i,r} = sqrt(mean_k |x_{i,k} − x̂_{i,k}|²) / Δx_i, with
 //! |·| the Euclidean norm over the node's variables and Δx_i the range over k of
-//! x_{i,k} (one variable) or of |x_{i,k}| (several). η_i is the median over runs,
+//! x_{i,k} (one variable) or of |x_{i,k}| (several); or, per variable, the mean
+//! over the node's variables v of sqrt(mean_k (x_{v,k} − x̂_{v,k})²) / Δx_v. η_i is the median over runs,
 //! reported with its quartiles; η is the mean of η_i over nodes. Diverged runs are
 //! excluded from the medians and counted.
 
@@ -18,6 +19,10 @@ pub enum Normalization {
     PerNode,
     /// By the largest Δx_i over all nodes (what the study's scripts do).
     Global,
+    /// Each variable's error by its own range, averaged over the node's
+    /// variables (for nodes whose state norm barely moves, e.g. an oscillator on
+    /// a circle).
+    PerVariable,
 }
 
 impl Normalization {
@@ -25,9 +30,14 @@ impl Normalization {
         match self {
             Normalization::PerNode => "per-node",
             Normalization::Global => "global",
+            Normalization::PerVariable => "per-variable",
         }
     }
 }
+
+/// A node's norm range below this fraction of its largest variable range makes
+/// the norm normalisation inflate η ([`Ranges::collapsed_norms`]).
+pub const COLLAPSED_NORM: f64 = 0.1;
 
 /// The five-number summary: extremes and quartiles (Q1, median, Q3), the
 /// quartiles interpolating linearly between order statistics.
@@ -72,6 +82,8 @@ pub struct Ranges {
     pub node: Vec<f64>,
     /// Range of each state variable.
     pub variable: Vec<f64>,
+    /// NRMSE is taken per variable ([`Normalization::PerVariable`]).
+    pub per_variable: bool,
 }
 
 impl Ranges {
@@ -100,7 +112,7 @@ impl Ranges {
         let mut node: Vec<f64> = node_hi.iter().zip(&node_lo).map(|(h, l)| h - l).collect();
         let mut variable: Vec<f64> = var_hi.iter().zip(&var_lo).map(|(h, l)| h - l).collect();
         match normalization {
-            Normalization::PerNode => {
+            Normalization::PerNode | Normalization::PerVariable => {
                 if let Some(i) = node.iter().position(|&d| d <= 0.0) {
                     return Err(FilterError::ConstantTruth { node: i + 1 });
                 }
@@ -121,7 +133,30 @@ impl Ranges {
                 variable.fill(max_var);
             }
         }
-        Ok(Ranges { node, variable })
+        Ok(Ranges {
+            node,
+            variable,
+            per_variable: normalization == Normalization::PerVariable,
+        })
+    }
+
+    /// Nodes (0-based) of a multi-variable model whose norm range is below
+    /// [`COLLAPSED_NORM`] of their largest variable's range: there the norm
+    /// normalisation divides by a near-constant and η says little.
+    pub fn collapsed_norms(&self, layout: &StateLayout) -> Vec<usize> {
+        let vars = layout.vars_per_node();
+        if vars == 1 || self.per_variable {
+            return Vec::new();
+        }
+        (0..layout.nodes())
+            .filter(|&i| {
+                let widest = self.variable[i * vars..(i + 1) * vars]
+                    .iter()
+                    .copied()
+                    .fold(0.0, f64::max);
+                self.node[i] < COLLAPSED_NORM * widest
+            })
+            .collect()
     }
 }
 
@@ -136,7 +171,7 @@ pub struct EtaScore {
     /// (Q1, η_i, Q3) per node.
     pub nodes: Vec<Quartiles>,
     /// Per variable name (x, y, z): mean over nodes of the median per-variable NRMSE.
-    pub variables: Vec<(&'static str, f64)>,
+    pub variables: Vec<(String, f64)>,
     /// Per finished run: mean over nodes of NRMSE_{i,r} (the run's own η).
     pub run_eta: Vec<f64>,
     /// Runs evaluated, diverged included.
@@ -147,8 +182,18 @@ pub struct EtaScore {
 impl RunOutcome {
     /// NRMSE_{i,r} of node i (with `vars` variables per node).
     pub fn node_nrmse(&self, i: usize, vars: usize, ranges: &Ranges) -> f64 {
-        let se: f64 = self.squared_error[i * vars..(i + 1) * vars].iter().sum();
-        (se / self.steps.max(1) as f64).sqrt() / ranges.node[i]
+        let k = self.steps.max(1) as f64;
+        let states = i * vars..(i + 1) * vars;
+        if ranges.per_variable {
+            let sum: f64 = self.squared_error[states.clone()]
+                .iter()
+                .zip(&ranges.variable[states])
+                .map(|(se, range)| (se / k).sqrt() / range)
+                .sum();
+            return sum / vars as f64;
+        }
+        let se: f64 = self.squared_error[states].iter().sum();
+        (se / k).sqrt() / ranges.node[i]
     }
 
     /// The run's own η, mean over nodes of NRMSE_{i,r}; `None` if it diverged.
@@ -199,7 +244,7 @@ impl EtaScore {
                     let total: f64 = (0..nodes)
                         .map(|i| Quartiles::of(&mut var_nrmse[i * vars + v]).map_or(0.0, |q| q.median))
                         .sum();
-                    (*name, total / nodes as f64)
+                    (name.clone(), total / nodes as f64)
                 })
                 .collect()
         };
@@ -244,6 +289,7 @@ mod tests {
         let ranges = Ranges {
             node: vec![1.0, 2.0],
             variable: vec![1.0, 2.0],
+            per_variable: false,
         };
         // NRMSE node 1: sqrt(se/4); node 2: sqrt(se/4)/2.
         let runs = vec![
@@ -267,12 +313,35 @@ mod tests {
     #[test]
     fn multi_variable_nodes_use_the_norm() {
         let layout = StateLayout::new(1, &["x", "y", "z"]);
-        let ranges = Ranges {
+        let mut ranges = Ranges {
             node: vec![2.0],
-            variable: vec![1.0, 1.0, 1.0],
+            variable: vec![1.0, 1.0, 4.0],
+            per_variable: false,
         };
-        let s = EtaScore::from_runs(&[outcome(vec![1.0, 2.0, 1.0], 1, false)], &layout, &ranges);
+        let run = [outcome(vec![1.0, 2.0, 1.0], 1, false)];
+        let s = EtaScore::from_runs(&run, &layout, &ranges);
         assert_eq!(s.eta, Some(1.0));
-        assert_eq!(s.variables[1], ("y", 2f64.sqrt()));
+        assert_eq!(s.variables[1], ("y".to_string(), 2f64.sqrt()));
+        // Per variable: the mean of 1/1, √2/1 and 1/4.
+        ranges.per_variable = true;
+        let s = EtaScore::from_runs(&run, &layout, &ranges);
+        assert_eq!(s.eta, Some((1.0 + 2f64.sqrt() + 0.25) / 3.0));
+    }
+
+    /// A node whose norm range is a small part of its variables' ranges is
+    /// flagged (a point on a circle: the norm is constant); per variable, never.
+    #[test]
+    fn collapsed_norms_are_found() {
+        let layout = StateLayout::new(2, &["x", "y"]);
+        let states = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.02, 1.0, 1.0], [-1.0, 0.0, 2.0, 2.0]];
+        let truth = netobs_dynamics::Trajectory::from_samples(
+            netobs_dynamics::TimeGrid::new(0.2, 0.1).unwrap(),
+            4,
+            states.concat(),
+        );
+        let ranges = Ranges::of(&truth, &layout, Normalization::PerNode).unwrap();
+        assert_eq!(ranges.collapsed_norms(&layout), vec![0]);
+        let ranges = Ranges::of(&truth, &layout, Normalization::PerVariable).unwrap();
+        assert!(ranges.collapsed_norms(&layout).is_empty());
     }
 }

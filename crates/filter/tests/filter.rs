@@ -34,7 +34,7 @@ fn pf_vs_kalman_rms<B: Batch>(particles: usize, resampler: Resampler, seed: u64)
         particles,
         threshold: 0.5,
         resampler,
-        sigma_w: sw,
+        sigma_w: sw.into(),
         sigma_v: sv,
         precision: Precision::F64,
     }
@@ -129,7 +129,7 @@ fn a_filter_whose_particles_all_blow_up_reports_divergence_without_nan() {
 fn blow_up<B: Batch>() {
     let config = FilterParams {
         particles: 64,
-        sigma_w: 1e-3,
+        sigma_w: 1e-3.into(),
         ..FilterParams::default()
     }
     .check()
@@ -257,10 +257,10 @@ fn f32_is_refused_and_auto_falls_back_where_its_rounding_rivals_the_process_nois
     let model = Model::Kuramoto(KuramotoParams::default().check(&graph, 0).unwrap());
     let layout = model.layout();
     let x0 = model.initial_state(0);
-    let experiment = |precision, sigma_w| {
+    let experiment = |precision, sigma_w: f64| {
         let filter = FilterParams {
             precision,
-            sigma_w,
+            sigma_w: sigma_w.into(),
             ..FilterParams::default()
         }
         .check()

@@ -21,7 +21,7 @@ pub fn experiment(graph: &str) -> (Experiment<Model>, Heuristics) {
         particles: 32,
         threshold: 0.5,
         resampler: Resampler::Systematic,
-        sigma_w: 0.1,
+        sigma_w: 0.1.into(),
         sigma_v: 0.1,
         precision: Precision::F64,
     }

@@ -1,0 +1,563 @@
+//! Expressions compiled once into a register program that runs on every [`Scalar`].
+//!
+//! [`Builder`] turns resolved expressions into a DAG with common subexpressions
+//! shared (hash-consing), constants folded in f64, integer powers as products and
+//! `sin(a − b)` fused; [`Program`] is its instruction list with registers reused
+//! once a value is dead. [`Program::run`] executes each instruction over a whole
+//! block of up to [`BLOCK`] edges or nodes before the next, so the dispatch is paid
+//! once per block, not per element; the registers are the caller's scratch.
+//!
+//! Every instruction computes exactly what the same expression written in Rust
+//! over the same `Scalar` computes (same operations, same operand order; a·b + c is
+//! never fused), so a model file reproduces a compiled model bit for bit.
+
+use std::collections::HashMap;
+
+use crate::Scalar;
+use crate::expr::Span;
+
+/// Edges or nodes one instruction sweeps before the next.
+pub const BLOCK: usize = 32;
+
+/// Which end of an edge a value is read at: the node being updated (`_i`) or
+/// its neighbour (`_j`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Side {
+    Own,
+    Neighbour,
+}
+
+/// Where a loaded value comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Source {
+    /// State variable `v` of one end.
+    Var(usize, Side),
+    /// Per-node parameter `p` of one end.
+    Param(usize, Side),
+    /// Edge aggregate `a` of the node (node programs only).
+    Aggregate(usize),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Unary {
+    Neg,
+    Sin,
+    Cos,
+    Tan,
+    Exp,
+    Ln,
+    Sqrt,
+    Tanh,
+    Abs,
+    Square,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Binary {
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Min,
+    Max,
+}
+
+/// An operation with one constant operand `c`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum WithConst {
+    /// a + c
+    Add,
+    /// a − c
+    Sub,
+    /// c − a
+    SubFrom,
+    /// c · a ([`Scalar::scale`])
+    Scale,
+    /// a / c
+    Div,
+    /// c / a
+    DivInto,
+    /// a^c, c not a small integer
+    Pow,
+}
+
+impl Unary {
+    #[inline(always)]
+    fn apply<S: Scalar>(self, a: S) -> S {
+        match self {
+            Unary::Neg => -a,
+            Unary::Sin => a.sin(),
+            Unary::Cos => a.cos(),
+            Unary::Tan => a.tan(),
+            Unary::Exp => a.exp(),
+            Unary::Ln => a.ln(),
+            Unary::Sqrt => a.sqrt(),
+            Unary::Tanh => a.tanh(),
+            Unary::Abs => a.abs(),
+            Unary::Square => a.square(),
+        }
+    }
+}
+
+impl Binary {
+    #[inline(always)]
+    fn apply<S: Scalar>(self, a: S, b: S) -> S {
+        match self {
+            Binary::Add => a + b,
+            Binary::Sub => a - b,
+            Binary::Mul => a * b,
+            Binary::Div => a / b,
+            Binary::Min => a.min(b),
+            Binary::Max => a.max(b),
+        }
+    }
+}
+
+impl WithConst {
+    #[inline(always)]
+    fn apply<S: Scalar>(self, a: S, c: f64) -> S {
+        match self {
+            WithConst::Add => a + S::constant(c),
+            WithConst::Sub => a - S::constant(c),
+            WithConst::SubFrom => S::constant(c) - a,
+            WithConst::Scale => a.scale(c),
+            WithConst::Div => a / S::constant(c),
+            WithConst::DivInto => S::constant(c) / a,
+            WithConst::Pow => a.powf(c),
+        }
+    }
+}
+
+/// A value of the DAG under construction.
+pub type Id = usize;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Node {
+    Const(f64),
+    Load(Source),
+    Unary(Unary, Id),
+    Binary(Binary, Id, Id),
+    WithConst(WithConst, Id, f64),
+    SinSub(Id, Id),
+}
+
+/// A node with its constants as bits, for hash-consing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+enum Key {
+    Const(u64),
+    Load(Source),
+    Unary(Unary, Id),
+    Binary(Binary, Id, Id),
+    WithConst(WithConst, Id, u64),
+    SinSub(Id, Id),
+}
+
+impl Node {
+    fn key(self) -> Key {
+        match self {
+            Node::Const(c) => Key::Const(c.to_bits()),
+            Node::Load(s) => Key::Load(s),
+            Node::Unary(op, a) => Key::Unary(op, a),
+            Node::Binary(op, a, b) => Key::Binary(op, a, b),
+            Node::WithConst(op, a, c) => Key::WithConst(op, a, c.to_bits()),
+            Node::SinSub(a, b) => Key::SinSub(a, b),
+        }
+    }
+}
+
+/// Folding a constant went wrong (division by zero, a non-finite result).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FoldError {
+    pub span: Span,
+    pub message: String,
+}
+
+/// Integer exponents up to this size become products; larger ones use `powf`.
+const MAX_INTEGER_POWER: f64 = 64.0;
+
+/// Builds the DAG of one program (several outputs may share it).
+#[derive(Debug, Default)]
+pub struct Builder {
+    nodes: Vec<Node>,
+    index: HashMap<Key, Id>,
+}
+
+impl Builder {
+    fn push(&mut self, node: Node) -> Id {
+        let key = node.key();
+        if let Some(&id) = self.index.get(&key) {
+            return id;
+        }
+        self.nodes.push(node);
+        self.index.insert(key, self.nodes.len() - 1);
+        self.nodes.len() - 1
+    }
+
+    /// The constant value of `id`, if it is one.
+    pub fn constant_of(&self, id: Id) -> Option<f64> {
+        match self.nodes[id] {
+            Node::Const(c) => Some(c),
+            _ => None,
+        }
+    }
+
+    fn folded(&mut self, value: f64, span: &Span, what: &str) -> Result<Id, FoldError> {
+        if value.is_finite() {
+            Ok(self.push(Node::Const(value)))
+        } else {
+            Err(FoldError {
+                span: span.clone(),
+                message: format!("{what} of constants is {value}"),
+            })
+        }
+    }
+
+    pub fn constant(&mut self, c: f64) -> Id {
+        self.push(Node::Const(c))
+    }
+
+    pub fn load(&mut self, source: Source) -> Id {
+        self.push(Node::Load(source))
+    }
+
+    pub fn unary(&mut self, op: Unary, a: Id, span: &Span) -> Result<Id, FoldError> {
+        if let Some(c) = self.constant_of(a) {
+            return self.folded(op.apply(c), span, "this function");
+        }
+        if op == Unary::Sin
+            && let Node::Binary(Binary::Sub, x, y) = self.nodes[a]
+        {
+            return Ok(self.push(Node::SinSub(x, y)));
+        }
+        Ok(self.push(Node::Unary(op, a)))
+    }
+
+    pub fn binary(&mut self, op: Binary, a: Id, b: Id, span: &Span) -> Result<Id, FoldError> {
+        let (ca, cb) = (self.constant_of(a), self.constant_of(b));
+        if op == Binary::Div && cb == Some(0.0) {
+            return Err(FoldError {
+                span: span.clone(),
+                message: "division by zero".into(),
+            });
+        }
+        Ok(match (ca, cb) {
+            (Some(x), Some(y)) => return self.folded(op.apply(x, y), span, "this operation"),
+            (None, Some(c)) => match op {
+                Binary::Add => self.push(Node::WithConst(WithConst::Add, a, c)),
+                Binary::Sub => self.push(Node::WithConst(WithConst::Sub, a, c)),
+                Binary::Mul => self.push(Node::WithConst(WithConst::Scale, a, c)),
+                Binary::Div => self.push(Node::WithConst(WithConst::Div, a, c)),
+                Binary::Min | Binary::Max => self.push(Node::Binary(op, a, b)),
+            },
+            (Some(c), None) => match op {
+                // IEEE addition and multiplication commute bit for bit.
+                Binary::Add => self.push(Node::WithConst(WithConst::Add, b, c)),
+                Binary::Sub => self.push(Node::WithConst(WithConst::SubFrom, b, c)),
+                Binary::Mul => self.push(Node::WithConst(WithConst::Scale, b, c)),
+                Binary::Div => self.push(Node::WithConst(WithConst::DivInto, b, c)),
+                Binary::Min | Binary::Max => self.push(Node::Binary(op, a, b)),
+            },
+            (None, None) => self.push(Node::Binary(op, a, b)),
+        })
+    }
+
+    /// `a^r` for a constant exponent: small integers as products (x² = x·x,
+    /// x³ = x²·x, x⁻ⁿ = 1/xⁿ), anything else through `powf`.
+    pub fn power(&mut self, a: Id, r: f64, span: &Span) -> Result<Id, FoldError> {
+        if let Some(c) = self.constant_of(a) {
+            return self.folded(c.powf(r), span, "this power");
+        }
+        if r.fract() != 0.0 || r.abs() > MAX_INTEGER_POWER {
+            return Ok(self.push(Node::WithConst(WithConst::Pow, a, r)));
+        }
+        let n = r.abs() as u32;
+        if n == 0 {
+            return Ok(self.constant(1.0));
+        }
+        // Square-and-multiply from the highest bit: x^n.
+        let mut result = a;
+        for bit in (0..31 - n.leading_zeros()).rev() {
+            result = self.push(Node::Unary(Unary::Square, result));
+            if n & (1 << bit) != 0 {
+                result = self.push(Node::Binary(Binary::Mul, result, a));
+            }
+        }
+        if r < 0.0 {
+            result = self.push(Node::WithConst(WithConst::DivInto, result, 1.0));
+        }
+        Ok(result)
+    }
+
+    /// The program computing `outputs` (in that order).
+    pub fn finish(&self, outputs: &[Id]) -> Program {
+        let n = self.nodes.len();
+        let mut needed = vec![false; n];
+        for &o in outputs {
+            needed[o] = true;
+        }
+        for id in (0..n).rev() {
+            if needed[id] {
+                for c in children(self.nodes[id]) {
+                    needed[c] = true;
+                }
+            }
+        }
+        // Last reader of each value; outputs live to the end.
+        let mut last_use = vec![0usize; n];
+        for id in 0..n {
+            if needed[id] {
+                for c in children(self.nodes[id]) {
+                    last_use[c] = id;
+                }
+            }
+        }
+        for &o in outputs {
+            last_use[o] = usize::MAX;
+        }
+        let mut register = vec![usize::MAX; n];
+        let (mut free, mut registers) = (Vec::<usize>::new(), 0);
+        let mut instructions = Vec::new();
+        for id in (0..n).filter(|&id| needed[id]) {
+            // Take the destination before freeing the operands, so an
+            // instruction never overwrites what it reads.
+            let dst = free.pop().unwrap_or_else(|| {
+                registers += 1;
+                registers - 1
+            });
+            register[id] = dst;
+            let r = |c: Id| register[c];
+            instructions.push(match self.nodes[id] {
+                Node::Const(value) => Instr::Const { dst, value },
+                Node::Load(source) => Instr::Load { dst, source },
+                Node::Unary(op, a) => Instr::Unary { op, dst, a: r(a) },
+                Node::Binary(op, a, b) => Instr::Binary {
+                    op,
+                    dst,
+                    a: r(a),
+                    b: r(b),
+                },
+                Node::WithConst(op, a, c) => Instr::WithConst { op, dst, a: r(a), c },
+                Node::SinSub(a, b) => Instr::SinSub { dst, a: r(a), b: r(b) },
+            });
+            let mut operands = children(self.nodes[id]);
+            operands.dedup();
+            for c in operands {
+                if last_use[c] == id {
+                    free.push(register[c]);
+                }
+            }
+        }
+        Program {
+            instructions,
+            registers,
+            outputs: outputs.iter().map(|&o| register[o]).collect(),
+        }
+    }
+}
+
+fn children(node: Node) -> Vec<Id> {
+    match node {
+        Node::Const(_) | Node::Load(_) => vec![],
+        Node::Unary(_, a) | Node::WithConst(_, a, _) => vec![a],
+        Node::Binary(_, a, b) | Node::SinSub(a, b) => vec![a, b],
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+enum Instr {
+    Const {
+        dst: usize,
+        value: f64,
+    },
+    Load {
+        dst: usize,
+        source: Source,
+    },
+    Unary {
+        op: Unary,
+        dst: usize,
+        a: usize,
+    },
+    Binary {
+        op: Binary,
+        dst: usize,
+        a: usize,
+        b: usize,
+    },
+    WithConst {
+        op: WithConst,
+        dst: usize,
+        a: usize,
+        c: f64,
+    },
+    SinSub {
+        dst: usize,
+        a: usize,
+        b: usize,
+    },
+}
+
+/// Fills a block of loaded values: `out[t]` is `source` at element t of the block.
+pub trait Loader<S> {
+    fn load(&self, source: Source, out: &mut [S]);
+}
+
+/// A compiled program: instructions over registers of [`BLOCK`] values each.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Program {
+    instructions: Vec<Instr>,
+    registers: usize,
+    outputs: Vec<usize>,
+}
+
+impl Program {
+    /// Registers [`Program::run`] needs.
+    pub fn registers(&self) -> usize {
+        self.registers
+    }
+
+    /// The register holding each output after a run.
+    pub fn outputs(&self) -> &[usize] {
+        &self.outputs
+    }
+
+    /// Runs every instruction over elements 0..n (n ≤ [`BLOCK`]) of the block.
+    #[inline]
+    pub fn run<S: Scalar>(&self, regs: &mut [[S; BLOCK]], n: usize, loader: &impl Loader<S>) {
+        for instr in &self.instructions {
+            match *instr {
+                Instr::Const { dst, value } => regs[dst][..n].fill(S::constant(value)),
+                Instr::Load { dst, source } => loader.load(source, &mut regs[dst][..n]),
+                Instr::Unary { op, dst, a } => {
+                    let [d, x] = two(regs, dst, a);
+                    for (d, &x) in d[..n].iter_mut().zip(&x[..n]) {
+                        *d = op.apply(x);
+                    }
+                }
+                Instr::WithConst { op, dst, a, c } => {
+                    let [d, x] = two(regs, dst, a);
+                    for (d, &x) in d[..n].iter_mut().zip(&x[..n]) {
+                        *d = op.apply(x, c);
+                    }
+                }
+                Instr::Binary { op, dst, a, b } => binary(regs, dst, a, b, n, |x, y| op.apply(x, y)),
+                Instr::SinSub { dst, a, b } => binary(regs, dst, a, b, n, |x, y| (x - y).sin()),
+            }
+        }
+    }
+}
+
+/// The destination and one operand register (distinct by construction).
+#[inline(always)]
+fn two<S>(regs: &mut [[S; BLOCK]], dst: usize, a: usize) -> [&mut [S; BLOCK]; 2] {
+    regs.get_disjoint_mut([dst, a])
+        .expect("the destination is never an operand")
+}
+
+#[inline(always)]
+fn binary<S: Scalar>(regs: &mut [[S; BLOCK]], dst: usize, a: usize, b: usize, n: usize, f: impl Fn(S, S) -> S) {
+    if a == b {
+        let [d, x] = two(regs, dst, a);
+        for (d, &x) in d[..n].iter_mut().zip(&x[..n]) {
+            *d = f(x, x);
+        }
+    } else {
+        let [d, x, y] = regs
+            .get_disjoint_mut([dst, a, b])
+            .expect("the destination is never an operand");
+        for ((d, &x), &y) in d[..n].iter_mut().zip(&x[..n]).zip(&y[..n]) {
+            *d = f(x, y);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Values<'a>(&'a [f64]);
+
+    impl Loader<f64> for Values<'_> {
+        fn load(&self, source: Source, out: &mut [f64]) {
+            let Source::Var(v, _) = source else { panic!("vars only") };
+            out.fill(self.0[v]);
+        }
+    }
+
+    fn run(b: &Builder, outputs: &[Id], x: &[f64]) -> Vec<f64> {
+        let p = b.finish(outputs);
+        let mut regs = vec![[0.0; BLOCK]; p.registers()];
+        p.run(&mut regs, 3, &Values(x));
+        p.outputs().iter().map(|&r| regs[r][2]).collect()
+    }
+
+    const S: Span = 0..0;
+
+    #[test]
+    fn integer_powers_are_products_and_shared() {
+        let mut b = Builder::default();
+        let x = b.load(Source::Var(0, Side::Own));
+        let cube = b.power(x, 3.0, &S).unwrap();
+        let square = b.power(x, 2.0, &S).unwrap();
+        let inv = b.power(x, -2.0, &S).unwrap();
+        let seventh = b.power(x, 7.0, &S).unwrap();
+        let half = b.power(x, 0.5, &S).unwrap();
+        let got = run(&b, &[cube, square, inv, seventh, half], &[1.7]);
+        let x = 1.7f64;
+        assert_eq!(
+            got,
+            vec![
+                x * x * x,
+                x * x,
+                1.0 / (x * x),
+                ((x * x * x) * (x * x * x)) * x,
+                x.powf(0.5)
+            ]
+        );
+        // x² is one node whichever power asked for it; x⁷ adds (x³)².
+        let squares = b.nodes.iter().filter(|n| matches!(n, Node::Unary(Unary::Square, _)));
+        assert_eq!(squares.count(), 2);
+    }
+
+    #[test]
+    fn constants_fold_and_bad_constants_are_errors() {
+        let mut b = Builder::default();
+        let two = b.constant(2.0);
+        let three = b.constant(3.0);
+        let six = b.binary(Binary::Mul, two, three, &S).unwrap();
+        assert_eq!(b.constant_of(six), Some(6.0));
+        let zero = b.constant(0.0);
+        let x = b.load(Source::Var(0, Side::Own));
+        assert!(
+            b.binary(Binary::Div, x, zero, &S)
+                .unwrap_err()
+                .message
+                .contains("division by zero")
+        );
+        let minus = b.constant(-1.0);
+        assert!(b.unary(Unary::Ln, minus, &S).unwrap_err().message.contains("NaN"));
+    }
+
+    /// Registers are reused once dead, never as the destination of an
+    /// instruction that reads them, and results match direct evaluation.
+    #[test]
+    fn register_reuse_keeps_results() {
+        let mut b = Builder::default();
+        let x = b.load(Source::Var(0, Side::Own));
+        let y = b.load(Source::Var(1, Side::Own));
+        // ((x + y) * (x − y)) / (x · y) + sin(x − y), then min with y.
+        let s = b.binary(Binary::Add, x, y, &S).unwrap();
+        let d = b.binary(Binary::Sub, x, y, &S).unwrap();
+        let p = b.binary(Binary::Mul, s, d, &S).unwrap();
+        let q = b.binary(Binary::Mul, x, y, &S).unwrap();
+        let r = b.binary(Binary::Div, p, q, &S).unwrap();
+        let sn = b.unary(Unary::Sin, d, &S).unwrap();
+        let t = b.binary(Binary::Add, r, sn, &S).unwrap();
+        let m = b.binary(Binary::Min, t, y, &S).unwrap();
+        let (xv, yv) = (0.3f64, -1.1f64);
+        let want_t = ((xv + yv) * (xv - yv)) / (xv * yv) + (xv - yv).sin();
+        assert_eq!(run(&b, &[t, m], &[xv, yv]), vec![want_t, want_t.min(yv)]);
+        assert!(b.finish(&[t]).registers() < 8);
+        assert!(b.nodes.contains(&Node::SinSub(x, y)));
+    }
+}
