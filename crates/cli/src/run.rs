@@ -6,7 +6,9 @@
 //! part runs as `sensor-search COMMAND --flag value … --out results/NAME/PART
 //! FLAGS…`, parsed by the same clap definitions as the command line, so unknown
 //! keys and wrong types get the command line's errors and later flags override
-//! the config's values.
+//! the config's values. A config may hold its node model inline as a `[model]`
+//! table (a model file's contents, docs/MODELS.md): each part then gets
+//! `--model CONFIG`, which reads that table.
 
 use std::path::PathBuf;
 
@@ -42,6 +44,8 @@ struct ExperimentFile {
     settings: toml::Table,
     #[serde(default)]
     part: Vec<Part>,
+    /// A model file held inline (read by `--model` from this same file).
+    model: Option<toml::Table>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -107,6 +111,14 @@ pub fn run(args: &RunArgs) -> Result<()> {
             out = out.join(part);
         }
         let mut argv = vec!["sensor-search".to_string(), file.command.clone()];
+        if file.model.is_some() {
+            if settings.contains_key("model") {
+                return Err(input_error(format!(
+                    "config `{path}` holds a [model] table and names a model file in its settings; keep one"
+                )));
+            }
+            argv.extend(["--model".into(), path.clone()]);
+        }
         for (key, value) in &settings {
             let words = flag(subcommand(&file.command), key, value).map_err(|e| {
                 input_error(format!(

@@ -9,7 +9,9 @@ use netobs_dynamics::{
     ChaoticSystem, CouplingVariable, Frequencies, KuramotoParams, Model, ModelSpec, NormalizeDefault, RosslerParams,
     TimeGrid, VarMask,
 };
-use netobs_filter::{Experiment, FilterConfig, FilterParams, Normalization, Precision, ProcessNoise, Resampler};
+use netobs_filter::{
+    COLLAPSED_NORM, Experiment, FilterConfig, FilterParams, Normalization, Precision, ProcessNoise, Ranges, Resampler,
+};
 use netobs_search::{Objective, ObservabilityScorer, Racing};
 use netobs_topology::{Graph, GraphSpec};
 use serde::Serialize;
@@ -398,7 +400,34 @@ pub fn experiment(model: &ModelSetup, filter: &mut FilterSetup) -> Result<Experi
         model.record.seed,
     )?;
     filter.record.precision = experiment.precision().name();
+    warn_collapsed_norms(&experiment, filter.normalization);
     Ok(experiment)
+}
+
+/// Warns when a node's state norm barely moves beside its variables (an
+/// oscillator on a circle): dividing by the norm's range then inflates η.
+fn warn_collapsed_norms(experiment: &Experiment<Model>, normalization: Normalization) {
+    let layout = experiment.layout();
+    let Ok(ranges) = Ranges::of(experiment.truth(), layout, normalization) else {
+        return;
+    };
+    let nodes = ranges.collapsed_norms(layout);
+    if nodes.is_empty() {
+        return;
+    }
+    let shown: Vec<String> = nodes.iter().take(8).map(|i| (i + 1).to_string()).collect();
+    let more = if nodes.len() > 8 {
+        format!(" and {} more", nodes.len() - 8)
+    } else {
+        String::new()
+    };
+    crate::output::warn(&format!(
+        "the state norm of node{} {}{more} ranges over less than {}% of its variables' ranges, so --normalize {} divides by a near-constant and inflates η; --normalize per-variable divides each variable's error by its own range",
+        if nodes.len() == 1 { "" } else { "s" },
+        shown.join(", "),
+        COLLAPSED_NORM * 100.0,
+        normalization.name()
+    ));
 }
 
 /// Warnings about the graph on stderr (dropped edges, several components).

@@ -180,7 +180,8 @@ impl ModelSpec {
     }
 
     /// Parses and compiles the model file `file` (the name errors show) with
-    /// contents `text`.
+    /// contents `text`; an experiment config (it has `command`) may hold the
+    /// model inline as its `[model]` table.
     pub fn parse(file: &str, text: &str) -> Result<ModelSpec, DynamicsError> {
         let doc = Doc { file, text };
         let root = DeTable::parse(text).map_err(|e| {
@@ -188,7 +189,13 @@ impl ModelSpec {
             let message = e.message().lines().next().unwrap_or("invalid TOML").trim().to_string();
             doc.error(at, format!("invalid TOML: {message}"))
         })?;
-        doc.compile(root.get_ref(), root.span().start)
+        let table = root.get_ref();
+        match table.get("model") {
+            Some(inline) if table.contains_key("command") => {
+                doc.compile(doc.table(inline, "[model]")?, inline.span().start)
+            }
+            _ => doc.compile(table, root.span().start),
+        }
     }
 }
 
@@ -460,10 +467,15 @@ impl Doc<'_> {
                     ),
                 ));
             };
-            let text = self.string(value, &format!("the equation of `{}`", key.get_ref()))?;
-            let base = self.content_start(value);
-            let e = expr::parse(text).map_err(|e| self.error(base + e.span.start, e.message))?;
-            outputs[v] = Some(self.lower(&mut b, &e, &scope, base)?);
+            let what = format!("the equation of `{}`", key.get_ref());
+            outputs[v] = Some(match value.get_ref() {
+                DeValue::String(text) => {
+                    let base = self.content_start(value);
+                    let e = expr::parse(text).map_err(|e| self.error(base + e.span.start, e.message))?;
+                    self.lower(&mut b, &e, &scope, base)?
+                }
+                _ => b.constant(self.number(value, &what)?),
+            });
         }
         let outputs: Vec<Id> = outputs
             .iter()

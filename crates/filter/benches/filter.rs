@@ -168,7 +168,7 @@ fn weight_update_in<B: Batch>(c: &mut Criterion, precision: Precision) {
     let mut particles = Particles::<B>::new(500, &x0);
     let mut normals = B::Normals::from_rng(&mut seeded(6));
     for _ in 0..50 {
-        propagate_dispatch(&mut particles, &model, 0.1, 0.1, &mut normals);
+        propagate_dispatch(&mut particles, &model, 0.1, &[0.1; 15], &mut normals);
     }
     // Cache-line aligned, as the filter's own buffers are.
     let zeros = || AVec::<f64, ConstAlign<64>>::from_iter(64, std::iter::repeat_n(0.0, 500));
