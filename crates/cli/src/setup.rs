@@ -144,7 +144,9 @@ pub struct ModelRecord {
     /// The model file (its name and text), for `--model`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub model_file: Option<ModelFileRecord>,
-    pub coupling: f64,
+    /// ρ of the built-in networks (a model file's parameters are in its text).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coupling: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub couple: Option<&'static str>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -231,10 +233,10 @@ pub fn model_setup(args: &ModelArgs) -> Result<ModelSetup> {
             }),
             _ => None,
         },
-        coupling: if matches!(model, Model::Chaotic(_) | Model::File(_)) {
-            0.0
-        } else {
-            args.coupling
+        coupling: match model {
+            Model::Chaotic(_) => Some(0.0),
+            Model::File(_) => None,
+            Model::Kuramoto(_) | Model::Rossler(_) => Some(args.coupling),
         },
         couple,
         omega,

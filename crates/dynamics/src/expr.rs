@@ -101,7 +101,13 @@ fn tokenize(text: &str) -> Result<Vec<(Token, Span)>, SyntaxError> {
             }
             let literal = &text[start..i];
             match literal.parse::<f64>() {
-                Ok(v) => Token::Number(v),
+                Ok(v) if v.is_finite() => Token::Number(v),
+                Ok(_) => {
+                    return Err(SyntaxError {
+                        span: start..i,
+                        message: format!("`{literal}` is too large for a number (not finite)"),
+                    });
+                }
                 Err(_) => {
                     return Err(SyntaxError {
                         span: start..i,

@@ -113,6 +113,7 @@ impl FileModel {
     }
 
     /// The values of per-node parameter `p`, node 1 first.
+    #[inline(always)]
     pub fn parameter(&self, p: usize) -> &[f64] {
         &self.parameters[p * self.nodes..(p + 1) * self.nodes]
     }
@@ -219,7 +220,7 @@ impl VectorField for FileModel {
 
     /// `scratch` holds the registers and the aggregates' sums; it is sized on
     /// first use and reused, never cleared (only the sums are zeroed per call).
-    #[inline]
+    #[inline(always)]
     fn eval_with<S: Scalar>(&self, x: &[S], dx: &mut [S], scratch: &mut Vec<S>) {
         let len = self.scratch_len();
         if scratch.len() != len {

@@ -14,6 +14,7 @@ use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
 use crate::DynamicsError;
+use crate::error::shown;
 use crate::expr::{self, BinaryOp, Expr, ExprKind};
 use crate::program::{BLOCK, Binary, Builder, FoldError, Id, Loader, Program, Side, Source, Unary};
 use crate::stream::seeded;
@@ -187,7 +188,7 @@ impl ModelSpec {
         let root = DeTable::parse(text).map_err(|e| {
             let at = e.span().map_or(0, |s| s.start);
             let message = e.message().lines().next().unwrap_or("invalid TOML").trim().to_string();
-            doc.error(at, format!("invalid TOML: {message}"))
+            doc.error(at, format!("invalid TOML: {}", shown(&message)))
         })?;
         let table = root.get_ref();
         match table.get("model") {
@@ -261,6 +262,56 @@ impl Doc<'_> {
         }
     }
 
+    /// Offset in the file of byte `offset` of the content of the string value
+    /// whose content starts at `base`: in a basic string an escape (`\t`,
+    /// `\u00e9`) or a line-ending backslash is longer in the file than in the value.
+    fn at(&self, base: usize, offset: usize) -> usize {
+        let base = base.min(self.text.len());
+        let basic = self.text[..base].trim_end_matches(['\n', '\r']).ends_with('"');
+        if !basic {
+            return base + offset;
+        }
+        let raw = self.text[base..].as_bytes();
+        let (mut i, mut decoded) = (0, 0);
+        while i < raw.len() {
+            let escape = raw[i] == b'\\';
+            if escape && matches!(raw.get(i + 1), Some(b' ' | b'\t' | b'\r' | b'\n')) {
+                // A line-ending backslash: it and the blanks after it are not in the value.
+                i += 1;
+                while i < raw.len() && matches!(raw[i], b' ' | b'\t' | b'\r' | b'\n') {
+                    i += 1;
+                }
+                continue;
+            }
+            if decoded >= offset {
+                break;
+            }
+            if !escape {
+                // Bytes outside escapes are the value's bytes.
+                i += 1;
+                decoded += 1;
+                continue;
+            }
+            let digits = match raw.get(i + 1) {
+                Some(b'x') => 2,
+                Some(b'u') => 4,
+                Some(b'U') => 8,
+                _ => 0,
+            };
+            let hex = std::str::from_utf8(&raw[(i + 2).min(raw.len())..(i + 2 + digits).min(raw.len())]).unwrap_or("");
+            let width = u32::from_str_radix(hex, 16)
+                .ok()
+                .and_then(char::from_u32)
+                .map_or(1, char::len_utf8);
+            i += 2 + digits;
+            decoded += if digits == 0 { 1 } else { width };
+        }
+        while !self.text.is_char_boundary((base + i).min(self.text.len())) {
+            i += 1;
+        }
+        (base + i).min(self.text.len())
+    }
+
     fn table<'a, 'i>(&self, value: &'a Value<'i>, what: &str) -> Result<&'a DeTable<'i>, DynamicsError> {
         match value.get_ref() {
             DeValue::Table(t) => Ok(t),
@@ -283,7 +334,7 @@ impl Doc<'_> {
                     key.span().start,
                     format!(
                         "unknown key `{}` in {what} (expected one of {})",
-                        key.get_ref(),
+                        shown(key.get_ref()),
                         allowed.join(", ")
                     ),
                 ));
@@ -301,7 +352,7 @@ impl Doc<'_> {
             DeValue::Float(f) => f.as_str().parse::<f64>().ok(),
             DeValue::String(s) => {
                 let base = self.content_start(value);
-                let e = expr::parse(s).map_err(|e| self.error(base + e.span.start, e.message))?;
+                let e = expr::parse(s).map_err(|e| self.error(self.at(base, e.span.start), e.message))?;
                 let mut b = Builder::default();
                 let id = self.lower(&mut b, &e, &Scope::constants(), base)?;
                 match b.constant_of(id) {
@@ -353,7 +404,7 @@ impl Doc<'_> {
         let mut claim = |name: &str, at: usize, kind: &'static str| -> Result<(), DynamicsError> {
             self.check_name(name, at, kind)?;
             if let Some(previous) = taken.insert(name.to_string(), kind) {
-                return Err(self.error(at, format!("`{name}` is already a {previous}")));
+                return Err(self.error(at, format!("`{}` is already a {previous}", shown(name))));
             }
             Ok(())
         };
@@ -415,7 +466,10 @@ impl Doc<'_> {
                         other => {
                             return Err(self.error(
                                 self.content_start(s),
-                                format!("symmetry `{other}`: expected \"antisymmetric\", \"symmetric\" or \"general\""),
+                                format!(
+                                    "symmetry `{}`: expected \"antisymmetric\", \"symmetric\" or \"general\"",
+                                    shown(other)
+                                ),
                             ));
                         }
                     },
@@ -437,7 +491,7 @@ impl Doc<'_> {
             let what = format!("the sum of aggregate `{aname}`");
             let text = self.string(sum, &what)?;
             let base = self.content_start(sum);
-            let e = expr::parse(text).map_err(|e| self.error(base + e.span.start, e.message))?;
+            let e = expr::parse(text).map_err(|e| self.error(self.at(base, e.span.start), e.message))?;
             let mut b = Builder::default();
             let id = self.lower(&mut b, &e, &Scope { edge: true, ..scope }, base)?;
             let program = b.finish(&[id]);
@@ -462,7 +516,7 @@ impl Doc<'_> {
                     key.span().start,
                     format!(
                         "equation for `{}`, which is not a variable (variables: {})",
-                        key.get_ref(),
+                        shown(key.get_ref()),
                         variables.join(", ")
                     ),
                 ));
@@ -471,10 +525,16 @@ impl Doc<'_> {
             outputs[v] = Some(match value.get_ref() {
                 DeValue::String(text) => {
                     let base = self.content_start(value);
-                    let e = expr::parse(text).map_err(|e| self.error(base + e.span.start, e.message))?;
+                    let e = expr::parse(text).map_err(|e| self.error(self.at(base, e.span.start), e.message))?;
                     self.lower(&mut b, &e, &scope, base)?
                 }
-                _ => b.constant(self.number(value, &what)?),
+                DeValue::Integer(_) | DeValue::Float(_) => b.constant(self.number(value, &what)?),
+                _ => {
+                    return Err(self.error(
+                        value.span().start,
+                        format!("{what} must be an expression (a string) or a number"),
+                    ));
+                }
             });
         }
         let outputs: Vec<Id> = outputs
@@ -497,7 +557,7 @@ impl Doc<'_> {
                     None => {
                         return Err(self.error(
                             self.content_start(m),
-                            format!("mismatch `{pname}` is not a per-node parameter of this model"),
+                            format!("mismatch `{}` is not a per-node parameter of this model", shown(pname)),
                         ));
                     }
                 }
@@ -524,7 +584,10 @@ impl Doc<'_> {
         if !valid {
             return Err(self.error(
                 at,
-                format!("{kind} name `{name}` must start with a letter and hold only letters, digits and _"),
+                format!(
+                    "{kind} name `{}` must start with a letter and hold only letters, digits and _",
+                    shown(name)
+                ),
             ));
         }
         if name == "pi" || FUNCTIONS.contains(&name) {
@@ -562,7 +625,7 @@ impl Doc<'_> {
                         other => {
                             return Err(self.error(
                                 self.content_start(a),
-                                format!("arrange `{other}`: expected \"sorted\" or \"unimodal\""),
+                                format!("arrange `{}`: expected \"sorted\" or \"unimodal\"", shown(other)),
                             ));
                         }
                     },
@@ -573,6 +636,12 @@ impl Doc<'_> {
                     let values = match form {
                         "linspace" => {
                             let (a, b) = self.pair(v, &format!("{what}.linspace"))?;
+                            if !(b - a).is_finite() {
+                                return Err(self.error(
+                                    v.span().start,
+                                    format!("{what}: linspace [first, second] is too wide (second − first overflows)"),
+                                ));
+                            }
                             Values::Linspace(a, b)
                         }
                         "normal" => {
@@ -588,6 +657,12 @@ impl Doc<'_> {
                             let (lo, hi) = self.pair(v, &format!("{what}.uniform"))?;
                             if lo > hi {
                                 return Err(self.error(v.span().start, format!("{what}: uniform needs lo ≤ hi")));
+                            }
+                            if !(hi - lo).is_finite() {
+                                return Err(self.error(
+                                    v.span().start,
+                                    format!("{what}: uniform [lo, hi] is too wide (hi − lo overflows)"),
+                                ));
                             }
                             Values::Uniform(lo, hi)
                         }
@@ -632,7 +707,7 @@ impl Doc<'_> {
             let Some(v) = variables.iter().position(|n| n == key.get_ref().as_ref()) else {
                 return Err(self.error(
                     key.span().start,
-                    format!("[initial] `{}` is not a variable", key.get_ref()),
+                    format!("[initial] `{}` is not a variable", shown(key.get_ref())),
                 ));
             };
             let what = format!("initial `{}`", key.get_ref());
@@ -653,6 +728,12 @@ impl Doc<'_> {
                             let (lo, hi) = self.pair(u, &format!("{what}.uniform"))?;
                             if lo >= hi {
                                 return Err(self.error(u.span().start, format!("{what}: uniform needs lo < hi")));
+                            }
+                            if !(hi - lo).is_finite() {
+                                return Err(self.error(
+                                    u.span().start,
+                                    format!("{what}: uniform [lo, hi] is too wide (hi − lo overflows)"),
+                                ));
                             }
                             Initial::Uniform(lo, hi)
                         }
@@ -710,7 +791,7 @@ impl Doc<'_> {
                         let Some(i) = variables.iter().position(|n| n == key.get_ref().as_ref()) else {
                             return Err(self.error(
                                 key.span().start,
-                                format!("sigma_w `{}` is not a variable", key.get_ref()),
+                                format!("sigma_w `{}` is not a variable", shown(key.get_ref())),
                             ));
                         };
                         d.sigma_w[i] = positive(value, &format!("sigma_w.{}", key.get_ref()))?;
@@ -734,7 +815,10 @@ impl Doc<'_> {
                 other => {
                     return Err(self.error(
                         self.content_start(v),
-                        format!("normalize `{other}`: expected \"per-node\" or \"per-variable\""),
+                        format!(
+                            "normalize `{}`: expected \"per-node\" or \"per-variable\"",
+                            shown(other)
+                        ),
                     ));
                 }
             };
@@ -745,8 +829,8 @@ impl Doc<'_> {
     /// Lowers a parsed expression into `b`; `base` is the offset of the
     /// expression's text in the file.
     fn lower(&self, b: &mut Builder, e: &Expr, scope: &Scope<'_>, base: usize) -> Result<Id, DynamicsError> {
-        let at = |span: &expr::Span| base + span.start;
-        let fold = |r: Result<Id, FoldError>| r.map_err(|f| self.error(base + f.span.start, f.message));
+        let at = |span: &expr::Span| self.at(base, span.start);
+        let fold = |r: Result<Id, FoldError>| r.map_err(|f| self.error(self.at(base, f.span.start), f.message));
         match &e.kind {
             ExprKind::Number(v) => Ok(b.constant(*v)),
             ExprKind::Name(name) => scope

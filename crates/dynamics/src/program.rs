@@ -113,21 +113,6 @@ impl Binary {
     }
 }
 
-impl WithConst {
-    #[inline(always)]
-    fn apply<S: Scalar>(self, a: S, c: f64) -> S {
-        match self {
-            WithConst::Add => a + S::constant(c),
-            WithConst::Sub => a - S::constant(c),
-            WithConst::SubFrom => S::constant(c) - a,
-            WithConst::Scale => a.scale(c),
-            WithConst::Div => a / S::constant(c),
-            WithConst::DivInto => S::constant(c) / a,
-            WithConst::Pow => a.powf(c),
-        }
-    }
-}
-
 /// A value of the DAG under construction.
 pub type Id = usize;
 
@@ -397,6 +382,38 @@ enum Instr {
     },
 }
 
+/// `d[t] = body(x[t])` for every t: the body is expanded into the loop (a
+/// closure is a function of its own that LLVM may keep out of line, compiled
+/// without the filter step's CPU features: an f32 `mul_add` in it becomes a libm
+/// call per lane).
+macro_rules! each {
+    ($d:ident, $x:ident, |$v:ident| $body:expr) => {
+        for (out, &$v) in $d.iter_mut().zip($x) {
+            *out = $body;
+        }
+    };
+}
+
+/// `regs[dst][t] = body(regs[a][t], regs[b][t])` for t < n (a and b may be one register).
+macro_rules! pairs {
+    ($regs:ident, $dst:ident, $a:ident, $b:ident, $n:ident, |$u:ident, $v:ident| $body:expr) => {
+        if $a == $b {
+            let [d, x] = two($regs, $dst, $a);
+            for (out, &$u) in d[..$n].iter_mut().zip(&x[..$n]) {
+                let $v = $u;
+                *out = $body;
+            }
+        } else {
+            let [d, x, y] = $regs
+                .get_disjoint_mut([$dst, $a, $b])
+                .expect("the destination is never an operand");
+            for ((out, &$u), &$v) in d[..$n].iter_mut().zip(&x[..$n]).zip(&y[..$n]) {
+                *out = $body;
+            }
+        }
+    };
+}
+
 /// Fills a block of loaded values: `out[t]` is `source` at element t of the block.
 pub trait Loader<S> {
     fn load(&self, source: Source, out: &mut [S]);
@@ -422,7 +439,10 @@ impl Program {
     }
 
     /// Runs every instruction over elements 0..n (n ≤ [`BLOCK`]) of the block.
-    #[inline]
+    /// Each operation has its own loop (the dispatch is outside it), and the
+    /// whole interpreter inlines into its caller, so it is compiled for the
+    /// filter step's CPU features like a compiled model's f.
+    #[inline(always)]
     pub fn run<S: Scalar>(&self, regs: &mut [[S; BLOCK]], n: usize, loader: &impl Loader<S>) {
         for instr in &self.instructions {
             match *instr {
@@ -430,18 +450,43 @@ impl Program {
                 Instr::Load { dst, source } => loader.load(source, &mut regs[dst][..n]),
                 Instr::Unary { op, dst, a } => {
                     let [d, x] = two(regs, dst, a);
-                    for (d, &x) in d[..n].iter_mut().zip(&x[..n]) {
-                        *d = op.apply(x);
+                    let (d, x) = (&mut d[..n], &x[..n]);
+                    match op {
+                        Unary::Neg => each!(d, x, |v| -v),
+                        Unary::Sin => each!(d, x, |v| v.sin()),
+                        Unary::Cos => each!(d, x, |v| v.cos()),
+                        Unary::Tan => each!(d, x, |v| v.tan()),
+                        Unary::Exp => each!(d, x, |v| v.exp()),
+                        Unary::Ln => each!(d, x, |v| v.ln()),
+                        Unary::Sqrt => each!(d, x, |v| v.sqrt()),
+                        Unary::Tanh => each!(d, x, |v| v.tanh()),
+                        Unary::Abs => each!(d, x, |v| v.abs()),
+                        Unary::Square => each!(d, x, |v| v.square()),
                     }
                 }
                 Instr::WithConst { op, dst, a, c } => {
                     let [d, x] = two(regs, dst, a);
-                    for (d, &x) in d[..n].iter_mut().zip(&x[..n]) {
-                        *d = op.apply(x, c);
+                    let (d, x) = (&mut d[..n], &x[..n]);
+                    let k = S::constant(c);
+                    match op {
+                        WithConst::Add => each!(d, x, |v| v + k),
+                        WithConst::Sub => each!(d, x, |v| v - k),
+                        WithConst::SubFrom => each!(d, x, |v| k - v),
+                        WithConst::Scale => each!(d, x, |v| v.scale(c)),
+                        WithConst::Div => each!(d, x, |v| v / k),
+                        WithConst::DivInto => each!(d, x, |v| k / v),
+                        WithConst::Pow => each!(d, x, |v| v.powf(c)),
                     }
                 }
-                Instr::Binary { op, dst, a, b } => binary(regs, dst, a, b, n, |x, y| op.apply(x, y)),
-                Instr::SinSub { dst, a, b } => binary(regs, dst, a, b, n, |x, y| (x - y).sin()),
+                Instr::Binary { op, dst, a, b } => match op {
+                    Binary::Add => pairs!(regs, dst, a, b, n, |u, v| u + v),
+                    Binary::Sub => pairs!(regs, dst, a, b, n, |u, v| u - v),
+                    Binary::Mul => pairs!(regs, dst, a, b, n, |u, v| u * v),
+                    Binary::Div => pairs!(regs, dst, a, b, n, |u, v| u / v),
+                    Binary::Min => pairs!(regs, dst, a, b, n, |u, v| u.min(v)),
+                    Binary::Max => pairs!(regs, dst, a, b, n, |u, v| u.max(v)),
+                },
+                Instr::SinSub { dst, a, b } => pairs!(regs, dst, a, b, n, |u, v| (u - v).sin()),
             }
         }
     }
@@ -452,23 +497,6 @@ impl Program {
 fn two<S>(regs: &mut [[S; BLOCK]], dst: usize, a: usize) -> [&mut [S; BLOCK]; 2] {
     regs.get_disjoint_mut([dst, a])
         .expect("the destination is never an operand")
-}
-
-#[inline(always)]
-fn binary<S: Scalar>(regs: &mut [[S; BLOCK]], dst: usize, a: usize, b: usize, n: usize, f: impl Fn(S, S) -> S) {
-    if a == b {
-        let [d, x] = two(regs, dst, a);
-        for (d, &x) in d[..n].iter_mut().zip(&x[..n]) {
-            *d = f(x, x);
-        }
-    } else {
-        let [d, x, y] = regs
-            .get_disjoint_mut([dst, a, b])
-            .expect("the destination is never an operand");
-        for ((d, &x), &y) in d[..n].iter_mut().zip(&x[..n]).zip(&y[..n]) {
-            *d = f(x, y);
-        }
-    }
 }
 
 #[cfg(test)]
