@@ -2,6 +2,7 @@
 //! (chain15, N_p 500, both precisions): `cargo bench -p netobs-filter --bench
 //! model_files`. The two are timed alternately, run for run, and the table gives
 //! the median seconds per run of each and their ratio (docs/PERFORMANCE.md).
+#![allow(clippy::print_stdout)]
 
 use std::hint::black_box;
 use std::sync::Arc;
