@@ -376,6 +376,212 @@ row!(score_unknown: rank(&["--score", "foo"]) => 2, "--score `foo`: expected one
 row!(system_unknown: ["eval", "--system", "foo", "--quiet"] => 2, "system = foo: expected one of rossler");
 row!(graph_missing: ["eval", "--sensors", "1"] => 2, "--graph is required");
 
+// ---------------------------------------------------------------- model files (`--model FILE`)
+/// A valid one-variable model file: each row below breaks one thing of a file like it.
+const MODEL_OK: &str = "variables = [\"x\"]\n[equations]\nx = \"-x\"\n";
+
+/// A model file's text (the row writes it as `m.toml`).
+macro_rules! model {
+    ($($line:expr),* $(,)?) => {
+        concat!($($line),*).as_bytes()
+    };
+}
+
+/// An eval of sensor 1 on a 3-node chain with the row's model file `m.toml`,
+/// with `extra` appended.
+fn model_eval(extra: &[&'static str]) -> Vec<&'static str> {
+    let mut v = vec!["eval", "--model", "m.toml", "--graph", "chain3", "--sensors", "1"];
+    v.extend(FAST_EVAL);
+    v.extend(extra);
+    v
+}
+
+/// `simulate` of the row's model file `m.toml` on a 3-node chain (CSV to stdout).
+fn model_simulate() -> Vec<&'static str> {
+    vec![
+        "simulate",
+        "--model",
+        "m.toml",
+        "--graph",
+        "chain3",
+        "--horizon",
+        "1",
+        "--csv",
+        "-",
+    ]
+}
+
+#[test]
+fn model_base_is_valid() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("m.toml"), MODEL_OK).unwrap();
+    for args in [model_eval(&[]), model_simulate()] {
+        let out = sensor_search().args(&args).current_dir(dir.path()).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+}
+
+// Reading the file.
+row!(model_nonexistent: model_eval(&[]) => 2, "model file `m.toml` does not exist");
+row!(model_directory: files [("m.toml/", b"")] model_eval(&[]) => 2, "model file `m.toml` is a directory, not a file");
+row!(model_not_utf8: files [("m.toml", b"variables = [\"x\"]\n\xff\n")] model_eval(&[])
+    => 2, "model file `m.toml` is not UTF-8 text (invalid byte at offset 18)");
+row!(model_not_toml: files [("m.toml", model!("variables = [\"x\"]\n[equations]\nx = -x\n"))] model_eval(&[])
+    => 2, "model file `m.toml` line 3, column 5: invalid TOML: string values must be quoted");
+row!(model_duplicate_key: files [("m.toml", model!("variables = [\"x\"]\n[equations]\nx = \"-x\"\nx = \"x\"\n"))] model_eval(&[])
+    => 2, "model file `m.toml` line 4, column 1: invalid TOML: duplicate key `x`");
+row!(model_unknown_top_level_key: files [("m.toml", model!("variables = [\"x\"]\ncolour = \"blue\"\n[equations]\nx = \"-x\"\n"))]
+    model_eval(&[]) => 2, "model file `m.toml` line 2, column 1: unknown key `colour` in the model file");
+
+// Variables and names.
+row!(model_no_variables: files [("m.toml", model!("[equations]\nx = \"-x\"\n"))] model_eval(&[])
+    => 2, "model file `m.toml` line 1, column 1: no `variables` list");
+row!(model_too_many_variables: files [("m.toml", model!(
+        "variables = [\"a\", \"b\", \"c\", \"d\", \"e\", \"f\", \"g\", \"h\", \"k\"]\n",
+        "[equations]\na = \"1\"\n"))]
+    model_eval(&[]) => 2, "line 1, column 13: a node needs 1 to 8 variables, not 9");
+row!(model_bad_variable_name: files [("m.toml", model!("variables = [\"x\", \"2y\"]\n[equations]\nx = \"-x\"\n"))]
+    model_eval(&[]) => 2, "line 1, column 20: variable name `2y` must start with a letter");
+row!(model_name_with_a_newline: files [("m.toml", model!("variables = [\"a\\nb\"]\n[equations]\nx = \"-x\"\n"))]
+    model_eval(&[]) => 2, "line 1, column 15: variable name `a\\nb` must start with a letter");
+row!(model_reserved_name: files [("m.toml", model!("variables = [\"sin\"]\n[equations]\nsin = \"1\"\n"))]
+    model_eval(&[]) => 2, "line 1, column 15: `sin` is reserved and cannot name a variable");
+row!(model_name_used_twice: files [("m.toml", model!("variables = [\"x\"]\n[parameters]\nx = 1\n[equations]\nx = \"-x\"\n"))]
+    model_eval(&[]) => 2, "line 3, column 1: `x` is already a variable");
+row!(model_name_ending_in_i: files [("m.toml", model!("variables = [\"x\"]\n[parameters]\nk_i = 1\n[equations]\nx = \"-x\"\n"))]
+    model_eval(&[]) => 2, "line 3, column 1: parameter name `k_i` ends in _i or _j");
+
+// Equations.
+row!(model_unknown_name: files [("m.toml", model!("variables = [\"x\"]\n[equations]\nx = \"y + 1\"\n"))] model_eval(&[])
+    => 2, "line 3, column 6: unknown name `y` (names: x, pi)");
+row!(model_variable_without_equation: files [("m.toml", model!("variables = [\"x\", \"y\"]\n[equations]\nx = \"y\"\n"))]
+    model_eval(&[]) => 2, "line 2, column 1: variable `y` has no equation");
+row!(model_equation_for_a_non_variable: files [("m.toml", model!("variables = [\"x\"]\n[equations]\nx = \"-x\"\ny = \"1\"\n"))]
+    model_eval(&[]) => 2, "line 4, column 1: equation for `y`, which is not a variable (variables: x)");
+row!(model_edge_name_in_a_node_equation: files [("m.toml", model!("variables = [\"x\"]\n[equations]\nx = \"x_j - x\"\n"))]
+    model_eval(&[]) => 2, "line 3, column 6: `x_j` reads one end of an edge");
+row!(model_division_by_zero: files [("m.toml", model!("variables = [\"x\"]\n[equations]\nx = \"x / (1 - 1)\"\n"))]
+    model_eval(&[]) => 2, "line 3, column 6: division by zero");
+row!(model_constant_not_finite: files [("m.toml", model!("variables = [\"x\"]\n[equations]\nx = \"x + log(-1)\"\n"))]
+    model_eval(&[]) => 2, "line 3, column 10: this function of constants is NaN");
+row!(model_number_overflows: files [("m.toml", model!("variables = [\"x\"]\n[parameters]\nk = \"1e400\"\n[equations]\nx = \"-k * x\"\n"))]
+    model_eval(&[]) => 2, "line 3, column 6: `1e400` is too large for a number (not finite)");
+row!(model_exponent_not_constant: files [("m.toml", model!("variables = [\"x\"]\n[equations]\nx = \"x^x\"\n"))]
+    model_eval(&[]) => 2, "line 3, column 8: an exponent must be a constant");
+row!(model_unknown_function: files [("m.toml", model!("variables = [\"x\"]\n[equations]\nx = \"foo(x)\"\n"))]
+    model_eval(&[]) => 2, "line 3, column 6: unknown function `foo`");
+row!(model_sin_of_two: files [("m.toml", model!("variables = [\"x\"]\n[equations]\nx = \"sin(x, x)\"\n"))]
+    model_eval(&[]) => 2, "line 3, column 6: `sin` takes one argument, not 2");
+row!(model_min_of_one: files [("m.toml", model!("variables = [\"x\"]\n[equations]\nx = \"min(x)\"\n"))]
+    model_eval(&[]) => 2, "line 3, column 6: `min` takes two or more arguments");
+row!(model_trailing_operator: files [("m.toml", model!("variables = [\"x\"]\n[equations]\nx = \"x +\"\n"))]
+    model_eval(&[]) => 2, "line 3, column 9: expected a number, a name or `(`, found the end of the expression");
+row!(model_unbalanced_parenthesis: files [("m.toml", model!("variables = [\"x\"]\n[equations]\nx = \"(x + 1\"\n"))]
+    model_eval(&[]) => 2, "line 3, column 12: expected `)`, found the end of the expression");
+row!(
+    /// A multi-line string with line-ending backslashes: the column is the file's.
+    model_position_in_a_multi_line_string: files [("m.toml", model!(
+        "variables = [\"x\"]\n[equations]\nx = \"\"\"\\\n    -x + \\\n    y\"\"\"\n"))]
+    model_eval(&[]) => 2, "line 5, column 5: unknown name `y`"
+);
+row!(model_unexpected_character: files [("m.toml", model!("variables = [\"x\"]\n[equations]\nx = \"x $ 2\"\n"))]
+    model_eval(&[]) => 2, "line 3, column 8: unexpected character `$`");
+
+// Aggregates.
+row!(model_bare_variable_in_a_sum: files [("m.toml", model!(
+        "variables = [\"x\"]\n[aggregates]\nc = { sum = \"x - x_i\", symmetry = \"general\" }\n[equations]\nx = \"c\"\n"))]
+    model_eval(&[]) => 2, "line 3, column 14: an edge expression reads `x` at one end: write x_i (this node) or x_j (the neighbour)");
+row!(model_aggregate_in_an_aggregate: files [("m.toml", model!(
+        "variables = [\"x\"]\n[aggregates]\nc = { sum = \"x_j - x_i\", symmetry = \"antisymmetric\" }\n",
+        "d = { sum = \"c * x_j\", symmetry = \"general\" }\n[equations]\nx = \"c + d\"\n"))]
+    model_eval(&[]) => 2, "line 4, column 14: aggregate `c` cannot be used inside an edge expression");
+row!(model_scalar_read_at_one_end: files [("m.toml", model!(
+        "variables = [\"x\"]\n[parameters]\nk = 2\n[aggregates]\nc = { sum = \"k_j * (x_j - x_i)\", symmetry = \"antisymmetric\" }\n",
+        "[equations]\nx = \"c\"\n"))]
+    model_eval(&[]) => 2, "line 5, column 14: `k` is one value for every node, so it has no ends: write `k`, not `k_j`");
+row!(model_aggregate_without_symmetry: files [("m.toml", model!(
+        "variables = [\"x\"]\n[aggregates]\nc = { sum = \"x_j - x_i\" }\n[equations]\nx = \"c\"\n"))]
+    model_eval(&[]) => 2, "line 3, column 5: aggregate `c` needs symmetry = \"antisymmetric\", \"symmetric\" or \"general\"");
+row!(model_unknown_symmetry: files [("m.toml", model!(
+        "variables = [\"x\"]\n[aggregates]\nc = { sum = \"x_j - x_i\", symmetry = \"odd\" }\n[equations]\nx = \"c\"\n"))]
+    model_eval(&[]) => 2, "line 3, column 38: symmetry `odd`: expected \"antisymmetric\", \"symmetric\" or \"general\"");
+row!(model_not_antisymmetric: files [("m.toml", model!(
+        "variables = [\"x\"]\n[aggregates]\nc = { sum = \"x_j * x_i\", symmetry = \"antisymmetric\" }\n[equations]\nx = \"c\"\n"))]
+    model_eval(&[]) => 2, "line 3, column 14: aggregate `c`: declared antisymmetric but g(x_j, x_i) = ");
+row!(model_not_symmetric: files [("m.toml", model!(
+        "variables = [\"x\"]\n[aggregates]\nc = { sum = \"x_j - x_i\", symmetry = \"symmetric\" }\n[equations]\nx = \"c\"\n"))]
+    model_eval(&[]) => 2, "line 3, column 14: aggregate `c`: declared symmetric but g(x_j, x_i) = ");
+
+// Parameters.
+row!(model_list_of_the_wrong_length: files [("m.toml", model!(
+        "variables = [\"x\"]\n[parameters]\nw = [1, 2]\n[equations]\nx = \"-w * x\"\n"))]
+    model_simulate() => 2, "line 3, column 5: parameter `w`: 2 values given, but the graph has 3 nodes");
+row!(model_linspace_of_three: files [("m.toml", model!(
+        "variables = [\"x\"]\n[parameters]\nw = { linspace = [1, 2, 3] }\n[equations]\nx = \"-w * x\"\n"))]
+    model_eval(&[]) => 2, "line 3, column 18: parameter `w`.linspace must be two numbers, [first, second]; got 3");
+row!(model_normal_negative_sd: files [("m.toml", model!(
+        "variables = [\"x\"]\n[parameters]\nw = { normal = [1, -0.1] }\n[equations]\nx = \"-w * x\"\n"))]
+    model_eval(&[]) => 2, "line 3, column 16: parameter `w`: a standard deviation must be ≥ 0");
+row!(model_uniform_lo_above_hi: files [("m.toml", model!(
+        "variables = [\"x\"]\n[parameters]\nw = { uniform = [2, 1] }\n[equations]\nx = \"-w * x\"\n"))]
+    model_eval(&[]) => 2, "line 3, column 17: parameter `w`: uniform needs lo ≤ hi");
+row!(
+    /// Once a panic (rand's Uniform refuses a range wider than f64 holds).
+    model_uniform_too_wide: files [("m.toml", model!(
+        "variables = [\"x\"]\n[parameters]\nw = { uniform = [-1e308, 1e308] }\n[equations]\nx = \"-w * x\"\n"))]
+    model_eval(&[]) => 2, "line 3, column 17: parameter `w`: uniform [lo, hi] is too wide (hi − lo overflows)"
+);
+row!(model_parameter_two_forms: files [("m.toml", model!(
+        "variables = [\"x\"]\n[parameters]\nw = { linspace = [1, 2], normal = [1, 0.1] }\n[equations]\nx = \"-w * x\"\n"))]
+    model_eval(&[]) => 2, "line 3, column 5: parameter `w` needs exactly one of linspace, normal, uniform");
+row!(model_arrange_random: files [("m.toml", model!(
+        "variables = [\"x\"]\n[parameters]\nw = { linspace = [1, 2], arrange = \"random\" }\n[equations]\nx = \"-w * x\"\n"))]
+    model_eval(&[]) => 2, "line 3, column 37: arrange `random`: expected \"sorted\" or \"unimodal\"");
+row!(model_mismatch_not_a_parameter: files [("m.toml", model!(
+        "variables = [\"x\"]\nmismatch = \"k\"\n[parameters]\nk = 1\n[equations]\nx = \"-k * x\"\n"))]
+    model_eval(&[]) => 2, "line 2, column 13: mismatch `k` is not a per-node parameter of this model");
+
+// [initial] and [defaults].
+row!(model_initial_not_a_variable: files [("m.toml", model!("variables = [\"x\"]\n[equations]\nx = \"-x\"\n[initial]\ny = 0\n"))]
+    model_eval(&[]) => 2, "line 5, column 1: [initial] `y` is not a variable");
+row!(model_initial_uniform_reversed: files [("m.toml", model!(
+        "variables = [\"x\"]\n[equations]\nx = \"-x\"\n[initial]\nx = { uniform = [2, 1] }\n"))]
+    model_eval(&[]) => 2, "line 5, column 17: initial `x`: uniform needs lo ≤ hi");
+row!(model_variable_ends_in_a_digit: files [("m.toml", model!("variables = [\"x1\"]\n[equations]\nx1 = \"-x1\"\n"))]
+    model_eval(&[]) => 2, "line 1, column 15: variable name `x1` ends in a digit");
+row!(model_defaults_unknown_key: files [("m.toml", model!("variables = [\"x\"]\n[equations]\nx = \"-x\"\n[defaults]\nsteps = 10\n"))]
+    model_eval(&[]) => 2, "line 5, column 1: unknown key `steps` in [defaults] (expected one of dt, horizon, sigma_w, sigma_v, measure, normalize)");
+row!(model_sigma_w_zero: files [("m.toml", model!("variables = [\"x\"]\n[equations]\nx = \"-x\"\n[defaults]\nsigma_w = 0\n"))]
+    model_eval(&[]) => 2, "line 5, column 11: sigma_w must be positive");
+row!(model_sigma_w_missing_a_variable: files [("m.toml", model!(
+        "variables = [\"x\", \"y\"]\n[equations]\nx = \"-y\"\ny = \"x\"\n[defaults]\nsigma_w = { x = 0.1 }\n"))]
+    model_eval(&[]) => 2, "line 6, column 11: sigma_w gives no value for `y`");
+row!(model_measure_unknown_variable: files [("m.toml", model!("variables = [\"x\"]\n[equations]\nx = \"-x\"\n[defaults]\nmeasure = \"q\"\n"))]
+    model_eval(&[]) => 2, "line 5, column 12: measure `q`: unknown variable `q`");
+row!(model_normalize_unknown: files [("m.toml", model!("variables = [\"x\"]\n[equations]\nx = \"-x\"\n[defaults]\nnormalize = \"bogus\"\n"))]
+    model_eval(&[]) => 2, "line 5, column 14: normalize `bogus`: expected \"per-node\" or \"per-variable\"");
+
+// The command line and configs with a model.
+row!(model_and_dynamics: files [("m.toml", MODEL_OK.as_bytes())] model_eval(&["--dynamics", "rossler"])
+    => 2, "the argument '--model <PATH>' cannot be used with '--dynamics <DYNAMICS>'");
+row!(model_measure_flag_not_in_the_model: files [("m.toml", MODEL_OK.as_bytes())] model_eval(&["--measure", "y"])
+    => 2, "measure `y`: unknown variable `y`; this model's variables are x");
+row!(model_sigma_w_flag_wrong_count: files [("m.toml", model!(
+        "variables = [\"x\", \"y\", \"z\"]\n[equations]\nx = \"-y\"\ny = \"x\"\nz = \"-z\"\n"))]
+    model_eval(&["--sigma-w", "0.1,0.2"]) => 2, "sigma_w");
+row!(model_config_inline_bad: files [("c.toml", model!(
+        "command = \"eval\"\n[settings]\ngraph = \"chain3\"\nsensors = \"1\"\nquiet = true\n",
+        "[model]\nvariables = [\"x\"]\n[model.equations]\nx = \"y\"\n"))]
+    run("c.toml") => 2, "model file `c.toml` line 9, column 6: unknown name `y`");
+row!(model_config_inline_and_setting: files [("m.toml", MODEL_OK.as_bytes()), ("c.toml", model!(
+        "command = \"eval\"\n[settings]\ngraph = \"chain3\"\nsensors = \"1\"\nquiet = true\nmodel = \"m.toml\"\n",
+        "[model]\nvariables = [\"x\"]\n[model.equations]\nx = \"-x\"\n"))]
+    run("c.toml") => 2, "config `c.toml` holds a [model] table and names a model file in its settings; keep one");
+
 // ---------------------------------------------------------------- sensor specs
 row!(precision_f32_too_coarse: eval(&["--sensors", "1", "--precision", "f32", "--sigma-w", "1e-6"])
     => 2, "precision = f32: the truth reaches |x| = ");

@@ -64,7 +64,7 @@ fn describe(token: &Token) -> String {
         Token::Number(v) => format!("number {v}"),
         Token::Name(n) => format!("`{n}`"),
         Token::Op(c) => format!("`{c}`"),
-        Token::Pow => "`**`".into(),
+        Token::Pow => "the power operator (`^` or `**`)".into(),
         Token::Open => "`(`".into(),
         Token::Close => "`)`".into(),
         Token::Comma => "`,`".into(),

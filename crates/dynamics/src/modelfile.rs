@@ -187,7 +187,12 @@ impl ModelSpec {
         let doc = Doc { file, text };
         let root = DeTable::parse(text).map_err(|e| {
             let at = e.span().map_or(0, |s| s.start);
-            let message = e.message().lines().next().unwrap_or("invalid TOML").trim().to_string();
+            let mut message = e.message().lines().next().unwrap_or("invalid TOML").trim().to_string();
+            // toml's "duplicate key" names no key; its span is the key.
+            let key = e.span().and_then(|s| text.get(s)).map(str::trim);
+            if let Some(key) = key.filter(|k| message == "duplicate key" && !k.is_empty() && !k.contains('\n')) {
+                message = format!("duplicate key `{key}`");
+            }
             doc.error(at, format!("invalid TOML: {}", shown(&message)))
         })?;
         let table = root.get_ref();
@@ -271,7 +276,7 @@ impl Doc<'_> {
         if !basic {
             return base + offset;
         }
-        let raw = self.text[base..].as_bytes();
+        let raw = &self.text.as_bytes()[base..];
         let (mut i, mut decoded) = (0, 0);
         while i < raw.len() {
             let escape = raw[i] == b'\\';
@@ -423,6 +428,14 @@ impl Doc<'_> {
         for item in items.iter() {
             let v = self.string(item, "a variable name")?;
             claim(v, self.content_start(item), "variable")?;
+            if v.ends_with(|c: char| c.is_ascii_digit()) {
+                return Err(self.error(
+                    self.content_start(item),
+                    format!(
+                        "variable name `{v}` ends in a digit, which the node number follows in state names (x1, x2, …)"
+                    ),
+                ));
+            }
             variables.push(v.to_string());
         }
 
@@ -726,8 +739,8 @@ impl Doc<'_> {
                         }
                         (None, Some(u)) => {
                             let (lo, hi) = self.pair(u, &format!("{what}.uniform"))?;
-                            if lo >= hi {
-                                return Err(self.error(u.span().start, format!("{what}: uniform needs lo < hi")));
+                            if lo > hi {
+                                return Err(self.error(u.span().start, format!("{what}: uniform needs lo ≤ hi")));
                             }
                             if !(hi - lo).is_finite() {
                                 return Err(self.error(
@@ -735,7 +748,11 @@ impl Doc<'_> {
                                     format!("{what}: uniform [lo, hi] is too wide (hi − lo overflows)"),
                                 ));
                             }
-                            Initial::Uniform(lo, hi)
+                            if lo == hi {
+                                Initial::Fixed(lo)
+                            } else {
+                                Initial::Uniform(lo, hi)
+                            }
                         }
                         _ => {
                             return Err(self.error(
@@ -964,6 +981,11 @@ impl Scope<'_> {
             .strip_suffix("_i")
             .map(|n| (n, Side::Own))
             .or_else(|| name.strip_suffix("_j").map(|n| (n, Side::Neighbour)));
+        if let Some((base, _)) = end.filter(|(b, _)| self.scalars.iter().any(|(n, _)| n == b)) {
+            return Err(format!(
+                "`{base}` is one value for every node, so it has no ends: write `{base}`, not `{name}`"
+            ));
+        }
         if self.edge {
             if let Some((base, side)) = end {
                 if let Some(v) = var(base) {
@@ -1087,10 +1109,22 @@ fn check_symmetry(
         if !(forward.is_finite() && backward.is_finite()) {
             continue;
         }
-        if (forward - sign * backward).abs() > 1e-9 * (1.0 + forward.abs() + backward.abs()) {
+        let tolerance = 1e-9 * (1.0 + forward.abs() + backward.abs());
+        if (forward - sign * backward).abs() > tolerance {
+            // At this point the other symmetry may hold; suggest it, else general.
+            let other = if (forward + sign * backward).abs() <= tolerance {
+                if sign < 0.0 {
+                    Symmetry::Symmetric
+                } else {
+                    Symmetry::Antisymmetric
+                }
+            } else {
+                Symmetry::General
+            };
             return Err(format!(
-                "declared {} but g(x_j, x_i) = {forward:.6} and g(x_i, x_j) = {backward:.6} at x_i = {a:.3?}, x_j = {b:.3?} (declare symmetry = \"general\")",
-                symmetry.name()
+                "declared {} but g(x_j, x_i) = {forward:.6} and g(x_i, x_j) = {backward:.6} at x_i = {a:.3?}, x_j = {b:.3?} (declare symmetry = \"{}\")",
+                symmetry.name(),
+                other.name()
             ));
         }
     }

@@ -14,8 +14,8 @@ use proptest::prelude::*;
 use proptest::sample::{Index, select};
 
 /// Cases of each property below (docs/ERRORS.md adds them up).
-const TEXT_CASES: u32 = 25_000;
-const MUTATED_CASES: u32 = 50_000;
+const TEXT_CASES: u32 = 30_000;
+const MUTATED_CASES: u32 = 45_000;
 const EXPRESSION_CASES: u32 = 25_000;
 
 fn config(cases: u32) -> ProptestConfig {
@@ -141,31 +141,108 @@ const EDGE_NAMES: &[&str] = &[
     "q_j",
 ];
 
-/// A number as an expression writes it: ordinary values and the awkward ones.
-fn number() -> impl Strategy<Value = String> + Clone {
-    prop_oneof![
-        3 => pick(&["0", "1", "2", "3", "0.5", ".5", "1e-3", "2.5e2", "64", "65", "1e400", "1e-400", "0.0", "1.2.3", "1e", "9007199254740993"]),
-        2 => (-10.0..10.0_f64).prop_map(|v| format!("{v}")),
-    ]
+/// Numbers as an expression writes them: ordinary values and the awkward ones.
+const NUMBERS: &[&str] = &[
+    "0",
+    "1",
+    "2",
+    "3",
+    "0.5",
+    ".5",
+    "1e-3",
+    "2.5e2",
+    "64",
+    "65",
+    "1e400",
+    "1e-400",
+    "0.0",
+    "1.2.3",
+    "1e",
+    "9007199254740993",
+];
+
+/// Expressions drawn from the expression grammar by a seeded generator (much
+/// cheaper than a recursive strategy; a failure prints the expression itself).
+struct Grammar {
+    state: u64,
+    /// Only known functions with the right number of arguments, constant exponents.
+    clean: bool,
+}
+
+impl Grammar {
+    fn below(&mut self, n: usize) -> usize {
+        // xorshift64*
+        self.state ^= self.state >> 12;
+        self.state ^= self.state << 25;
+        self.state ^= self.state >> 27;
+        (self.state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 33) as usize % n
+    }
+
+    fn pick<'a>(&mut self, options: &[&'a str]) -> &'a str {
+        options[self.below(options.len())]
+    }
+
+    fn number(&mut self) -> String {
+        match (self.clean, self.below(3)) {
+            (false, 0) => self.pick(NUMBERS).to_string(),
+            (true, 0) => self.pick(&["0.5", "2", "1e-3", "3", "0.25"]).to_string(),
+            _ => format!("({})", (self.below(20_001) as f64 - 10_000.0) / 1000.0),
+        }
+    }
+
+    fn expression(&mut self, names: &[&str], depth: u32) -> String {
+        if depth == 0 || self.below(3) == 0 {
+            return if self.below(4) == 0 {
+                self.number()
+            } else {
+                self.pick(names).to_string()
+            };
+        }
+        let sub = |g: &mut Self| g.expression(names, depth - 1);
+        if self.clean {
+            return match self.below(11) {
+                0..=4 => {
+                    let (a, op, b) = (sub(self), self.pick(&["+", "-", "*"]), sub(self));
+                    format!("{a} {op} {b}")
+                }
+                5 => format!("({}) / ({})", sub(self), self.pick(&["1.5", "2", "3", "0.5 + 1", "5"])),
+                6 => format!("({})^{}", sub(self), self.pick(&["2", "3", "-1", "0.5", "(1 + 1)"])),
+                7 => format!("-({})", sub(self)),
+                8 | 9 => format!("{}({})", self.pick(&["sin", "cos", "tanh", "exp", "abs"]), sub(self)),
+                _ => format!("{}({}, {})", self.pick(&["min", "max"]), sub(self), sub(self)),
+            };
+        }
+        match self.below(12) {
+            0..=4 => {
+                let (a, op, b) = (sub(self), self.pick(&["+", "-", "*", "/", "+", "-", "*"]), sub(self));
+                format!("{a} {op} {b}")
+            }
+            5 => {
+                let (a, op) = (sub(self), self.pick(&["^", "**"]));
+                let b = if self.below(2) == 0 { self.number() } else { sub(self) };
+                format!("{a}{op}{b}")
+            }
+            6 | 7 => format!("({})", sub(self)),
+            8 => format!("{}{}", self.pick(&["-", "+", "- -"]), sub(self)),
+            _ => {
+                let f = self.pick(FUNCTIONS);
+                let args: Vec<String> = (0..self.below(4)).map(|_| sub(self)).collect();
+                format!("{f}({})", args.join(", "))
+            }
+        }
+    }
 }
 
 /// Expressions from the expression grammar over `names`: operators, functions of
 /// any arity (known and unknown), parentheses, unary signs and powers.
-fn expression(names: &'static [&'static str]) -> BoxedStrategy<String> {
-    let leaf = prop_oneof![2 => number(), 5 => pick(names)];
-    leaf.prop_recursive(4, 24, 3, |inner| {
-        prop_oneof![
-            5 => (inner.clone(), pick(&["+", "-", "*", "/", "+", "-", "*"]), inner.clone())
-                .prop_map(|(a, op, b)| format!("{a} {op} {b}")),
-            1 => (inner.clone(), pick(&["^", "**"]), prop_oneof![number(), inner.clone()])
-                .prop_map(|(a, op, b)| format!("{a}{op}{b}")),
-            2 => inner.clone().prop_map(|a| format!("({a})")),
-            1 => (pick(&["-", "+", "- -"]), inner.clone()).prop_map(|(s, a)| format!("{s}{a}")),
-            3 => (pick(FUNCTIONS), proptest::collection::vec(inner.clone(), 0..4))
-                .prop_map(|(f, args)| format!("{f}({})", args.join(", "))),
-        ]
+fn expression(names: &'static [&'static str]) -> impl Strategy<Value = String> + Clone {
+    any::<u64>().prop_map(move |seed| {
+        Grammar {
+            state: seed | 1,
+            clean: false,
+        }
+        .expression(names, 3)
     })
-    .boxed()
 }
 
 /// A TOML number for a parameter, an initial value or a default (some of them
@@ -174,14 +251,28 @@ fn toml_number() -> impl Strategy<Value = String> + Clone {
     prop_oneof![
         4 => pick(&["0", "1", "2", "0.5", "-1", "1e-3", "3.5", "10", "0.1"]),
         2 => pick(&["\"pi\"", "\"1/3\"", "\"-pi / 2\"", "\"sqrt(2)\"", "\"1e400\"", "\"log(-1)\"", "\"x\"", "\"1 / 0\"", "\"\""]),
-        1 => pick(&["1e308", "-1e308", "inf", "nan", "-inf", "1_000", "0x10", "+5", "true", "\"a\"", "[1]", "{}"]),
+        1 => pick(&["inf", "nan", "-inf", "1_000", "0x10", "+5", "true", "\"a\"", "[1]", "{}"]),
+        1 => huge(),
         2 => (-5.0..5.0_f64).prop_map(|v| format!("{v}")),
     ]
 }
 
+/// Finite numbers near the ends of f64 (their differences and sums overflow).
+fn huge() -> impl Strategy<Value = String> + Clone {
+    pick(&[
+        "1e308",
+        "-1e308",
+        "1.7976931348623157e308",
+        "-1.7976931348623157e308",
+        "\"-1e308\"",
+        "1e-320",
+    ])
+}
+
 fn pair(name: &'static str) -> impl Strategy<Value = String> + Clone {
     prop_oneof![
-        6 => (toml_number(), toml_number()).prop_map(move |(a, b)| format!("{name} = [{a}, {b}]")),
+        5 => (toml_number(), toml_number()).prop_map(move |(a, b)| format!("{name} = [{a}, {b}]")),
+        1 => (huge(), huge()).prop_map(move |(a, b)| format!("{name} = [{a}, {b}]")),
         1 => proptest::collection::vec(toml_number(), 0..4).prop_map(move |v| format!("{name} = [{}]", v.join(", "))),
         1 => Just(format!("{name} = 1")),
     ]
@@ -279,7 +370,7 @@ fn model_text() -> impl Strategy<Value = String> {
     let aggregates = proptest::collection::vec((name(AGGREGATES), aggregate_value()), 0..3);
     let equations = proptest::collection::vec(
         prop_oneof![8 => expression(NODE_NAMES), 1 => toml_number().prop_map(|n| format!("\u{0}{n}"))],
-        9,
+        4,
     );
     let sections = (
         variables,
@@ -360,6 +451,140 @@ fn model_text() -> impl Strategy<Value = String> {
             out
         },
     )
+}
+
+/// Clean expressions over `names` (which the clean model always defines): known
+/// functions with the right number of arguments, constant exponents.
+fn clean_expression(names: &'static [&'static str]) -> impl Strategy<Value = String> + Clone {
+    any::<u64>().prop_map(move |seed| {
+        Grammar {
+            state: seed | 1,
+            clean: true,
+        }
+        .expression(names, 3)
+    })
+}
+
+/// A valid-looking model file (most of these compile): variables x and maybe y
+/// and z, a parameter `k` in any good form and maybe others, an aggregate
+/// `coupling` of a declared symmetry it has, an equation each, good initial
+/// values and defaults.
+fn clean_model_text() -> impl Strategy<Value = String> {
+    let number = || {
+        prop_oneof![
+            pick(&["0", "1", "0.5", "-1", "2", "\"pi / 4\"", "1e-3"]),
+            (-4.0..4.0_f64).prop_map(|v| format!("{v}"))
+        ]
+    };
+    let positive = || {
+        prop_oneof![
+            pick(&["0.1", "1", "0.01", "\"pi\""]),
+            (0.001..5.0_f64).prop_map(|v| format!("{v}"))
+        ]
+    };
+    let arrange = proptest::option::of(pick(&["sorted", "unimodal"]))
+        .prop_map(|a| a.map_or(String::new(), |a| format!(", arrange = \"{a}\"")));
+    let parameter = prop_oneof![
+        3 => number(),
+        2 => proptest::collection::vec(number(), 3).prop_map(|v| format!("[{}]", v.join(", "))),
+        1 => (number(), number(), arrange.clone()).prop_map(|(a, b, r)| format!("{{ linspace = [{a}, {b}]{r} }}")),
+        1 => (number(), positive(), arrange.clone()).prop_map(|(m, s, r)| format!("{{ normal = [{m}, {s}]{r} }}")),
+        1 => (-2.0..2.0_f64, 0.0..2.0_f64, arrange).prop_map(|(lo, w, r)| format!("{{ uniform = [{lo}, {}]{r} }}", lo + w)),
+        1 => (proptest::collection::vec(number(), 0..5), number(), positive())
+            .prop_map(|(v, m, s)| format!("{{ reference = [{}], normal = [{m}, {s}] }}", v.join(", "))),
+        // Good-looking forms at the ends of f64.
+        1 => (pick(&["linspace", "normal", "uniform"]), huge(), huge())
+            .prop_map(|(f, a, b)| format!("{{ {f} = [{a}, {b}] }}")),
+    ];
+    let aggregate = prop_oneof![
+        2 => pick(&[
+            "sin(x_j - x_i)\", symmetry = \"antisymmetric",
+            "x_j - x_i\", symmetry = \"antisymmetric",
+            "(k_j + k_i) * (x_j - x_i)\", symmetry = \"antisymmetric",
+            "x_j * x_i\", symmetry = \"symmetric",
+            "cos(x_j - x_i) + k_i * k_j\", symmetry = \"symmetric",
+            "x_j\", symmetry = \"general",
+        ]),
+        3 => clean_expression(&["x_i", "x_j", "k_i", "k_j", "pi"]).prop_map(|e| format!("{e}\", symmetry = \"general")),
+    ];
+    let initial = prop_oneof![
+        number(),
+        (number(), positive()).prop_map(|(m, s)| format!("{{ normal = [{m}, {s}] }}")),
+        (-2.0..2.0_f64, 0.01..2.0_f64).prop_map(|(lo, w)| format!("{{ uniform = [{lo}, {}] }}", lo + w)),
+        (pick(&["normal", "uniform"]), huge(), huge()).prop_map(|(f, a, b)| format!("{{ {f} = [{a}, {b}] }}")),
+    ];
+    let default = prop_oneof![
+        (pick(&["dt", "horizon", "sigma_v", "sigma_w"]), positive()).prop_map(|(k, v)| format!("{k} = {v}")),
+        pick(&[
+            "measure = \"x\"",
+            "normalize = \"per-variable\"",
+            "normalize = \"per-node\""
+        ]),
+    ];
+    (
+        proptest::sample::subsequence(&["y", "z"][..], 0..=2),
+        parameter,
+        proptest::collection::vec(
+            (
+                pick(&["rho", "a", "omega"]),
+                prop_oneof![number(), Just("[1, 2, 3]".to_string())],
+            ),
+            0..3,
+        ),
+        aggregate,
+        proptest::collection::vec(clean_expression(&["x", "k", "pi", "coupling"]), 3),
+        proptest::collection::vec(initial, 0..3),
+        proptest::collection::vec(default, 0..3),
+        any::<bool>(),
+    )
+        .prop_map(|(more, k, others, aggregate, equations, initial, defaults, inline)| {
+            let mut variables = vec!["x"];
+            variables.extend(more);
+            let mut out = String::new();
+            let prefix = if inline {
+                out.push_str("command = \"eval\"\n[settings]\ngraph = \"chain3\"\n[model]\n");
+                "model."
+            } else {
+                ""
+            };
+            let quoted: Vec<String> = variables.iter().map(|v| format!("\"{v}\"")).collect();
+            out.push_str(&format!(
+                "variables = [{}]\n[{prefix}parameters]\nk = {k}\n",
+                quoted.join(", ")
+            ));
+            let mut seen = vec![];
+            for (name, value) in others {
+                if !seen.contains(&name) {
+                    out.push_str(&format!("{name} = {value}\n"));
+                    seen.push(name);
+                }
+            }
+            out.push_str(&format!(
+                "[{prefix}aggregates]\ncoupling = {{ sum = \"{aggregate}\" }}\n[{prefix}equations]\n"
+            ));
+            for (v, e) in variables.iter().zip(&equations) {
+                out.push_str(&format!("{v} = \"{e}\"\n"));
+            }
+            if !initial.is_empty() {
+                out.push_str(&format!("[{prefix}initial]\n"));
+                for (v, value) in variables.iter().zip(&initial) {
+                    out.push_str(&format!("{v} = {value}\n"));
+                }
+            }
+            if !defaults.is_empty() {
+                out.push_str(&format!("[{prefix}defaults]\n"));
+                let mut seen = vec![];
+                for d in defaults {
+                    let key = d.split(' ').next().unwrap_or("").to_string();
+                    if !seen.contains(&key) {
+                        out.push_str(&d);
+                        out.push('\n');
+                        seen.push(key);
+                    }
+                }
+            }
+            out
+        })
 }
 
 /// A name as a TOML key: bare when it can be, else quoted (escapes kept as written).
@@ -508,7 +733,9 @@ fn toml_string(text: &str, style: u8) -> String {
 /// Long or deep expressions: flat chains past the token limit, nesting past the
 /// depth limit.
 fn long_expression() -> impl Strategy<Value = String> {
-    (1usize..2500, 0u8..6).prop_map(|(n, kind)| match kind {
+    // Mostly short; a quarter around the token limit (a sum of 2048 terms).
+    let n = prop_oneof![3 => 1usize..300, 1 => 1990usize..2100];
+    (n, 0u8..6).prop_map(|(n, kind)| match kind {
         0 => "x + ".repeat(n) + "x",
         1 => format!("{}x{}", "(".repeat(n), ")".repeat(n)),
         2 => "-".repeat(n) + "x",
@@ -520,10 +747,10 @@ fn long_expression() -> impl Strategy<Value = String> {
 
 fn expression_text() -> impl Strategy<Value = String> {
     prop_oneof![
-        6 => expression(NODE_NAMES),
-        2 => expression(EDGE_NAMES),
-        3 => "[-+*/^()., 0-9a-z_eE]{0,40}",
-        2 => any::<String>(),
+        12 => expression(NODE_NAMES),
+        4 => expression(EDGE_NAMES),
+        6 => "[-+*/^()., 0-9a-z_eE]{0,40}",
+        4 => any::<String>(),
         1 => long_expression(),
     ]
 }
@@ -559,7 +786,7 @@ proptest! {
     /// (b) Model files from the grammar, and the library's, with 0–4 corruptions.
     #[test]
     fn corrupted_model_files_never_panic(
-        text in prop_oneof![6 => model_text(), 1 => library_text()],
+        text in prop_oneof![3 => model_text(), 3 => clean_model_text(), 1 => library_text()],
         corruptions in prop_oneof![1 => Just(vec![]), 3 => proptest::collection::vec(corruption(), 1..5)],
         seed in any::<u64>(),
     ) {
@@ -583,14 +810,14 @@ proptest! {
     }
 }
 
-/// The grammar is worth fuzzing with: most uncorrupted files from it compile,
-/// and most of those bind and evaluate.
+/// The clean grammar is worth fuzzing with: most uncorrupted files from it
+/// compile, and most of those bind.
 #[test]
 fn the_grammar_mostly_makes_valid_models() {
     use proptest::strategy::ValueTree;
     use proptest::test_runner::TestRunner;
     let mut runner = TestRunner::deterministic();
-    let strategy = model_text();
+    let strategy = clean_model_text();
     let (mut compiled, mut bound) = (0, 0);
     let total = 400;
     for _ in 0..total {
@@ -601,97 +828,7 @@ fn the_grammar_mostly_makes_valid_models() {
         }
     }
     assert!(
-        compiled * 5 >= total && bound * 2 >= compiled,
+        compiled * 2 >= total && bound * 2 >= compiled,
         "{compiled} of {total} compile, {bound} bind"
     );
-}
-fn try_one(text: &str) {
-    let r = std::panic::catch_unwind(|| {
-        let spec = ModelSpec::parse("p.toml", text);
-        match spec {
-            Err(e) => format!("ERR {e}"),
-            Ok(s) => {
-                let s = Arc::new(s);
-                let g = Graph::from_spec_str("chain3").unwrap();
-                match s.bind(&g, 0) {
-                    Err(e) => format!("BIND ERR {e}"),
-                    Ok(m) => {
-                        let x = vec![0.5; m.dim()];
-                        let dx = m.eval_alloc(&x);
-                        let x0 = m.initial_state(1);
-                        format!("OK dx={dx:?} x0={x0:?}")
-                    }
-                }
-            }
-        }
-    });
-    match r {
-        Ok(s) => println!("{:.200}\n  -> {:.300}", format!("{text:?}"), s),
-        Err(_) => println!("{:.200}\n  -> PANIC", format!("{text:?}")),
-    }
-}
-
-#[test]
-fn probe() {
-    let cases = [
-        "variables = [\"x\"]\n[equations]\nx = \"\"\"\\\n    x + \\\n    y\"\"\"\n",
-        "variables = [\"x\"]\n[equations]\nx = \"\\u00e9x + y\"\n",
-        "variables = [\"x\"]\n[equations]\nx = \"\\x41x + y\"\n",
-        "variables = [\"x\"]\n[equations]\nx = \"\\U0001F600x + y\"\n",
-        "variables = [\"x\"]\n[equations]\nx = \"\"\"\nx +\r\n y\"\"\"\n",
-        "variables = [\"x\"]\n[equations]\nx = { a = 1 }\n",
-        "variables = [\"x\"]\n[equations]\nx = \"1e400 * x\"\n",
-        "variables = [\"x\"]\n[equations]\nx = \"\\nééé$\"\n",
-        "variables = [\"x\"]\n[equations]\nx = \"\\tx + y\"\n",
-        "variables = [\"x\"]\n[equations]\nx = \"1e400 * x\"\n",
-        "variables = [\"x\"]\n[parameters]\nk = \"1e400\"\n[equations]\nx = \"k * x\"\n",
-        "variables = [\"x\"]\n[parameters]\nk = 1_000\n[equations]\nx = \"k * x\"\n",
-        "variables = [\"x\"]\n[parameters]\nk = 1_000.5\n[equations]\nx = \"k * x\"\n",
-        "variables = [\"x\"]\n[parameters]\nk = 0x10\n[equations]\nx = \"k * x\"\n",
-        "variables = [\"x\"]\n[parameters]\nk = -5\n[equations]\nx = \"k * x\"\n",
-        "variables = [\"x\"]\n[parameters]\nk = +5\n[equations]\nx = \"k * x\"\n",
-        "variables = [\"x\"]\n[parameters]\nk = { uniform = [-1e308, 1e308] }\n[equations]\nx = \"k * x\"\n",
-        "variables = [\"x\"]\n[parameters]\nk = { linspace = [-1e308, 1e308] }\n[aggregates]\nc = { sum = \"k_j - k_i\", symmetry = \"antisymmetric\" }\n[equations]\nx = \"k * x + c\"\n",
-        "variables = [\"x\"]\n[initial]\nx = { uniform = [-1e308, 1e308] }\n[equations]\nx = \"x\"\n",
-        "variables = [\"x\"]\n[initial]\nx = { normal = [0, 1e308] }\n[equations]\nx = \"x\"\n",
-        "variables = [\"a\\nb\"]\n[equations]\nx = \"x\"\n",
-        "variables = [\"x\"]\n[equations]\n\"a\\nb\" = \"x\"\n",
-        "variables = [\"x\"]\n\"a\\nb\" = 1\n",
-        "variables = [\"x\"]\n[equations]\nx.y = \"x\"\n",
-        "variables = [\"x\"]\n[equations]\nx = \"x\"\n[defaults]\nnormalize = \"a\\nb\"\n",
-        "variables = [\"x\"]\n[equations]\nx = \"x\"\n[defaults]\nmeasure = \"a\\nb\"\n",
-        "variables = [\"x\"]\n[equations]\nx = \"x\"\n[defaults]\nsigma_w = { \"a\\nb\" = 1 }\n",
-        "variables = [\"x\"]\nmismatch = \"a\\nb\"\n[equations]\nx = \"x\"\n",
-        "variables = [\"x\"]\n[equations]\nx = '''\nx + $'''\n",
-        "variables = [\"x\"]\n[equations]\nx = \"\"\"\\\n   x + $\"\"\"\n",
-        "variables = [\"x\"]\n[equations]\nx = \"\\u00e9\"\n",
-        "\u{feff}variables = [\"x\"]\n[equations]\nx = \"y\"\n",
-        "variables = [\"x\"]\n[equations]\r\nx = \"y\"\r\n",
-        "a = [[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[]]]",
-        "variables = [\"x\"]\n[equations]\nx = \"é\"\n",
-        "variables = [\"x\"]\n[equations]\nx = \"x\\u0000\"\n",
-        "variables = [\"x\"]\n[equations]\nx = \"x\"\n[defaults]\ndt = inf\n",
-        "variables = [\"x\"]\n[equations]\nx = \"x\"\n[defaults]\ndt = nan\n",
-        "variables = [\"x\"]\n[equations]\nx = \"x ^ 1e10\"\n",
-        "variables = [\"x\"]\n[equations]\nx = \"x ^ -64\"\n",
-        "variables = [\"x\"]\n[equations]\nx = \"x ^ 0.5\"\n",
-        "variables = [\"x\"]\n[equations]\nx = \"x ^ -0\"\n",
-        "variables = [\"x\"]\n[equations]\nx = \"x ^ 1e-300\"\n",
-        "variables = [\"x\"]\n[equations]\nx = \"x ^ 4294967296\"\n",
-        "variables = [\"x\"]\n[equations]\nx = \"x ^ 64\"\n",
-        "variables = [\"x\"]\n[equations]\nx = \"x / 0\"\n",
-        "variables = [\"x\"]\n[equations]\nx = \"x / -0\"\n",
-        "variables = [\"x\"]\n[equations]\nx = \"x / (0 * x)\"\n",
-    ];
-    for c in cases {
-        try_one(c);
-    }
-    let long = format!("variables = [\"x\"]\n[equations]\nx = \"{}x\"\n", "x + ".repeat(2040));
-    try_one(&long);
-    let long = format!("variables = [\"x\"]\n[equations]\nx = \"{}x\"\n", "x ^ ".repeat(199));
-    try_one(&long);
-    let long = format!("a = {}{}\n", "[".repeat(100000), "]".repeat(100000));
-    try_one(&long);
-    let long = format!("a = {}1{}\n", "{b=".repeat(100000), "}".repeat(100000));
-    try_one(&long);
 }

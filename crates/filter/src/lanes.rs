@@ -368,6 +368,51 @@ pub fn all_finite(a: &[f64]) -> bool {
 mod tests {
     use super::*;
 
+    /// The model-file functions of both lane types are libm's, lane by lane
+    /// (tan to a few ulp: the compiler may fold the reference call at build
+    /// time), and min/max propagate NaN.
+    #[test]
+    fn elementary_functions_are_libm_lane_by_lane() {
+        let xs: [f64; 8] = [0.3, 1.7, 2.9, 0.01, 4.5, 11.0, 0.75, 123.0];
+        let x = Lanes(xs);
+        let x32 = Lanes32(std::array::from_fn(|l| {
+            xs[l % 8] as f32 * if l < 8 { 1.0 } else { 0.5 }
+        }));
+        let y = Lanes(std::array::from_fn(|l| xs[7 - l]));
+        let y32 = Lanes32(std::array::from_fn(|l| x32.0[15 - l]));
+        for l in 0..LANES {
+            let v = xs[l];
+            assert_eq!(x.exp().0[l], v.exp());
+            assert_eq!(x.ln().0[l], v.ln());
+            assert_eq!(x.sqrt().0[l], v.sqrt());
+            assert_eq!((-x).tanh().0[l], (-v).tanh());
+            assert_eq!(x.powf(1.5).0[l], v.powf(1.5));
+            assert!(
+                (x.tan().0[l] - v.tan()).abs() <= 8.0 * f64::EPSILON * v.tan().abs().max(1.0),
+                "{v}"
+            );
+            assert_eq!(x.min(y).0[l], v.min(xs[7 - l]));
+            assert_eq!(x.max(y).0[l], v.max(xs[7 - l]));
+        }
+        for l in 0..LANES32 {
+            let v = x32.0[l];
+            assert_eq!(x32.exp().0[l], v.exp());
+            assert_eq!(x32.ln().0[l], v.ln());
+            assert_eq!(x32.sqrt().0[l], v.sqrt());
+            assert!(((-x32).tanh().0[l] - (-v).tanh()).abs() <= 2.0 * f32::EPSILON, "{v}");
+            assert_eq!(x32.powf(1.5).0[l], v.powf(1.5));
+            assert!(
+                (x32.tan().0[l] - v.tan()).abs() <= 4.0 * f32::EPSILON * v.tan().abs().max(1.0),
+                "{v}"
+            );
+            assert_eq!(x32.min(y32).0[l], v.min(y32.0[l]));
+        }
+        let mut nan = x;
+        nan.0[3] = f64::NAN;
+        assert!(nan.min(y).0[3].is_nan() && y.max(nan).0[3].is_nan());
+        assert_eq!(nan.min(y).0[2], xs[2].min(xs[5]));
+    }
+
     /// One value through the lane implementation.
     fn sin_cos(x: f64) -> (f64, f64) {
         let (s, c) = Lanes::constant(x).sin_cos();

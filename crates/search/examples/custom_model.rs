@@ -65,7 +65,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let set = SensorSet::parse(spec, VarMask::single(0), &layout)?;
         let runs = monte_carlo.evaluate(&experiment, std::slice::from_ref(&set), 0..20, &|| {});
         let score = EtaScore::from_runs(&runs[0], &layout, &ranges);
-        let delta = global_delta_o(experiment.model(), experiment.truth(), &set.measured_states(&layout), 2000, 50)?;
+        let delta = global_delta_o(
+            experiment.model(),
+            experiment.truth(),
+            &set.measured_states(&layout),
+            2000,
+            50,
+        )?;
         println!(
             "  sensors {spec:<8} eta {:.4} (Q1 {:.4}, Q3 {:.4})  delta_o {:.3e}",
             score.eta.unwrap_or(f64::NAN),
