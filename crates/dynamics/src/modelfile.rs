@@ -391,6 +391,30 @@ impl Doc<'_> {
         }
     }
 
+    /// `normal = [mean, sd]` with sd ≥ 0.
+    fn normal(&self, value: &Value<'_>, what: &str) -> Result<(f64, f64), DynamicsError> {
+        let (m, s) = self.pair(value, &format!("{what}.normal"))?;
+        if s < 0.0 {
+            return Err(self.error(value.span().start, format!("{what}: a standard deviation must be ≥ 0")));
+        }
+        Ok((m, s))
+    }
+
+    /// `uniform = [lo, hi]` with lo ≤ hi and a finite width.
+    fn uniform(&self, value: &Value<'_>, what: &str) -> Result<(f64, f64), DynamicsError> {
+        let (lo, hi) = self.pair(value, &format!("{what}.uniform"))?;
+        if lo > hi {
+            return Err(self.error(value.span().start, format!("{what}: uniform needs lo ≤ hi")));
+        }
+        if !(hi - lo).is_finite() {
+            return Err(self.error(
+                value.span().start,
+                format!("{what}: uniform [lo, hi] is too wide (hi − lo overflows)"),
+            ));
+        }
+        Ok((lo, hi))
+    }
+
     fn compile(&self, root: &DeTable<'_>, root_at: usize) -> Result<ModelSpec, DynamicsError> {
         self.known_keys(root, TOP_KEYS, "the model file")?;
         let get = |key: &str| root.get(key);
@@ -658,25 +682,11 @@ impl Doc<'_> {
                             Values::Linspace(a, b)
                         }
                         "normal" => {
-                            let (m, s) = self.pair(v, &format!("{what}.normal"))?;
-                            if s < 0.0 {
-                                return Err(
-                                    self.error(v.span().start, format!("{what}: a standard deviation must be ≥ 0"))
-                                );
-                            }
+                            let (m, s) = self.normal(v, &what)?;
                             Values::Normal(m, s)
                         }
                         "uniform" => {
-                            let (lo, hi) = self.pair(v, &format!("{what}.uniform"))?;
-                            if lo > hi {
-                                return Err(self.error(v.span().start, format!("{what}: uniform needs lo ≤ hi")));
-                            }
-                            if !(hi - lo).is_finite() {
-                                return Err(self.error(
-                                    v.span().start,
-                                    format!("{what}: uniform [lo, hi] is too wide (hi − lo overflows)"),
-                                ));
-                            }
+                            let (lo, hi) = self.uniform(v, &what)?;
                             Values::Uniform(lo, hi)
                         }
                         "reference" => Values::List(self.numbers(v, &format!("{what}.reference"))?),
@@ -729,25 +739,11 @@ impl Doc<'_> {
                     self.known_keys(t, &["normal", "uniform"], &what)?;
                     match (t.get("normal"), t.get("uniform")) {
                         (Some(n), None) => {
-                            let (m, s) = self.pair(n, &format!("{what}.normal"))?;
-                            if s < 0.0 {
-                                return Err(
-                                    self.error(n.span().start, format!("{what}: a standard deviation must be ≥ 0"))
-                                );
-                            }
+                            let (m, s) = self.normal(n, &what)?;
                             Initial::Normal(m, s)
                         }
                         (None, Some(u)) => {
-                            let (lo, hi) = self.pair(u, &format!("{what}.uniform"))?;
-                            if lo > hi {
-                                return Err(self.error(u.span().start, format!("{what}: uniform needs lo ≤ hi")));
-                            }
-                            if !(hi - lo).is_finite() {
-                                return Err(self.error(
-                                    u.span().start,
-                                    format!("{what}: uniform [lo, hi] is too wide (hi − lo overflows)"),
-                                ));
-                            }
+                            let (lo, hi) = self.uniform(u, &what)?;
                             if lo == hi {
                                 Initial::Fixed(lo)
                             } else {

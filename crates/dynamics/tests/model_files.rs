@@ -39,33 +39,33 @@ fn states(dim: usize, count: usize) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// f of kuramoto.toml is the built-in Kuramoto's, bit for bit (same operations in
-/// the same order), as are their initial states and RK4 truths (N ≤ 15).
+/// The file model equals the built-in on `g`, bit for bit: layout, node
+/// parameter, f at a few states, initial state and the RK4 truth over `grid`.
+fn assert_equal_bits(file: &Model, builtin: &Model, g: &Graph, grid: TimeGrid) {
+    assert_eq!(file.layout(), builtin.layout());
+    assert_eq!(file.node_parameter(), builtin.node_parameter(), "{}", g.name());
+    for x in states(builtin.dim(), 5) {
+        assert_eq!(
+            bits(&file.eval_alloc(&x)),
+            bits(&builtin.eval_alloc(&x)),
+            "{}",
+            g.name()
+        );
+    }
+    let x0 = builtin.initial_state(9);
+    assert_eq!(bits(&file.initial_state(9)), bits(&x0));
+    assert_eq!(simulate(file, &x0, grid), simulate(builtin, &x0, grid), "{}", g.name());
+}
+
+/// kuramoto.toml computes the built-in Kuramoto's bits (same operations in the
+/// same order) wherever its reference ω covers N (N ≤ 15).
 #[test]
 fn kuramoto_file_equals_the_builtin_bit_for_bit() {
     let spec = library("kuramoto");
     for g in graphs().into_iter().filter(|g| g.node_count() <= 15) {
         let builtin = Model::Kuramoto(KuramotoParams::default().check(&g, 5).unwrap());
         let file = Model::File(spec.bind(&g, 5).unwrap());
-        assert_eq!(file.layout(), builtin.layout());
-        assert_eq!(file.node_parameter(), builtin.node_parameter(), "{}", g.name());
-        for x in states(builtin.dim(), 5) {
-            assert_eq!(
-                bits(&file.eval_alloc(&x)),
-                bits(&builtin.eval_alloc(&x)),
-                "{}",
-                g.name()
-            );
-        }
-        let x0 = builtin.initial_state(9);
-        assert_eq!(bits(&file.initial_state(9)), bits(&x0));
-        let grid = TimeGrid::new(20.0, 0.1).unwrap();
-        assert_eq!(
-            simulate(&file, &x0, grid),
-            simulate(&builtin, &x0, grid),
-            "{}",
-            g.name()
-        );
+        assert_equal_bits(&file, &builtin, &g, TimeGrid::new(20.0, 0.1).unwrap());
     }
 }
 
@@ -75,25 +75,7 @@ fn rossler_file_equals_the_builtin_bit_for_bit() {
     for g in graphs() {
         let builtin = Model::Rossler(RosslerParams::default().check(&g).unwrap());
         let file = Model::File(spec.bind(&g, 5).unwrap());
-        assert_eq!(file.layout(), builtin.layout());
-        assert_eq!(file.node_parameter(), builtin.node_parameter(), "{}", g.name());
-        for x in states(builtin.dim(), 5) {
-            assert_eq!(
-                bits(&file.eval_alloc(&x)),
-                bits(&builtin.eval_alloc(&x)),
-                "{}",
-                g.name()
-            );
-        }
-        let x0 = builtin.initial_state(9);
-        assert_eq!(bits(&file.initial_state(9)), bits(&x0));
-        let grid = TimeGrid::new(5.0, 0.01).unwrap();
-        assert_eq!(
-            simulate(&file, &x0, grid),
-            simulate(&builtin, &x0, grid),
-            "{}",
-            g.name()
-        );
+        assert_equal_bits(&file, &builtin, &g, TimeGrid::new(5.0, 0.01).unwrap());
     }
 }
 
