@@ -257,3 +257,44 @@ fn every_library_model_ranks_evaluates_and_gives_delta_o() {
         assert!(delta["delta_o"].as_f64().is_some_and(f64::is_finite), "{file}: {delta}");
     }
 }
+
+/// Stuart–Landau oscillators sit on a circle: their norm barely moves, so the
+/// norm normalisation is warned about (naming per-variable, the file's default,
+/// which draws no warning).
+#[test]
+fn a_collapsed_norm_is_warned_about() {
+    let eval = |extra: &[&str]| {
+        let out = sensor_search()
+            .args([
+                "eval",
+                "--model",
+                "configs/models/stuart-landau.toml",
+                "--graph",
+                "ring6",
+                "--sensors",
+                "1,4",
+            ])
+            .args([
+                "--runs",
+                "2",
+                "--particles",
+                "32",
+                "--horizon",
+                "100",
+                "--quiet",
+                "--json",
+                "-",
+            ])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+        String::from_utf8(out.stderr).unwrap()
+    };
+    let warned = eval(&["--normalize", "per-node"]);
+    assert!(
+        warned.contains("state norm of nodes 1, 2, 3, 4, 5, 6") && warned.contains("--normalize per-variable"),
+        "{warned}"
+    );
+    assert!(!eval(&[]).contains("state norm"));
+}

@@ -10,7 +10,8 @@ use netobs_dynamics::{
     TimeGrid, VarMask,
 };
 use netobs_filter::{
-    COLLAPSED_NORM, Experiment, FilterConfig, FilterParams, Normalization, Precision, ProcessNoise, Ranges, Resampler,
+    COLLAPSED_NORM, Experiment, FilterConfig, FilterParams, Normalization, Precision, ProcessNoise, Resampler,
+    collapsed_norms,
 };
 use netobs_search::{Objective, ObservabilityScorer, Racing};
 use netobs_topology::{Graph, GraphSpec};
@@ -409,11 +410,7 @@ pub fn experiment(model: &ModelSetup, filter: &mut FilterSetup) -> Result<Experi
 /// Warns when a node's state norm barely moves beside its variables (an
 /// oscillator on a circle): dividing by the norm's range then inflates η.
 fn warn_collapsed_norms(experiment: &Experiment<Model>, normalization: Normalization) {
-    let layout = experiment.layout();
-    let Ok(ranges) = Ranges::of(experiment.truth(), layout, normalization) else {
-        return;
-    };
-    let nodes = ranges.collapsed_norms(layout);
+    let nodes = collapsed_norms(experiment.truth(), experiment.layout(), normalization);
     if nodes.is_empty() {
         return;
     }
@@ -424,7 +421,7 @@ fn warn_collapsed_norms(experiment: &Experiment<Model>, normalization: Normaliza
         String::new()
     };
     crate::output::warn(&format!(
-        "the state norm of node{} {}{more} ranges over less than {}% of its variables' ranges, so --normalize {} divides by a near-constant and inflates η; --normalize per-variable divides each variable's error by its own range",
+        "the state norm of node{} {}{more} ranges over less than {}% of its variables' ranges (second half of the truth), so --normalize {} divides by a near-constant and inflates η; --normalize per-variable divides each variable's error by its own range",
         if nodes.len() == 1 { "" } else { "s" },
         shown.join(", "),
         COLLAPSED_NORM * 100.0,

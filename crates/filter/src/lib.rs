@@ -32,4 +32,4 @@ pub use montecarlo::{MonteCarlo, Watch};
 pub use particles::Particles;
 pub use precision::{Batch, Precision};
 pub use resample::Resampler;
-pub use score::{COLLAPSED_NORM, EtaScore, Normalization, Quartiles, Ranges, quantile_sorted};
+pub use score::{COLLAPSED_NORM, EtaScore, Normalization, Quartiles, Ranges, collapsed_norms, quantile_sorted};

@@ -36,7 +36,7 @@ impl Normalization {
 }
 
 /// A node's norm range below this fraction of its largest variable range makes
-/// the norm normalisation inflate η ([`Ranges::collapsed_norms`]).
+/// the norm normalisation inflate η ([`collapsed_norms`]).
 pub const COLLAPSED_NORM: f64 = 0.1;
 
 /// The five-number summary: extremes and quartiles (Q1, median, Q3), the
@@ -139,25 +139,40 @@ impl Ranges {
             per_variable: normalization == Normalization::PerVariable,
         })
     }
+}
 
-    /// Nodes (0-based) of a multi-variable model whose norm range is below
-    /// [`COLLAPSED_NORM`] of their largest variable's range: there the norm
-    /// normalisation divides by a near-constant and η says little.
-    pub fn collapsed_norms(&self, layout: &StateLayout) -> Vec<usize> {
-        let vars = layout.vars_per_node();
-        if vars == 1 || self.per_variable {
-            return Vec::new();
-        }
-        (0..layout.nodes())
-            .filter(|&i| {
-                let widest = self.variable[i * vars..(i + 1) * vars]
-                    .iter()
-                    .copied()
-                    .fold(0.0, f64::max);
-                self.node[i] < COLLAPSED_NORM * widest
-            })
-            .collect()
+/// Nodes (0-based) of a multi-variable model whose state norm, over the second
+/// half of the truth (past a transient that may leave an attractor, e.g. a
+/// start off a limit cycle), ranges over less than [`COLLAPSED_NORM`] of their
+/// widest variable's range there: the norm normalisation then divides by a
+/// near-constant and η says little. Never for [`Normalization::PerVariable`].
+pub fn collapsed_norms(truth: &Trajectory, layout: &StateLayout, normalization: Normalization) -> Vec<usize> {
+    let vars = layout.vars_per_node();
+    if vars == 1 || normalization == Normalization::PerVariable {
+        return Vec::new();
     }
+    let widen = |(lo, hi): (f64, f64), v: f64| (lo.min(v), hi.max(v));
+    let empty = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut norm, mut var) = (vec![empty; layout.nodes()], vec![empty; layout.dim()]);
+    for x in truth.states().skip(truth.len() / 2) {
+        for i in 0..layout.nodes() {
+            let part = &x[i * vars..(i + 1) * vars];
+            norm[i] = widen(norm[i], part.iter().map(|v| v * v).sum::<f64>().sqrt());
+        }
+        for (r, &v) in var.iter_mut().zip(x) {
+            *r = widen(*r, v);
+        }
+    }
+    let width = |(lo, hi): (f64, f64)| hi - lo;
+    (0..layout.nodes())
+        .filter(|&i| {
+            let widest = var[i * vars..(i + 1) * vars]
+                .iter()
+                .map(|&r| width(r))
+                .fold(0.0, f64::max);
+            width(norm[i]) < COLLAPSED_NORM * widest
+        })
+        .collect()
 }
 
 /// η of one sensor set over its Monte Carlo runs.
@@ -328,20 +343,26 @@ mod tests {
         assert_eq!(s.eta, Some((1.0 + 2f64.sqrt() + 0.25) / 3.0));
     }
 
-    /// A node whose norm range is a small part of its variables' ranges is
-    /// flagged (a point on a circle: the norm is constant); per variable, never.
+    /// A node whose norm barely moves beside its variables is flagged (a point
+    /// on a circle), also after a transient off the circle; per variable, never.
     #[test]
     fn collapsed_norms_are_found() {
         let layout = StateLayout::new(2, &["x", "y"]);
-        let states = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.02, 1.0, 1.0], [-1.0, 0.0, 2.0, 2.0]];
+        // Node 1 starts off the circle at radius 3, then circles at radius ≈ 1.
+        let states = [
+            [3.0, 0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.5, 0.5],
+            [0.0, 1.02, 1.0, 1.0],
+            [-1.0, 0.0, 2.0, 2.0],
+            [0.0, -1.0, 3.0, 3.0],
+        ];
         let truth = netobs_dynamics::Trajectory::from_samples(
-            netobs_dynamics::TimeGrid::new(0.2, 0.1).unwrap(),
+            netobs_dynamics::TimeGrid::new(0.4, 0.1).unwrap(),
             4,
             states.concat(),
         );
-        let ranges = Ranges::of(&truth, &layout, Normalization::PerNode).unwrap();
-        assert_eq!(ranges.collapsed_norms(&layout), vec![0]);
-        let ranges = Ranges::of(&truth, &layout, Normalization::PerVariable).unwrap();
-        assert!(ranges.collapsed_norms(&layout).is_empty());
+        assert_eq!(collapsed_norms(&truth, &layout, Normalization::PerNode), vec![0]);
+        assert_eq!(collapsed_norms(&truth, &layout, Normalization::Global), vec![0]);
+        assert!(collapsed_norms(&truth, &layout, Normalization::PerVariable).is_empty());
     }
 }
