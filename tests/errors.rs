@@ -573,6 +573,14 @@ row!(model_measure_flag_not_in_the_model: files [("m.toml", MODEL_OK.as_bytes())
 row!(model_sigma_w_flag_wrong_count: files [("m.toml", model!(
         "variables = [\"x\", \"y\", \"z\"]\n[equations]\nx = \"-y\"\ny = \"x\"\nz = \"-z\"\n"))]
     model_eval(&["--sigma-w", "0.1,0.2"]) => 2, "sigma_w");
+row!(model_param_unknown: files [("m.toml", model!("variables = [\"x\"]\n[parameters]\nk = 1\n[equations]\nx = \"-k * x\"\n"))]
+    model_eval(&["--param", "q=2"]) => 2, "param = q: model `m` has no such parameter (its parameters: k)");
+row!(model_param_not_a_number: files [("m.toml", MODEL_OK.as_bytes())] model_eval(&["--param", "k=two"])
+    => 2, "--param `k=two`: expected NAME=VALUE with a number, e.g. rho=0.2");
+row!(model_param_not_finite: files [("m.toml", model!("variables = [\"x\"]\n[parameters]\nk = 1\n[equations]\nx = \"-k * x\"\n"))]
+    model_eval(&["--param", "k=inf"]) => 2, "param = k=inf: must be finite");
+row!(model_param_without_model: eval(&["--sensors", "1", "--param", "k=2"])
+    => 2, "the following required arguments were not provided: --model <PATH>");
 row!(model_config_inline_bad: files [("c.toml", model!(
         "command = \"eval\"\n[settings]\ngraph = \"chain3\"\nsensors = \"1\"\nquiet = true\n",
         "[model]\nvariables = [\"x\"]\n[model.equations]\nx = \"y\"\n"))]

@@ -298,3 +298,22 @@ fn a_collapsed_norm_is_warned_about() {
     );
     assert!(!eval(&[]).contains("state norm"));
 }
+
+/// `--param` replaces a parameter of the file: kuramoto.toml with rho = 0.3 is
+/// the built-in with --coupling 0.3, and the setting is recorded.
+#[test]
+fn params_override_the_file() {
+    let base = [&SMALL[..], &["--k", "1", "--precision", "f64"]].concat();
+    let a = run_json(&[&base[..], &["--dynamics", "kuramoto", "--coupling", "0.3"]].concat());
+    let b = run_json(
+        &[
+            &base[..],
+            &["--model", "configs/models/kuramoto.toml", "--param", "rho=0.3"],
+        ]
+        .concat(),
+    );
+    let c = run_json(&[&base[..], &["--model", "configs/models/kuramoto.toml"]].concat());
+    assert_eq!(results(a), results(b.clone()));
+    assert_ne!(results(b.clone()), results(c));
+    assert_eq!(b["config"]["model_file"]["params"], serde_json::json!([["rho", 0.3]]));
+}

@@ -118,6 +118,16 @@ pub struct ModelArgs {
     /// unless those flags are given.
     #[arg(long, value_name = "PATH", conflicts_with_all = ["system", "dynamics", "couple", "omega", "coupling"])]
     pub model: Option<PathBuf>,
+    /// Set a model-file parameter to one value for every node, replacing the
+    /// file's (repeat it, or NAME=VALUE,NAME=VALUE), e.g. --param rho=0.2.
+    #[arg(
+        long = "param",
+        value_name = "NAME=VALUE",
+        requires = "model",
+        value_delimiter = ',',
+        allow_hyphen_values = true
+    )]
+    pub params: Vec<String>,
     /// Coupling strength ρ.
     // allow_negative_numbers covers digits only: `-inf` must not read as `-i`, so
     // the model's check can say that it is not finite.

@@ -172,18 +172,39 @@ pub struct NodeParameterRecord {
 pub struct ModelFileRecord {
     pub path: String,
     pub source: String,
+    /// `--param` settings, in the order given.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub params: Vec<(String, f64)>,
 }
 
 /// The model file `path`, parsed and compiled (a config with an inline
-/// `[model]` table holds one too).
-pub fn load_model_file(path: &Path) -> Result<Arc<ModelSpec>> {
+/// `[model]` table holds one too), with `--param NAME=VALUE` settings.
+pub fn load_model_file(path: &Path, params: &[String]) -> Result<Arc<ModelSpec>> {
+    let overrides = params
+        .iter()
+        .map(|p| {
+            let parsed = p
+                .split_once('=')
+                .and_then(|(n, v)| Some((n.trim().to_string(), v.trim().parse::<f64>().ok()?)));
+            parsed.ok_or_else(|| {
+                input_error(format!(
+                    "--param `{}`: expected NAME=VALUE with a number, e.g. rho=0.2",
+                    shown(p)
+                ))
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
     let text = read_input(path, "model file")?;
-    Ok(Arc::new(ModelSpec::parse(&path.display().to_string(), &text)?))
+    Ok(Arc::new(ModelSpec::parse_with(
+        &path.display().to_string(),
+        &text,
+        &overrides,
+    )?))
 }
 
 pub fn model_setup(args: &ModelArgs) -> Result<ModelSetup> {
     let (graph, model, default_dt, default_horizon, couple, omega) = if let Some(path) = &args.model {
-        let spec = load_model_file(path)?;
+        let spec = load_model_file(path, &args.params)?;
         let graph = match &args.graph {
             Some(g) => load_graph(g)?,
             None => Graph::from_edges(spec.name(), 1, &[])?,
@@ -231,6 +252,7 @@ pub fn model_setup(args: &ModelArgs) -> Result<ModelSetup> {
             Model::File(f) => Some(ModelFileRecord {
                 path: f.spec().file().to_string(),
                 source: f.spec().source().to_string(),
+                params: f.spec().overrides().to_vec(),
             }),
             _ => None,
         },

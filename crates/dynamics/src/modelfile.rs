@@ -139,6 +139,8 @@ pub struct ModelSpec {
     pub(crate) defaults: ModelDefaults,
     /// Index into `parameters` of the parameter the mismatch heuristic compares.
     pub(crate) mismatch: Option<usize>,
+    /// The parameters set from outside the file, as given.
+    pub(crate) overrides: Vec<(String, f64)>,
 }
 
 impl ModelSpec {
@@ -159,6 +161,10 @@ impl ModelSpec {
     }
     pub fn defaults(&self) -> &ModelDefaults {
         &self.defaults
+    }
+    /// The parameters set from outside the file (`--param`), as given.
+    pub fn overrides(&self) -> &[(String, f64)] {
+        &self.overrides
     }
     /// The scalar parameters and their values.
     pub fn scalars(&self) -> &[(String, f64)] {
@@ -184,7 +190,13 @@ impl ModelSpec {
     /// contents `text`; an experiment config (it has `command`) may hold the
     /// model inline as its `[model]` table.
     pub fn parse(file: &str, text: &str) -> Result<ModelSpec, DynamicsError> {
-        let doc = Doc { file, text };
+        Self::parse_with(file, text, &[])
+    }
+
+    /// [`ModelSpec::parse`] with some parameters set to one value for every
+    /// node, replacing what the file says (a sweep without one file per value).
+    pub fn parse_with(file: &str, text: &str, overrides: &[(String, f64)]) -> Result<ModelSpec, DynamicsError> {
+        let doc = Doc { file, text, overrides };
         let root = DeTable::parse(text).map_err(|e| {
             let at = e.span().map_or(0, |s| s.start);
             let mut message = e.message().lines().next().unwrap_or("invalid TOML").trim().to_string();
@@ -209,6 +221,8 @@ impl ModelSpec {
 struct Doc<'a> {
     file: &'a str,
     text: &'a str,
+    /// Parameters set from outside the file (`--param NAME=VALUE`).
+    overrides: &'a [(String, f64)],
 }
 
 type Value<'i> = Spanned<DeValue<'i>>;
@@ -476,6 +490,36 @@ impl Doc<'_> {
                 }
             }
         }
+        for (pname, value) in self.overrides {
+            if !value.is_finite() {
+                return Err(DynamicsError::parameter(
+                    "param",
+                    format!("{}={value}", shown(pname)),
+                    "must be finite",
+                ));
+            }
+            if let Some(scalar) = scalars.iter_mut().find(|(n, _)| n == pname) {
+                scalar.1 = *value;
+            } else if let Some(p) = parameters.iter_mut().find(|p| &p.name == pname) {
+                p.values = Values::Linspace(*value, *value);
+                p.arrange = Arrange::AsGiven;
+            } else {
+                let known: Vec<&str> = scalars
+                    .iter()
+                    .map(|(n, _)| n.as_str())
+                    .chain(parameters.iter().map(|p| p.name.as_str()))
+                    .collect();
+                return Err(DynamicsError::parameter(
+                    "param",
+                    shown(pname),
+                    format!(
+                        "model `{}` has no such parameter (its parameters: {})",
+                        shown(&name),
+                        known.join(", ")
+                    ),
+                ));
+            }
+        }
 
         // Aggregates.
         let mut aggregate_decls = Vec::new();
@@ -612,6 +656,7 @@ impl Doc<'_> {
             initial,
             defaults,
             mismatch,
+            overrides: self.overrides.to_vec(),
         })
     }
 
