@@ -691,7 +691,7 @@ row!(resume_different_settings: files [("r/progress.jsonl", UNFINISHED)] rank(&[
 row!(resume_another_command: files [("r/progress.jsonl", progress!("greedy", "", ""))] rank(&["--resume", "r"])
     => 2, "--resume r: a `greedy` run, not `rank`");
 row!(resume_another_format: files [("r/progress.jsonl", b"{\"netobs_progress\":0}\n")] rank(&["--resume", "r"])
-    => 2, "`r/progress.jsonl` was written by another version of sensor-search (checkpoint format 0, this one reads 1)");
+    => 2, "`r/progress.jsonl` was written by another version of netobs (checkpoint format 0, this one reads 1)");
 row!(resume_not_a_checkpoint: files [("r/progress.jsonl", b"not json\n")] rank(&["--resume", "r"])
     => 2, "`r/progress.jsonl` line 1: not JSON; not a netobs checkpoint?");
 row!(resume_and_out: rank(&["--out", "a", "--resume", "b"]) => 2, "cannot be used with");

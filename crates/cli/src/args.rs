@@ -2,8 +2,13 @@
 
 use std::path::PathBuf;
 
-use clap::{Args, Parser, Subcommand, ValueEnum};
-use serde::{Deserialize, Serialize};
+use clap::{Args, Parser, Subcommand};
+use netobs::{
+    Dynamics, EvalRequest, FilterSettings, GraphInput, ModelSettings, Normalize, PrecisionChoice, RacingSettings,
+    RankRequest, Resample, WindowSettings,
+};
+
+use crate::setup::input_error;
 
 /// Rank sensor sets of a dynamical network by how well a bootstrap particle
 /// filter, fed only those sensors' noisy measurements, reconstructs the whole
@@ -65,43 +70,8 @@ pub enum Command {
     Slurm(crate::slurm::SlurmArgs),
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
-pub enum DynamicsKind {
-    Kuramoto,
-    Rossler,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
-pub enum NormalizeKind {
-    /// Each node's error by its own range Δx_i.
-    PerNode,
-    /// Every node's error by the largest Δx_i (the study's scripts).
-    Global,
-    /// Each variable's error by its own range, averaged over the node's variables
-    /// (for nodes whose state norm barely moves, e.g. Stuart–Landau oscillators).
-    PerVariable,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
-pub enum PrecisionKind {
-    /// f32 wherever f32 rounding stays below 1% of sigma_w along the truth, else f64 (the default).
-    Auto,
-    /// f64 particles.
-    F64,
-    /// f32 particles: 1.7–2.0× faster end to end; η agrees with f64 within Monte Carlo error.
-    F32,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
-pub enum ResampleKind {
-    Systematic,
-    Multinomial,
-    Stratified,
-    Residual,
-}
-
 /// The model and its truth.
-#[derive(Debug, Clone, Args, Serialize, Deserialize)]
+#[derive(Debug, Clone, Args)]
 pub struct ModelArgs {
     /// Graph spec or edge-list file.
     #[arg(long, value_name = "SPEC", conflicts_with = "system")]
@@ -110,8 +80,8 @@ pub struct ModelArgs {
     #[arg(long, value_name = "NAME")]
     pub system: Option<String>,
     /// Node dynamics.
-    #[arg(long, value_enum, default_value_t = DynamicsKind::Kuramoto)]
-    pub dynamics: DynamicsKind,
+    #[arg(long, value_enum, default_value_t = Dynamics::Kuramoto)]
+    pub dynamics: Dynamics,
     /// Node dynamics from a model file (TOML, see docs/MODELS.md; e.g.
     /// configs/models/fitzhugh-nagumo.toml) instead of --dynamics; its
     /// [defaults] set dt, horizon, sigma_w, sigma_v, measure and normalize
@@ -131,13 +101,13 @@ pub struct ModelArgs {
     /// Coupling strength ρ.
     // allow_negative_numbers covers digits only: `-inf` must not read as `-i`, so
     // the model's check can say that it is not finite.
-    #[arg(long, default_value_t = 0.1, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = ModelSettings::default().coupling, allow_hyphen_values = true)]
     pub coupling: f64,
     /// Rössler: the variable that carries the coupling.
-    #[arg(long, value_name = "x|y|z", default_value = "y")]
+    #[arg(long, value_name = "x|y|z", default_value_t = ModelSettings::default().couple)]
     pub couple: String,
     /// Kuramoto natural frequencies: reference, sorted, unimodal, random, or v1,v2,…
-    #[arg(long, value_name = "CHOICE", default_value = "reference", allow_hyphen_values = true)]
+    #[arg(long, value_name = "CHOICE", default_value_t = ModelSettings::default().omega, allow_hyphen_values = true)]
     pub omega: String,
     /// Simulated time in seconds (default: networks 500, single systems 200, a model file's own).
     #[arg(long)]
@@ -151,17 +121,17 @@ pub struct ModelArgs {
 }
 
 /// The particle filter and its Monte Carlo evaluation.
-#[derive(Debug, Clone, Args, Serialize, Deserialize)]
+#[derive(Debug, Clone, Args)]
 pub struct FilterArgs {
     /// Variables measured at each sensor node, e.g. y, xz, xyz, or names joined by + (v+w)
     /// (default: Kuramoto x, Rössler y, a model file's own).
     #[arg(long, value_name = "VARS")]
     pub measure: Option<String>,
     /// Particles N_p.
-    #[arg(long, default_value_t = 500)]
+    #[arg(long, default_value_t = FilterSettings::default().particles)]
     pub particles: usize,
     /// Monte Carlo runs R per sensor set.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = FilterSettings::default().runs)]
     pub runs: u64,
     /// Process-noise standard deviation σ_w, one value or one per node variable
     /// (v1,v2,…) (default: Kuramoto 0.1, Rössler 0.01, a model file's own).
@@ -171,41 +141,41 @@ pub struct FilterArgs {
     #[arg(long)]
     pub sigma_v: Option<f64>,
     /// Resampling scheme.
-    #[arg(long, value_enum, default_value_t = ResampleKind::Systematic)]
-    pub resample: ResampleKind,
+    #[arg(long, value_enum, default_value_t = Resample::Systematic)]
+    pub resample: Resample,
     /// Resample when N_eff < threshold · N_p.
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = FilterSettings::default().threshold)]
     pub threshold: f64,
     /// Error normalisation (default per-node, or a model file's own).
     #[arg(long, value_enum)]
-    pub normalize: Option<NormalizeKind>,
+    pub normalize: Option<Normalize>,
     /// Precision of the particle states (weights, truth and errors stay f64).
-    #[arg(long, value_enum, default_value_t = PrecisionKind::Auto)]
-    pub precision: PrecisionKind,
+    #[arg(long, value_enum, default_value_t = PrecisionChoice::Auto)]
+    pub precision: PrecisionChoice,
 }
 
 /// The part of the truth the observability measures use (rank, greedy, deltao).
-#[derive(Debug, Clone, Args, Serialize, Deserialize)]
+#[derive(Debug, Clone, Args)]
 pub struct WindowArgs {
     /// Seconds dropped before averaging δ_o and summing the Gramian (default: 20% of the horizon).
     #[arg(long)]
     pub transient: Option<f64>,
     /// δ_o averages every this many samples.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = WindowSettings::default().stride)]
     pub stride: usize,
 }
 
 /// Adaptive Monte Carlo (racing), shared by rank and greedy.
-#[derive(Debug, Clone, Args, Serialize, Deserialize)]
+#[derive(Debug, Clone, Args)]
 pub struct RacingArgs {
     /// Racing: the best this many candidates always get the full --runs (default: rank 10, greedy 3).
     #[arg(long)]
     pub keep: Option<usize>,
     /// Racing: a candidate is dropped once --keep others each beat it in a paired test at level (1 − confidence)/keep.
-    #[arg(long, default_value_t = 0.99)]
+    #[arg(long, default_value_t = RacingSettings::default().confidence)]
     pub confidence: f64,
     /// Racing: runs per round between decisions.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = RacingSettings::default().round)]
     pub round: u64,
     /// No racing: every candidate gets the full --runs.
     #[arg(long)]
@@ -213,7 +183,7 @@ pub struct RacingArgs {
 }
 
 /// Where results go and how the run looks.
-#[derive(Debug, Clone, Args, Serialize, Deserialize)]
+#[derive(Debug, Clone, Args)]
 pub struct OutputArgs {
     /// Worker threads (0 = every core); results do not depend on it.
     #[arg(long, default_value_t = 0)]
@@ -244,7 +214,7 @@ impl OutputArgs {
     }
 }
 
-#[derive(Debug, Clone, Args, Serialize, Deserialize)]
+#[derive(Debug, Clone, Args)]
 pub struct RankArgs {
     #[command(flatten)]
     pub model: ModelArgs,
@@ -254,7 +224,7 @@ pub struct RankArgs {
     #[arg(long, value_name = "K")]
     pub k: Option<String>,
     /// Bootstrap replicates for the correlation confidence intervals.
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = RankRequest::default().bootstrap)]
     pub bootstrap: usize,
     /// Order by: eta, deltao, gramian (λ_min), path-length or mismatch; η is always computed.
     #[arg(long, value_name = "SCORE", default_value = "eta")]
@@ -298,4 +268,100 @@ pub struct SimulateArgs {
     /// Write the trajectory CSV here (`-` = stdout, the default).
     #[arg(long, value_name = "PATH", default_value = "-")]
     pub csv: PathBuf,
+}
+
+impl ModelArgs {
+    /// The library's settings; `--param NAME=VALUE` is parsed here.
+    pub fn settings(&self) -> anyhow::Result<ModelSettings> {
+        let params = self
+            .params
+            .iter()
+            .map(|p| {
+                let parsed = p
+                    .split_once('=')
+                    .and_then(|(n, v)| Some((n.trim().to_string(), v.trim().parse::<f64>().ok()?)));
+                parsed.ok_or_else(|| {
+                    input_error(format!(
+                        "--param `{}`: expected NAME=VALUE with a number, e.g. rho=0.2",
+                        netobs_topology::shown(p)
+                    ))
+                })
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        Ok(ModelSettings {
+            graph: self.graph.as_deref().map(GraphInput::from),
+            system: self.system.clone(),
+            dynamics: self.dynamics,
+            model: self.model.clone(),
+            params,
+            coupling: self.coupling,
+            couple: self.couple.clone(),
+            omega: self.omega.clone(),
+            horizon: self.horizon,
+            dt: self.dt,
+            seed: self.seed,
+        })
+    }
+}
+
+impl FilterArgs {
+    pub fn settings(&self) -> FilterSettings {
+        FilterSettings {
+            measure: self.measure.clone(),
+            particles: self.particles,
+            runs: self.runs,
+            sigma_w: self.sigma_w.clone(),
+            sigma_v: self.sigma_v,
+            resample: self.resample,
+            threshold: self.threshold,
+            normalize: self.normalize,
+            precision: self.precision,
+        }
+    }
+}
+
+impl WindowArgs {
+    pub fn settings(&self) -> WindowSettings {
+        WindowSettings {
+            transient: self.transient,
+            stride: self.stride,
+        }
+    }
+}
+
+impl RacingArgs {
+    pub fn settings(&self) -> RacingSettings {
+        RacingSettings {
+            keep: self.keep,
+            confidence: self.confidence,
+            round: self.round,
+            fixed_runs: self.fixed_runs,
+        }
+    }
+}
+
+impl RankArgs {
+    pub fn request(&self) -> anyhow::Result<RankRequest> {
+        Ok(RankRequest {
+            model: self.model.settings()?,
+            filter: self.filter.settings(),
+            k: self.k.clone(),
+            bootstrap: self.bootstrap,
+            score: self.score.clone(),
+            observability: self.observability,
+            window: self.window.settings(),
+            racing: self.racing.settings(),
+            shard: self.shard.clone(),
+        })
+    }
+}
+
+impl EvalArgs {
+    pub fn request(&self) -> anyhow::Result<EvalRequest> {
+        Ok(EvalRequest {
+            model: self.model.settings()?,
+            filter: self.filter.settings(),
+            sensors: self.sensors.clone(),
+        })
+    }
 }

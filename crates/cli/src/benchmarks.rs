@@ -17,8 +17,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::args::OutputArgs;
 use crate::output::{self, cell, csv_number};
-use crate::rank::Timing;
 use crate::setup::{self, input_error};
+use netobs::Timing;
 
 /// The committed table, built in so the binary works from any directory.
 const DEFAULT_CONFIG: &str = include_str!("../../../configs/chaotic-benchmarks.toml");

@@ -2,18 +2,14 @@
 //! sensor set averaged along the truth, with the Gramian and the structural check.
 
 use std::fmt::Write as _;
-use std::time::Instant;
 
 use anyhow::Result;
 use clap::Args;
-use netobs_dynamics::{SensorSet, VarMask, simulate};
-use netobs_observability::{DependencyGraph, global_delta_o, gramian};
-use serde::Serialize;
+use netobs::{DeltaoOutcome, DeltaoRequest};
 
 use crate::args::{ModelArgs, WindowArgs};
 use crate::output;
-use crate::rank::Timing;
-use crate::setup::{self, ModelRecord};
+use crate::setup::{self, cli_error};
 
 #[derive(Debug, Clone, Args)]
 pub struct DeltaoArgs {
@@ -32,96 +28,30 @@ pub struct DeltaoArgs {
     pub json: Option<std::path::PathBuf>,
 }
 
-#[derive(Debug, Serialize)]
-struct DeltaoConfig<'a> {
-    #[serde(flatten)]
-    model: &'a ModelRecord,
-    sensors: Vec<usize>,
-    variables: Vec<String>,
-    transient: f64,
-    stride: usize,
-}
-
-#[derive(Debug, Serialize)]
-struct GramianRecord {
-    lambda_min: f64,
-    lambda_max: f64,
-    trace: f64,
-    log_det: Option<f64>,
-    ratio: f64,
-}
-
-#[derive(Debug, Serialize)]
-struct DeltaoDocument<'a> {
-    delta_o: f64,
-    delta_o_svd: f64,
-    resolvable: bool,
-    svd_resolvable: bool,
-    resolvable_fraction: f64,
-    samples: usize,
-    gramian: GramianRecord,
-    structurally_observable: bool,
-    minimum_sensors: usize,
-    config: DeltaoConfig<'a>,
-    version: &'static str,
-    timing: Timing,
-}
-
 pub fn run(args: &DeltaoArgs) -> Result<()> {
-    let started = Instant::now();
-    let model = setup::model_setup(&args.model)?;
-    let layout = model.model.layout();
-    let measure = match &args.measure {
-        Some(spec) => VarMask::parse(spec, &layout)?,
-        None => VarMask::parse(&model.default_measure(), &layout)?,
+    let request = DeltaoRequest {
+        model: args.model.settings()?,
+        measure: args.measure.clone(),
+        sensors: args.sensors.clone(),
+        window: args.window.settings(),
     };
-    let set = SensorSet::parse(&setup::sensor_spec(args.sensors.as_deref(), &model)?, measure, &layout)?;
-    let dt = model.grid.dt();
-    let transient = setup::transient(args.window.transient, &model)?;
-    let transient_steps = (transient / dt).round() as usize;
-    let truth = simulate(&model.model, &model.x0, model.grid);
-    let outputs = set.measured_states(&layout);
-    let delta = global_delta_o(&model.model, &truth, &outputs, transient_steps, args.window.stride)?;
-    let w = gramian(&model.model, &truth, &outputs, transient_steps..truth.len())?;
-    let dependencies = DependencyGraph::from_field(&model.model, model.record.seed)?;
-    let structural = dependencies.check(&outputs)?;
-    let (sensors, variables) = crate::rank::sensors_and_variables(&set, &layout);
-    let document = DeltaoDocument {
-        delta_o: delta.delta_o,
-        delta_o_svd: delta.delta_o_svd,
-        resolvable: delta.resolvable,
-        svd_resolvable: delta.svd_resolvable,
-        resolvable_fraction: delta.resolvable_fraction,
-        samples: delta.samples,
-        gramian: GramianRecord {
-            lambda_min: w.lambda_min,
-            lambda_max: w.lambda_max,
-            trace: w.trace,
-            log_det: w.log_det,
-            ratio: w.ratio,
-        },
-        structurally_observable: structural.is_observable(),
-        minimum_sensors: dependencies.minimum_sensors(),
-        config: DeltaoConfig {
-            model: &model.record,
-            sensors,
-            variables,
-            transient,
-            stride: args.window.stride,
-        },
-        version: env!("CARGO_PKG_VERSION"),
-        timing: Timing {
-            wall_seconds: started.elapsed().as_secs_f64(),
-            threads: std::thread::available_parallelism().map_or(1, usize::from),
-        },
-    };
-    let json = output::json_bytes(&document)?;
+    let DeltaoOutcome {
+        document,
+        set,
+        measure,
+        model,
+    } = netobs::deltao(&request, &setup::plain_session()).map_err(cli_error)?;
+    let json = netobs::to_json(&document)?;
     if let Some(path) = &args.json {
-        output::write_to(path, &json)?;
+        output::write_to(path, json.as_bytes())?;
         if output::is_stdout(path) {
             return Ok(());
         }
     }
+    let layout = model.model.layout();
+    let dt = model.grid.dt();
+    let transient = document.config.transient;
+    let w = &document.gramian;
     let mut t = String::new();
     let what = if layout.nodes() == 1 {
         format!("{} measuring {}", model.graph.name(), measure.letters(&layout))
@@ -144,19 +74,19 @@ pub fn run(args: &DeltaoArgs) -> Result<()> {
         t,
         "{what} · horizon {} s · dt {dt} · transient {transient} s · {} samples",
         model.grid.horizon(),
-        delta.samples
+        document.samples
     );
     let _ = writeln!(
         t,
         "delta_o (eigenvalues)   {:.6e}{}",
-        delta.delta_o,
-        noise(delta.resolvable)
+        document.delta_o,
+        noise(document.resolvable)
     );
     let _ = writeln!(
         t,
         "delta_o (SVD)           {:.6e}{}",
-        delta.delta_o_svd,
-        noise(delta.svd_resolvable)
+        document.delta_o_svd,
+        noise(document.svd_resolvable)
     );
     let _ = writeln!(
         t,
@@ -169,12 +99,12 @@ pub fn run(args: &DeltaoArgs) -> Result<()> {
     let _ = writeln!(
         t,
         "structural              {} (minimum sensors for this model: {})",
-        if structural.is_observable() {
+        if document.structurally_observable {
             "observable"
         } else {
             "not observable"
         },
-        dependencies.minimum_sensors()
+        document.minimum_sensors
     );
     output::print(&t)
 }

@@ -2,23 +2,15 @@
 //! sets the path-length and closeness heuristics choose.
 
 use std::fmt::Write as _;
-use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
-use netobs_dynamics::{SensorSet, StateLayout};
-use netobs_filter::{EtaScore, MonteCarlo, Ranges};
-use netobs_search::{
-    Greedy, GreedySettings, HeuristicChoice, Heuristics, Objective, PartProgress, evaluate, greedy, heuristic_set,
-};
-use serde::Serialize;
+use netobs::{GreedyDocument, GreedyOutcome, GreedyRequest, SetEtaRecord};
 
 use crate::args::{FilterArgs, ModelArgs, OutputArgs, RacingArgs, WindowArgs};
-use crate::checkpoint::{self, Header};
 use crate::output::{self, cell, csv_number};
 use crate::plots;
-use crate::rank::{GraphRecord, Timing, sensors_and_variables};
-use crate::setup::{self, FilterRecord, ModelRecord, RacingRecord, input_error};
+use crate::setup::{self, cli_error};
 
 #[derive(Debug, Clone, Args)]
 pub struct GreedyArgs {
@@ -46,198 +38,39 @@ pub struct GreedyArgs {
     pub output: OutputArgs,
 }
 
-#[derive(Debug, Serialize)]
-struct GreedyConfig<'a> {
-    #[serde(flatten)]
-    model: &'a ModelRecord,
-    #[serde(flatten)]
-    filter: &'a FilterRecord,
-    k: usize,
-    score: &'static str,
-    shortlist: Option<usize>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    transient: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    stride: Option<usize>,
-    racing: Option<RacingRecord>,
-}
-
-#[derive(Debug, Serialize)]
-struct StepRecord {
-    step: usize,
-    /// 1-based.
-    added: usize,
-    sensors: Vec<usize>,
-    variables: Vec<String>,
-    eta: Option<f64>,
-    eta_q1: Option<f64>,
-    eta_q3: Option<f64>,
-    /// The objective's value of the set (η for --score eta).
-    value: Option<f64>,
-    /// Runs behind the set's η.
-    runs: usize,
-    diverged: usize,
-    /// Filter runs spent on the step over all candidates.
-    runs_spent: u64,
-    candidates: usize,
-    path_length: Option<f64>,
-}
-
-#[derive(Debug, Serialize)]
-struct SetEtaRecord {
-    sensors: Vec<usize>,
-    eta: Option<f64>,
-    eta_q1: Option<f64>,
-    eta_q3: Option<f64>,
-    runs: usize,
-    diverged: usize,
-    path_length: Option<f64>,
-}
-
-#[derive(Debug, Serialize)]
-struct Comparison {
-    path_length: SetEtaRecord,
-    closeness: SetEtaRecord,
-}
-
-#[derive(Debug, Serialize)]
-struct GreedyDocument<'a> {
-    config: GreedyConfig<'a>,
-    graph: GraphRecord,
-    steps: Vec<StepRecord>,
-    comparison: Comparison,
-    version: &'static str,
-    timing: Timing,
-}
-
-fn set_eta_record(set: &SensorSet, eta: &EtaScore, layout: &StateLayout, heuristics: &Heuristics) -> SetEtaRecord {
-    SetEtaRecord {
-        sensors: sensors_and_variables(set, layout).0,
-        eta: eta.eta,
-        eta_q1: eta.eta_q1,
-        eta_q3: eta.eta_q3,
-        runs: eta.runs,
-        diverged: eta.diverged,
-        path_length: heuristics.score(&set.nodes()).path_length,
+impl GreedyArgs {
+    pub fn request(&self) -> Result<GreedyRequest> {
+        Ok(GreedyRequest {
+            model: self.model.settings()?,
+            filter: self.filter.settings(),
+            k: self.k,
+            score: self.score.clone(),
+            shortlist: self.shortlist,
+            window: self.window.settings(),
+            racing: self.racing.settings(),
+        })
     }
 }
 
 pub fn run(args: &GreedyArgs) -> Result<()> {
-    let started = Instant::now();
-    let model = setup::model_setup(&args.model)?;
-    let mut filter = setup::filter_setup(&args.filter, &model)?;
-    let n = model.graph.node_count();
-    if args.k == 0 || args.k > n {
-        return Err(input_error(format!(
-            "--k {}: greedy search chooses 1..{n} sensors on this {n}-node graph",
-            args.k
-        )));
-    }
-    let objective = setup::objective(&args.score)?;
-    let racing = setup::racing(&args.racing, 3)?;
-    if args.shortlist == Some(0) {
-        return Err(input_error("--shortlist 0: each step needs at least one candidate"));
-    }
-    setup::report_graph(&model.graph);
-    let layout = model.model.layout();
-    let with_observability = objective.needs_observability();
-    let transient = setup::transient(args.window.transient, &model)?;
-    let experiment = setup::experiment(&model, &mut filter)?;
-    let monte_carlo = MonteCarlo::new(args.output.threads)?;
-    let heuristics = Heuristics::new(&model.graph, model.model.node_parameter().map(|p| p.values));
-    let scorer = with_observability
-        .then(|| setup::observability_scorer(&experiment, &model, transient, args.window.stride))
-        .transpose()?;
-    let runs = filter.runs;
-    // The heuristics' own sets, evaluated after the search on the same experiment
-    // (common random numbers).
-    let chosen = |which| SensorSet::new(&heuristic_set(&heuristics, n, args.k, which), filter.measure, &layout);
-    let compare = [
-        chosen(HeuristicChoice::PathLength)?,
-        chosen(HeuristicChoice::Closeness)?,
-    ];
-    let compare_items = compare.len() as u64 * runs;
-    let settings = GreedySettings {
-        k: args.k,
-        runs,
-        normalization: filter.normalization,
-        objective,
-        racing: if objective == Objective::Eta { racing } else { None },
-        measure: filter.measure,
-        shortlist: args.shortlist,
-    };
-    let bar = output::Bar(output::progress_bar(
-        settings.items(n) + compare_items,
-        args.output.quiet,
-        "filter runs",
-    ));
-    let config = GreedyConfig {
-        model: &model.record,
-        filter: &filter.record,
-        k: args.k,
-        score: objective.measure(),
-        shortlist: args.shortlist,
-        transient: with_observability.then_some(transient),
-        stride: with_observability.then_some(args.window.stride),
-        racing: settings.racing.map(RacingRecord::from),
-    };
-    let header = Header::new("greedy", serde_json::to_value(&config)?, serde_json::Value::Null, None);
-    let checkpoint = checkpoint::for_output(&args.output, &header, &layout)?;
-    // The heuristics' sets follow the search, so the bar's total only shrinks.
-    let search_bar = PartProgress {
-        inner: &bar,
-        before: 0,
-        after: compare_items,
-    };
-    let result = greedy(
-        &experiment,
-        &monte_carlo,
-        &heuristics,
-        scorer.as_ref(),
-        settings,
-        checkpoint::control(&search_bar, &checkpoint),
-    )
-    .map_err(|e| checkpoint::interrupted(e, &args.output))?;
-
-    let ranges = Ranges::of(experiment.truth(), &layout, filter.normalization).context("cannot normalise η")?;
-    let outcomes = evaluate(
-        &experiment,
-        &monte_carlo,
-        &compare,
-        0..runs,
-        checkpoint::control(&bar, &checkpoint),
-    )
-    .map_err(|e| checkpoint::interrupted(e, &args.output))?;
-    let etas: Vec<EtaScore> = outcomes
-        .iter()
-        .map(|o| EtaScore::from_runs(o, &layout, &ranges))
-        .collect();
+    let bar = output::Bar(output::progress_bar(0, args.output.quiet, "filter runs"));
+    let outcome = netobs::greedy(&args.request()?, &setup::session(&args.output, &bar)).map_err(cli_error)?;
     bar.0.finish_and_clear();
-
-    let document = GreedyDocument {
-        config,
-        graph: GraphRecord::of(&model.graph),
-        steps: step_records(&result, &layout, &heuristics),
-        comparison: Comparison {
-            path_length: set_eta_record(&compare[0], &etas[0], &layout, &heuristics),
-            closeness: set_eta_record(&compare[1], &etas[1], &layout, &heuristics),
-        },
-        version: env!("CARGO_PKG_VERSION"),
-        timing: Timing {
-            wall_seconds: started.elapsed().as_secs_f64(),
-            threads: monte_carlo.threads(),
-        },
-    };
-    let json = output::json_bytes(&document)?;
-    let csv = greedy_csv(&document)?;
-    setup::write_results(&args.output, "greedy", &json, &csv)?;
+    let GreedyOutcome {
+        document,
+        result,
+        model,
+    } = &outcome;
+    let json = netobs::to_json(document)?;
+    let csv = greedy_csv(document)?;
+    setup::write_results(&args.output, "greedy", json.as_bytes(), &csv)?;
     if let Some(dir) = args.output.dir() {
         let points: Vec<plots::CountPoint> = result
             .steps
             .iter()
             .filter_map(|s| Some((s.set.len(), s.eta.eta?, s.eta.eta_q1?, s.eta.eta_q3?)))
             .collect();
-        let series = vec![(format!("greedy by {}", objective.measure()), points)];
+        let series = vec![(format!("greedy by {}", document.config.score), points)];
         let title = format!(
             "{} ({}): η against the number of sensors",
             model.graph.name(),
@@ -247,48 +80,19 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
             &dir.join("eta_vs_count.svg"),
             plots::eta_vs_count(&title, &series)?.as_bytes(),
         )?;
-        crate::report::write_greedy(dir, &serde_json::to_value(&document)?)?;
-    }
-    if let Some(checkpoint) = &checkpoint {
-        checkpoint.finish()?;
+        crate::report::write_greedy(dir, &serde_json::to_value(document)?)?;
     }
     if !setup::stdout_taken(&args.output) {
-        output::print(&table(&document))?;
+        output::print(&table(document))?;
     }
     Ok(())
-}
-
-fn step_records(result: &Greedy, layout: &StateLayout, heuristics: &Heuristics) -> Vec<StepRecord> {
-    result
-        .steps
-        .iter()
-        .enumerate()
-        .map(|(i, s)| {
-            let (sensors, variables) = sensors_and_variables(&s.set, layout);
-            StepRecord {
-                step: i + 1,
-                added: s.added + 1,
-                sensors,
-                variables,
-                eta: s.eta.eta,
-                eta_q1: s.eta.eta_q1,
-                eta_q3: s.eta.eta_q3,
-                value: s.value,
-                runs: s.eta.runs,
-                diverged: s.eta.diverged,
-                runs_spent: s.runs,
-                candidates: s.candidates,
-                path_length: heuristics.score(&s.set.nodes()).path_length,
-            }
-        })
-        .collect()
 }
 
 fn join(v: &[usize]) -> String {
     v.iter().map(usize::to_string).collect::<Vec<_>>().join(" ")
 }
 
-fn greedy_csv(doc: &GreedyDocument<'_>) -> Result<Vec<u8>> {
+fn greedy_csv(doc: &GreedyDocument) -> Result<Vec<u8>> {
     let steps = doc.steps.iter().map(|s| {
         vec![
             "greedy".to_string(),
@@ -357,7 +161,7 @@ fn label(sensors: &[usize]) -> String {
     sensors.iter().map(usize::to_string).collect::<Vec<_>>().join(",")
 }
 
-fn table(doc: &GreedyDocument<'_>) -> String {
+fn table(doc: &GreedyDocument) -> String {
     let c = &doc.config;
     let mut t = String::new();
     let _ = writeln!(

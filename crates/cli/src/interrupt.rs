@@ -49,7 +49,7 @@ impl Interrupted {
         match dir {
             Some(dir) => format!(
                 "finished runs are kept in {}; resume with: {}",
-                dir.join(crate::checkpoint::FILE).display(),
+                dir.join(netobs::journal::FILE).display(),
                 resume_command(dir)
             ),
             None => "nothing was kept (no --out DIR)".into(),

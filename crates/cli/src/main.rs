@@ -4,7 +4,6 @@
 
 mod args;
 mod benchmarks;
-mod checkpoint;
 mod deltao;
 mod eval;
 mod greedy;
@@ -100,6 +99,9 @@ fn exit_code(e: &anyhow::Error) -> u8 {
     }
     let input = e.chain().any(|cause| {
         cause.is::<setup::InputError>()
+            || cause
+                .downcast_ref::<netobs::Error>()
+                .is_some_and(netobs::Error::is_input_error)
             || cause.is::<netobs_topology::TopologyError>()
             || cause.is::<netobs_dynamics::DynamicsError>()
             || cause

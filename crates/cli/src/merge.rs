@@ -12,9 +12,10 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
-use crate::args::RankArgs;
-use crate::checkpoint::{self, Header, Recorded};
-use crate::setup::input_error;
+use netobs::RankRequest;
+use netobs::journal::{self as checkpoint, Header, Recorded};
+
+use crate::setup::{cli_error, input_error};
 
 #[derive(Debug, Clone, Args)]
 pub struct MergeArgs {
@@ -43,7 +44,7 @@ pub fn run(args: &MergeArgs) -> Result<()> {
                 checkpoint::FILE
             )));
         }
-        shards.push((dir.clone(), Recorded::read(&path)?));
+        shards.push((dir.clone(), Recorded::read(&path).map_err(cli_error)?));
     }
     let (first_dir, first) = &shards[0];
     let Some(first_shard) = first.header.shard else {
@@ -114,11 +115,16 @@ pub fn run(args: &MergeArgs) -> Result<()> {
 
     let header = Header::new("rank", first.header.config.clone(), first.header.args.clone(), None);
     let recorded: Vec<Recorded> = shards.into_iter().map(|(_, r)| r).collect();
-    checkpoint::write_merged(&args.out, &header, &recorded)?;
-    let mut rank: RankArgs = serde_json::from_value(header.args.clone())
+    checkpoint::write_merged(&args.out, &header, &recorded).map_err(cli_error)?;
+    let request: RankRequest = serde_json::from_value(header.args.clone())
         .map_err(|e| input_error(format!("the shards' recorded arguments cannot be read: {e}")))?;
-    rank.output.resume = Some(args.out.clone());
-    rank.output.threads = args.threads;
-    rank.output.quiet = args.quiet;
-    crate::rank::run_recalled(&rank)
+    let output = crate::args::OutputArgs {
+        threads: args.threads,
+        quiet: args.quiet,
+        json: None,
+        csv: None,
+        out: None,
+        resume: Some(args.out.clone()),
+    };
+    crate::rank::run_recalled(&request, &output)
 }

@@ -128,7 +128,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
             })?;
             argv.extend(words);
         }
-        let resumable = RESUMABLE.contains(&file.command.as_str()) && out.join(crate::checkpoint::FILE).is_file();
+        let resumable = RESUMABLE.contains(&file.command.as_str()) && out.join(netobs::journal::FILE).is_file();
         argv.push(if args.resume && resumable { "--resume" } else { "--out" }.into());
         argv.push(out.display().to_string());
         argv.extend(args.overrides.iter().cloned());

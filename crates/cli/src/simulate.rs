@@ -1,23 +1,19 @@
 //! `sensor-search simulate`: the RK4 truth trajectory as CSV.
 
 use anyhow::Result;
-use netobs_dynamics::simulate;
 
 use crate::args::SimulateArgs;
 use crate::output;
-use crate::setup;
+use crate::setup::{self, cli_error};
 
 pub fn run(args: &SimulateArgs) -> Result<()> {
-    let model = setup::model_setup(&args.model)?;
-    setup::report_graph(&model.graph);
-    let trajectory = simulate(&model.model, &model.x0, model.grid);
-    let names = model.model.layout().state_names();
+    let simulation = netobs::simulate(&args.model.settings()?, &setup::plain_session()).map_err(cli_error)?;
     let mut header = vec!["t"];
-    header.extend(names.iter().map(String::as_str));
-    let decimals = step_decimals(model.grid.dt());
-    let rows = trajectory.states().enumerate().map(|(k, x)| {
+    header.extend(simulation.names.iter().map(String::as_str));
+    let decimals = step_decimals(simulation.dt);
+    let rows = simulation.times.iter().zip(&simulation.states).map(|(t, x)| {
         let mut row = Vec::with_capacity(x.len() + 1);
-        row.push(format!("{:.decimals$}", trajectory.time(k)));
+        row.push(format!("{t:.decimals$}"));
         row.extend(x.iter().map(f64::to_string));
         row
     });

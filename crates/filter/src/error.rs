@@ -12,7 +12,7 @@ pub enum FilterError {
     },
     /// The truth of a node does not vary, so its error cannot be normalised by its range.
     #[error(
-        "the true state of node {node} is constant over the horizon, so per-node normalisation is undefined; use --normalize global"
+        "the true state of node {node} is constant over the horizon, so per-node normalisation is undefined; use normalize = global"
     )]
     ConstantTruth { node: usize },
     /// The worker pool could not be built (a resource problem, not an input error).

@@ -217,16 +217,16 @@ mod tests {
     #[test]
     fn size_spec_messages_are_one_line_and_name_the_spec() {
         let msg = |s: &str| SizeRange::parse(s, 5).unwrap_err().to_string();
-        assert_eq!(msg("7"), "--k `7`: k = 7 exceeds the 5 nodes of the graph");
+        assert_eq!(msg("7"), "k `7`: k = 7 exceeds the 5 nodes of the graph");
         assert_eq!(
             msg("99999999999999999999"),
-            "--k `99999999999999999999`: k = 99999999999999999999 exceeds the 5 nodes of the graph"
+            "k `99999999999999999999`: k = 99999999999999999999 exceeds the 5 nodes of the graph"
         );
         assert_eq!(
             msg("2\n3"),
-            "--k `2\\n3`: `2\\n3` is not a set size (write K, A..B or all)"
+            "k `2\\n3`: `2\\n3` is not a set size (write K, A..B or all)"
         );
-        assert_eq!(msg("..3"), "--k `..3`: `` is not a set size (write K, A..B or all)");
+        assert_eq!(msg("..3"), "k `..3`: `` is not a set size (write K, A..B or all)");
         assert_eq!(SizeRange::parse(" all ", 5).unwrap(), SizeRange { min: 1, max: 5 });
         assert_eq!(SizeRange::parse("2..=3", 5).unwrap(), SizeRange { min: 2, max: 3 });
         assert_eq!(SizeRange::parse("2..3", 5).unwrap().to_string(), "2..3");

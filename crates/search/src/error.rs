@@ -4,7 +4,7 @@ use thiserror::Error;
 /// an interrupt, or a journal that could not be written.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum SearchError {
-    #[error("--k `{spec}`: {reason}")]
+    #[error("k `{spec}`: {reason}")]
     Size { spec: String, reason: String },
     #[error("{field} = {value}: {reason}")]
     Racing {

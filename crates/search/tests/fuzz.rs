@@ -50,7 +50,7 @@ proptest! {
             Err(e) => {
                 let msg = e.to_string();
                 assert_one_line(&msg)?;
-                prop_assert!(msg.starts_with("--k `"), "{msg}");
+                prop_assert!(msg.starts_with("k `"), "{msg}");
             }
         }
     }

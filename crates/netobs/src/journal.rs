@@ -15,15 +15,13 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-use anyhow::{Context, Result};
 use netobs_dynamics::{SensorSet, StateLayout};
 use netobs_filter::RunOutcome;
-use netobs_search::{Control, Journal, NoJournal, Progress, SearchError};
+use netobs_search::Journal;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use crate::args::OutputArgs;
-use crate::setup::input_error;
+use crate::error::{Error, Result, input, setting};
 
 /// The journal's file name inside a results directory.
 pub const FILE: &str = "progress.jsonl";
@@ -36,7 +34,7 @@ const FORMAT: u32 = 1;
 pub struct Header {
     /// The line format ([`FORMAT`]).
     pub netobs_progress: u32,
-    /// The version of sensor-search that wrote it.
+    /// The version of netobs that wrote it.
     pub version: String,
     /// The subcommand (`rank`, `greedy`, `eval`).
     pub command: String,
@@ -145,7 +143,7 @@ impl Recorded {
     /// Reads `path`; a torn last line is ignored, any other bad line is an error.
     pub fn read(path: &Path) -> Result<Self> {
         let shown = path.display();
-        let file = File::open(path).with_context(|| format!("cannot read `{shown}`"))?;
+        let file = File::open(path).map_err(Error::io(format!("cannot read `{shown}`")))?;
         let mut reader = BufReader::new(file);
         let mut line = String::new();
         let mut blocks_end = 0u64;
@@ -157,7 +155,7 @@ impl Recorded {
             line.clear();
             let read = reader
                 .read_line(&mut line)
-                .with_context(|| format!("cannot read `{shown}`"))?;
+                .map_err(Error::io(format!("cannot read `{shown}`")))?;
             if read == 0 {
                 break;
             }
@@ -166,16 +164,17 @@ impl Recorded {
                 break; // torn by a kill mid-write: that block was never finished
             }
             let text = line.trim_end();
-            let bad = |what: &str| input_error(format!("`{shown}` line {number}: {what}; not a netobs checkpoint?"));
+            let bad = |what: &str| input(format!("`{shown}` line {number}: {what}; not a netobs checkpoint?"));
             match &header {
                 None => {
                     let value: Value = serde_json::from_str(text).map_err(|_| bad("not JSON"))?;
                     let format = value.get("netobs_progress").and_then(Value::as_u64);
                     if format != Some(u64::from(FORMAT)) {
-                        return Err(input_error(format!(
-                            "`{shown}` was written by another version of sensor-search (checkpoint format {}, this one \
-                             reads {FORMAT}); rerun without --resume",
-                            format.map_or_else(|| "unknown".into(), |f| f.to_string())
+                        return Err(input(format!(
+                            "`{shown}` was written by another version of netobs (checkpoint format {}, this one \
+                             reads {FORMAT}); rerun without {}",
+                            format.map_or_else(|| "unknown".into(), |f| f.to_string()),
+                            setting("resume")
                         )));
                     }
                     header = Some(serde_json::from_value(value).map_err(|_| bad("malformed header"))?);
@@ -193,7 +192,7 @@ impl Recorded {
                 }
             }
         }
-        let header = header.ok_or_else(|| input_error(format!("`{shown}` is empty: nothing to resume")))?;
+        let header = header.ok_or_else(|| input(format!("`{shown}` is empty: nothing to resume")))?;
         Ok(Recorded {
             header,
             blocks,
@@ -267,47 +266,44 @@ impl Checkpoint {
     pub fn open(dir: &Path, header: &Header, resume: bool, layout: &StateLayout) -> Result<Self> {
         let path = dir.join(FILE);
         let shown = dir.display();
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create directory `{shown}`"))?;
+        let cannot_write = || Error::io(format!("cannot write `{}`", path.display()));
+        std::fs::create_dir_all(dir).map_err(Error::io(format!("cannot create directory `{shown}`")))?;
         let (recalled, mut file) = if resume {
             if !path.exists() {
-                return Err(input_error(format!(
-                    "--resume {shown}: no {FILE} there, nothing to resume"
+                return Err(input(format!(
+                    "{} {shown}: no {FILE} there, nothing to resume",
+                    setting("resume")
                 )));
             }
             let recorded = Recorded::read(&path)?;
             if let Some(why) = difference(&recorded.header, header) {
-                return Err(input_error(format!(
-                    "--resume {shown}: {why}; give the recorded settings or use a new --out"
+                return Err(input(format!(
+                    "{} {shown}: {why}; give the recorded settings or use a new {}",
+                    setting("resume"),
+                    setting("out")
                 )));
             }
-            let file = OpenOptions::new()
-                .write(true)
-                .open(&path)
-                .with_context(|| format!("cannot write `{}`", path.display()))?;
+            let file = OpenOptions::new().write(true).open(&path).map_err(cannot_write())?;
             // New blocks follow the last whole one.
-            file.set_len(recorded.blocks_end)
-                .with_context(|| format!("cannot write `{}`", path.display()))?;
+            file.set_len(recorded.blocks_end).map_err(cannot_write())?;
             (recorded.blocks, file)
         } else {
             if path.exists()
                 && let Ok(recorded) = Recorded::read(&path)
                 && !recorded.complete
             {
-                return Err(input_error(format!(
-                    "{shown} holds an unfinished run ({} finished blocks in {FILE}); continue it with --resume {shown}: \
-                     {} (or delete {FILE} to start over)",
-                    recorded.blocks(),
-                    crate::interrupt::resume_command(dir)
-                )));
+                return Err(Error::Unfinished {
+                    dir: dir.to_path_buf(),
+                    blocks: recorded.blocks(),
+                });
             }
-            let mut file = File::create(&path).with_context(|| format!("cannot write `{}`", path.display()))?;
+            let mut file = File::create(&path).map_err(cannot_write())?;
             writeln!(file, "{}", serde_json::to_string(header)?)
                 .and_then(|()| file.sync_data())
-                .with_context(|| format!("cannot write `{}`", path.display()))?;
+                .map_err(cannot_write())?;
             (HashMap::new(), file)
         };
-        file.seek(SeekFrom::End(0))
-            .with_context(|| format!("cannot write `{}`", path.display()))?;
+        file.seek(SeekFrom::End(0)).map_err(cannot_write())?;
         Ok(Checkpoint {
             path,
             layout: layout.clone(),
@@ -315,6 +311,16 @@ impl Checkpoint {
             file: Mutex::new(file),
             recall_only: false,
         })
+    }
+
+    /// Blocks recalled from the earlier attempt.
+    pub fn recalled(&self) -> usize {
+        self.recalled.len()
+    }
+
+    /// The journal file.
+    pub fn path(&self) -> &Path {
+        &self.path
     }
 
     /// Every block must be recalled; recording one is an error.
@@ -327,7 +333,7 @@ impl Checkpoint {
     pub fn finish(&self) -> Result<()> {
         let line = serde_json::to_string(&Complete { complete: true })?;
         self.append(&line)
-            .with_context(|| format!("cannot write `{}`", self.path.display()))
+            .map_err(Error::io(format!("cannot write `{}`", self.path.display())))
     }
 
     fn append(&self, line: &str) -> std::io::Result<()> {
@@ -367,10 +373,10 @@ impl Journal for Checkpoint {
 }
 
 /// Writes a journal holding `header` and every block of `sources` (the merge of
-/// shards), for a `--resume` that then runs nothing.
+/// shards), for a resume that then runs nothing.
 pub fn write_merged(dir: &Path, header: &Header, sources: &[Recorded]) -> Result<()> {
     let path = dir.join(FILE);
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create directory `{}`", dir.display()))?;
+    std::fs::create_dir_all(dir).map_err(Error::io(format!("cannot create directory `{}`", dir.display())))?;
     let mut text = serde_json::to_string(header)?;
     text.push('\n');
     for source in sources {
@@ -381,53 +387,8 @@ pub fn write_merged(dir: &Path, header: &Header, sources: &[Recorded]) -> Result
             text.push('\n');
         }
     }
-    crate::output::write_to(&path, text.as_bytes())
-}
-
-/// The journal of a command whose results go to `output.dir()` (none without a
-/// directory): resumed with `--resume`, fresh with `--out`.
-pub fn for_output(output: &OutputArgs, header: &Header, layout: &StateLayout) -> Result<Option<Checkpoint>> {
-    let Some(dir) = output.dir() else { return Ok(None) };
-    let checkpoint = Checkpoint::open(dir, header, output.resume.is_some(), layout)?;
-    if output.resume.is_some() {
-        crate::output::warn(&format!(
-            "resuming {}: {} finished blocks are not run again",
-            checkpoint.path.display(),
-            checkpoint.recalled.len()
-        ));
-    }
-    Ok(Some(checkpoint))
-}
-
-/// The search's interrupt as the command's (with the command that resumes it).
-pub fn interrupted(e: SearchError, output: &OutputArgs) -> anyhow::Error {
-    match e {
-        SearchError::Interrupted => crate::interrupt::Interrupted::new(output.dir()).into(),
-        other => other.into(),
-    }
-}
-
-/// What a command's search reports to and asks of: `progress`, the journal (one
-/// that keeps nothing without a directory) and the interrupt flag.
-pub fn control<'a>(progress: &'a dyn Progress, checkpoint: &'a Option<Checkpoint>) -> Control<'a> {
-    Control {
-        progress,
-        journal: match checkpoint {
-            Some(c) => c,
-            None => &NoJournal,
-        },
-        stop: crate::interrupt::flag(),
-    }
-}
-
-/// Output options as recorded in a header: cleared, as they do not change results.
-pub fn without_output() -> OutputArgs {
-    OutputArgs {
-        threads: 0,
-        quiet: false,
-        json: None,
-        csv: None,
-        out: None,
-        resume: None,
-    }
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    std::fs::write(&tmp, text).map_err(Error::io(format!("cannot write `{}`", path.display())))?;
+    std::fs::rename(&tmp, &path).map_err(Error::io(format!("cannot write `{}`", path.display())))
 }

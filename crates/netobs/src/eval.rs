@@ -1,0 +1,135 @@
+//! One sensor set: η_i per node with quartiles over the Monte Carlo runs.
+
+use std::time::Instant;
+
+use netobs_dynamics::{SensorSet, StateLayout};
+use netobs_filter::{EtaScore, MonteCarlo, Ranges, RunOutcome};
+use serde::Serialize;
+
+use crate::error::Result;
+use crate::journal::Header;
+use crate::records::{EtaRecord, GraphRecord, Timing, VERSION, divergence_warning};
+use crate::session::Session;
+use crate::settings::EvalRequest;
+use crate::setup::{FilterRecord, FilterSetup, ModelRecord, ModelSetup, experiment};
+
+#[derive(Debug, Clone, Serialize)]
+pub struct EvalConfig {
+    #[serde(flatten)]
+    pub model: ModelRecord,
+    #[serde(flatten)]
+    pub filter: FilterRecord,
+}
+
+/// The result document (`result.json` of `eval`).
+#[derive(Debug, Clone, Serialize)]
+pub struct EvalDocument {
+    #[serde(flatten)]
+    pub eta: EtaRecord,
+    pub config: EvalConfig,
+    pub graph: GraphRecord,
+    pub version: &'static str,
+    pub timing: Timing,
+}
+
+/// An evaluated sensor set: the document, and what it was computed from.
+#[derive(Debug)]
+pub struct Evaluation {
+    pub document: EvalDocument,
+    pub set: SensorSet,
+    pub score: EtaScore,
+    /// Every run's outcome, run 0 first.
+    pub outcomes: Vec<RunOutcome>,
+    pub ranges: Ranges,
+    pub layout: StateLayout,
+    pub model: ModelSetup,
+}
+
+impl Evaluation {
+    /// NRMSE_{i,r}: one row per run, one column per node (NaN for a diverged run).
+    pub fn errors(&self) -> Vec<Vec<f64>> {
+        let vars = self.layout.vars_per_node();
+        self.outcomes
+            .iter()
+            .map(|o| {
+                (0..self.layout.nodes())
+                    .map(|i| {
+                        if o.diverged {
+                            f64::NAN
+                        } else {
+                            o.node_nrmse(i, vars, &self.ranges)
+                        }
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// The model's node parameter (ω_i or a_i) by name, if it has one.
+    pub fn node_parameter(&self) -> Option<(&str, &[f64])> {
+        self.model.model.node_parameter().map(|p| (p.name, p.values))
+    }
+}
+
+/// Runs per journal block: what an interrupt can cost at most, per worker.
+const BLOCK_RUNS: u64 = 10;
+
+/// Evaluates `request.sensors` over `request.filter.runs` Monte Carlo runs.
+pub fn evaluate(request: &EvalRequest, session: &Session<'_>) -> Result<Evaluation> {
+    let started = Instant::now();
+    let model = ModelSetup::new(&request.model)?;
+    let mut filter = FilterSetup::new(&request.filter, &model)?;
+    let layout = model.model.layout();
+    let set = model.sensor_set(request.sensors.as_deref(), filter.measure)?;
+    session.warn_all(&model.graph_warnings());
+    let experiment = experiment(&model, &mut filter, session.warn)?;
+    let ranges = Ranges::of(experiment.truth(), &layout, filter.normalization)?;
+    let monte_carlo = MonteCarlo::new(session.threads)?;
+    let config = EvalConfig {
+        model: model.record.clone(),
+        filter: filter.record.clone(),
+    };
+    let header = Header::new(
+        "eval",
+        serde_json::json!({ "config": &config, "sensors": set.label(&layout) }),
+        serde_json::Value::Null,
+        None,
+    );
+    let journal = session.open_journal(&header, &layout)?;
+    session.progress.set_total(filter.runs);
+    let control = session.control(session.progress, &journal);
+    // Blocks of BLOCK_RUNS runs, so an interrupt keeps what finished.
+    let mut outcomes = Vec::with_capacity(filter.runs as usize);
+    for start in (0..filter.runs).step_by(BLOCK_RUNS as usize) {
+        let block = start..(start + BLOCK_RUNS).min(filter.runs);
+        let done = netobs_search::evaluate(&experiment, &monte_carlo, std::slice::from_ref(&set), block, control)
+            .map_err(|e| session.error(e))?;
+        outcomes.extend(done.into_iter().flatten());
+    }
+    if let Some(journal) = &journal {
+        journal.finish()?;
+    }
+    let score = EtaScore::from_runs(&outcomes, &layout, &ranges);
+    if let Some(warning) = divergence_warning(&score) {
+        (session.warn)(&warning);
+    }
+    let document = EvalDocument {
+        eta: EtaRecord::of(&set, &score, &layout),
+        config,
+        graph: GraphRecord::of(&model.graph),
+        version: VERSION,
+        timing: Timing {
+            wall_seconds: started.elapsed().as_secs_f64(),
+            threads: monte_carlo.threads(),
+        },
+    };
+    Ok(Evaluation {
+        document,
+        set,
+        score,
+        outcomes,
+        ranges,
+        layout,
+        model,
+    })
+}

@@ -1,0 +1,41 @@
+//! The netobs library front door. A caller fills a request (settings with the
+//! study's defaults), calls one function with a [`Session`] (threads, journal,
+//! progress, stop flag, warnings) and gets a plain result: its JSON document and
+//! the numbers behind it. The command line and the Python module are both thin
+//! front ends over this crate, so they share every default, every check and
+//! every bit of every result.
+//!
+//! ```no_run
+//! use netobs::{RankRequest, Session, rank};
+//! let mut request = RankRequest { k: Some("2".into()), ..RankRequest::default() };
+//! request.model.graph = Some("chain15".into());
+//! let outcome = rank(&request, &Session::quiet())?;
+//! println!("best: {:?}", outcome.document.sets[0].eta.sensors);
+//! # Ok::<(), netobs::Error>(())
+//! ```
+#![forbid(unsafe_code)]
+
+mod deltao;
+mod error;
+mod eval;
+mod greedy;
+pub mod journal;
+mod rank;
+mod records;
+mod session;
+mod settings;
+pub mod setup;
+mod simulate;
+
+pub use deltao::{DeltaoConfig, DeltaoDocument, DeltaoOutcome, GramianRecord, deltao};
+pub use error::{Error, Result, render_names};
+pub use eval::{EvalConfig, EvalDocument, Evaluation, evaluate};
+pub use greedy::{Comparison, GreedyConfig, GreedyDocument, GreedyOutcome, SetEtaRecord, StepRecord, greedy};
+pub use rank::{CorrelationRecord, MAX_SETS, RankConfig, RankDocument, RankOutcome, SetRecord, rank, rank_recalled};
+pub use records::{EtaRecord, GraphRecord, Timing, VERSION, sensors_and_variables, to_json};
+pub use session::Session;
+pub use settings::{
+    DeltaoRequest, Dynamics, EvalRequest, FilterSettings, GraphInput, GreedyRequest, ModelSettings, Normalize,
+    PrecisionChoice, RacingSettings, RankRequest, Resample, WindowSettings,
+};
+pub use simulate::{Simulation, simulate};

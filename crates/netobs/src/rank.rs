@@ -1,0 +1,317 @@
+//! Every sensor set of the requested size(s), ranked by η (or another score),
+//! with the heuristics and their rank correlations with η.
+
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+use netobs_dynamics::{SensorSet, StateLayout};
+use netobs_filter::MonteCarlo;
+use netobs_search::{Heuristics, RankCorrelation, RankSettings, RankedSet, Ranking, SizeRange, all_sets, rank_sets};
+use serde::Serialize;
+
+use crate::error::{Error, Result, input, setting};
+use crate::journal::{Checkpoint, Header, ShardRecord};
+use crate::records::{EtaRecord, GraphRecord, Timing, VERSION};
+use crate::session::Session;
+use crate::settings::RankRequest;
+use crate::setup::{
+    FilterRecord, FilterSetup, ModelRecord, ModelSetup, RacingRecord, check_bootstrap, experiment, objective,
+    observability_scorer, racing,
+};
+
+/// Refuse enumerations beyond this many sets.
+pub const MAX_SETS: u128 = 5_000_000;
+
+#[derive(Debug, Clone, Serialize)]
+pub struct RankConfig {
+    #[serde(flatten)]
+    pub model: ModelRecord,
+    #[serde(flatten)]
+    pub filter: FilterRecord,
+    pub k: String,
+    pub bootstrap: usize,
+    pub score: &'static str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub transient: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stride: Option<usize>,
+    pub racing: Option<RacingRecord>,
+}
+
+/// One ranked set as recorded.
+#[derive(Debug, Clone, Serialize)]
+pub struct SetRecord {
+    pub rank: usize,
+    pub tie_group: usize,
+    #[serde(flatten)]
+    pub eta: EtaRecord,
+    pub path_length: Option<f64>,
+    pub p_center: Option<f64>,
+    pub dynamical_mismatch: Option<f64>,
+    pub closeness: f64,
+    pub degree: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub delta_o: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub delta_o_resolvable: Option<bool>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gramian_lambda_min: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gramian_log_det: Option<Option<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub structurally_observable: Option<bool>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct CorrelationRecord {
+    pub n: usize,
+    pub spearman: f64,
+    pub spearman_ci: [f64; 2],
+    pub kendall: f64,
+    pub kendall_ci: [f64; 2],
+}
+
+impl From<&RankCorrelation> for CorrelationRecord {
+    fn from(c: &RankCorrelation) -> Self {
+        CorrelationRecord {
+            n: c.n,
+            spearman: c.spearman,
+            spearman_ci: [c.spearman_ci.0, c.spearman_ci.1],
+            kendall: c.kendall,
+            kendall_ci: [c.kendall_ci.0, c.kendall_ci.1],
+        }
+    }
+}
+
+/// The result document (`result.json` of `rank`).
+#[derive(Debug, Clone, Serialize)]
+pub struct RankDocument {
+    pub config: RankConfig,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shard: Option<ShardRecord>,
+    pub graph: GraphRecord,
+    pub sets: Vec<SetRecord>,
+    pub correlations: BTreeMap<&'static str, Option<CorrelationRecord>>,
+    pub version: &'static str,
+    pub timing: Timing,
+}
+
+/// A ranking: the document, and the search's own result it was made from.
+#[derive(Debug)]
+pub struct RankOutcome {
+    pub document: RankDocument,
+    pub ranking: Ranking,
+    pub layout: StateLayout,
+    pub model: ModelSetup,
+}
+
+fn set_record(ranked: &RankedSet, layout: &StateLayout) -> SetRecord {
+    let s = &ranked.scored;
+    let h = &s.heuristics;
+    let o = s.observability.as_ref();
+    SetRecord {
+        rank: ranked.rank,
+        tie_group: ranked.tie_group,
+        eta: EtaRecord::of(&s.set, &s.eta, layout),
+        path_length: h.path_length,
+        p_center: h.p_center,
+        dynamical_mismatch: h.dynamical_mismatch,
+        closeness: h.closeness,
+        degree: h.degree,
+        delta_o: o.map(|o| o.delta_o),
+        delta_o_resolvable: o.map(|o| o.delta_o_resolvable),
+        gramian_lambda_min: o.map(|o| o.gramian_lambda_min),
+        gramian_log_det: o.map(|o| o.gramian_log_det),
+        structurally_observable: o.map(|o| o.structurally_observable),
+    }
+}
+
+/// Ranks every set of size `request.k`.
+pub fn rank(request: &RankRequest, session: &Session<'_>) -> Result<RankOutcome> {
+    execute(request, session, false)
+}
+
+/// The ranking whose every block is in the journal being resumed (written by a
+/// merge of shards): computing any run is an error.
+pub fn rank_recalled(request: &RankRequest, session: &Session<'_>) -> Result<RankOutcome> {
+    execute(request, session, true)
+}
+
+fn execute(request: &RankRequest, session: &Session<'_>, recall_only: bool) -> Result<RankOutcome> {
+    let started = Instant::now();
+    check_bootstrap(request.bootstrap)?;
+    let model = ModelSetup::new(&request.model)?;
+    let mut filter = FilterSetup::new(&request.filter, &model)?;
+    let k_spec = request.k.as_deref().ok_or(Error::Missing {
+        setting: "k",
+        example: "2",
+        instead: None,
+    })?;
+    let n = model.graph.node_count();
+    let sizes = SizeRange::parse(k_spec, n).map_err(|e| match e {
+        netobs_search::SearchError::Size { spec, reason } => input(format!("{} `{spec}`: {reason}", setting("k"))),
+        other => other.into(),
+    })?;
+    let count = sizes.count(n);
+    if count > MAX_SETS {
+        // The count saturates at u128::MAX (about 3.4·10^38).
+        let shown = if count == u128::MAX {
+            "more than 10^38".to_string()
+        } else {
+            count.to_string()
+        };
+        return Err(input(format!(
+            "{} {k_spec}: {shown} sensor sets on {n} nodes is too many to enumerate (limit {MAX_SETS})",
+            setting("k")
+        )));
+    }
+    session.warn_all(&model.graph_warnings());
+    let layout = model.model.layout();
+    let all: Vec<SensorSet> = all_sets(n, sizes)
+        .map(|nodes| SensorSet::new(&nodes, filter.measure, &layout))
+        .collect::<Result<_, _>>()?;
+    let objective = objective(&request.score)?;
+    let with_observability = request.observability || objective.needs_observability();
+    let transient = model.transient(request.window.transient)?;
+    let racing = racing(&request.racing, 10)?;
+    let shard = request
+        .shard
+        .as_deref()
+        .map(|s| parse_shard(s, all.len()))
+        .transpose()?;
+    if shard.is_some() && racing.is_some() {
+        return Err(input(format!(
+            "{} needs {}: racing compares every candidate with every other, so a slice alone cannot reproduce it",
+            setting("shard"),
+            setting("fixed_runs")
+        )));
+    }
+    let sets: Vec<SensorSet> = match shard {
+        Some(shard) => all[shard_range(shard)].to_vec(),
+        None => all,
+    };
+    let experiment = experiment(&model, &mut filter, session.warn)?;
+    let config = RankConfig {
+        model: model.record.clone(),
+        filter: filter.record.clone(),
+        k: k_spec.to_string(),
+        bootstrap: request.bootstrap,
+        score: objective.measure(),
+        transient: with_observability.then_some(transient),
+        stride: with_observability.then_some(request.window.stride),
+        racing: racing.map(RacingRecord::from),
+    };
+    let header = Header::new(
+        "rank",
+        serde_json::to_value(&config)?,
+        serde_json::to_value(RankRequest {
+            shard: None,
+            ..request.clone()
+        })?,
+        shard,
+    );
+    let journal = match (session.journal, recall_only) {
+        // A merge: every block comes from the shards' journals.
+        (Some(dir), true) => Some(Checkpoint::open(dir, &header, true, &layout)?.recall_only()),
+        _ => session.open_journal(&header, &layout)?,
+    };
+    let monte_carlo = MonteCarlo::new(session.threads)?;
+    let heuristics = Heuristics::new(&model.graph, model.model.node_parameter().map(|p| p.values));
+    let scorer = with_observability
+        .then(|| observability_scorer(&experiment, &model, transient, request.window.stride))
+        .transpose()?;
+    session
+        .progress
+        .set_total((sets.len() as u64).saturating_mul(filter.runs));
+    let settings = RankSettings {
+        runs: filter.runs,
+        normalization: filter.normalization,
+        bootstrap: request.bootstrap,
+        objective,
+        racing,
+    };
+    let ranking = rank_sets(
+        &experiment,
+        &monte_carlo,
+        &heuristics,
+        scorer.as_ref(),
+        sets,
+        settings,
+        session.control(session.progress, &journal),
+    )
+    .map_err(|e| session.error(e))?;
+    if let Some(journal) = &journal {
+        journal.finish()?;
+    }
+    if let Some(warning) = divergence_warning(&ranking) {
+        (session.warn)(&warning);
+    }
+    let document = RankDocument {
+        config,
+        shard,
+        graph: GraphRecord::of(&model.graph),
+        sets: ranking.sets.iter().map(|s| set_record(s, &layout)).collect(),
+        correlations: ranking
+            .correlations
+            .iter()
+            .map(|(name, c)| (*name, c.as_ref().map(CorrelationRecord::from)))
+            .collect(),
+        version: VERSION,
+        timing: Timing {
+            wall_seconds: started.elapsed().as_secs_f64(),
+            threads: monte_carlo.threads(),
+        },
+    };
+    Ok(RankOutcome {
+        document,
+        ranking,
+        layout,
+        model,
+    })
+}
+
+/// A warning when more than a tenth of some set's runs diverged (they are left
+/// out of its medians; a set whose every run diverged has no η and ranks last).
+fn divergence_warning(ranking: &Ranking) -> Option<String> {
+    let many = |s: &&RankedSet| 10 * s.scored.eta.diverged > s.scored.eta.runs;
+    let sets: Vec<&RankedSet> = ranking.sets.iter().filter(many).collect();
+    let worst = sets.iter().max_by_key(|s| s.scored.eta.diverged)?;
+    Some(format!(
+        "{} of {} sets lost more than 10% of their runs to divergence (left out of their medians; up to {} of {} \
+         runs); see the diverged column",
+        sets.len(),
+        ranking.sets.len(),
+        worst.scored.eta.diverged,
+        worst.scored.eta.runs
+    ))
+}
+
+/// `shard` `I/N` over `candidates` sets: the I-th of N contiguous slices.
+fn parse_shard(spec: &str, candidates: usize) -> Result<ShardRecord> {
+    let bad = |why: &str| input(format!("{} {spec}: {why}", setting("shard")));
+    let (i, n) = spec.split_once('/').ok_or_else(|| bad("expected I/N, e.g. 2/4"))?;
+    let parse = |v: &str| {
+        v.trim()
+            .parse::<usize>()
+            .map_err(|_| bad("I and N must be whole numbers"))
+    };
+    let (index, count) = (parse(i)?, parse(n)?);
+    if count == 0 || index == 0 || index > count {
+        return Err(bad("need 1 ≤ I ≤ N"));
+    }
+    Ok(ShardRecord {
+        index,
+        count,
+        candidates,
+    })
+}
+
+/// The shard's candidates: ⌊(I−1)·M/N⌋ .. ⌊I·M/N⌋ of M.
+fn shard_range(shard: ShardRecord) -> std::ops::Range<usize> {
+    let ShardRecord {
+        index,
+        count,
+        candidates,
+    } = shard;
+    (index - 1) * candidates / count..index * candidates / count
+}

@@ -1,0 +1,593 @@
+//! From settings to checked library objects: the model, its graph, time grid and
+//! initial state; the filter; the experiment (truth + filter). Each comes with the
+//! record of every setting actually used (the `config` object of a result).
+
+use std::path::Path;
+use std::sync::Arc;
+
+use netobs_dynamics::{
+    ChaoticSystem, CouplingVariable, Frequencies, KuramotoParams, Model, ModelSpec, NormalizeDefault, RosslerParams,
+    SensorSet, TimeGrid, VarMask,
+};
+use netobs_filter::{
+    COLLAPSED_NORM, Experiment, FilterConfig, FilterParams, Normalization, Precision, ProcessNoise, Resampler,
+    collapsed_norms,
+};
+use netobs_search::{Objective, ObservabilityScorer, Racing};
+use netobs_topology::{Graph, GraphSpec, shown};
+use serde::Serialize;
+
+use crate::error::{Error, Result, input, setting};
+use crate::settings::{
+    Dynamics, FilterSettings, GraphInput, ModelSettings, Normalize, PrecisionChoice, RacingSettings, Resample,
+};
+
+/// The text of a file the caller named (`what` says which: `model file`, `edge list`).
+/// A missing file, a directory or text that is not UTF-8 is an input error; any
+/// other failure to read is an I/O error.
+pub fn read_input(path: &Path, what: &str) -> Result<String> {
+    let name = shown(&path.display().to_string());
+    if path.is_dir() {
+        return Err(input(format!("{what} `{name}` is a directory, not a file")));
+    }
+    let bytes = match std::fs::read(path) {
+        Ok(bytes) => bytes,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(input(format!("{what} `{name}` does not exist")));
+        }
+        Err(e) => return Err(Error::io(format!("cannot read {what} `{name}`"))(e)),
+    };
+    String::from_utf8(bytes).map_err(|e| {
+        input(format!(
+            "{what} `{name}` is not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        ))
+    })
+}
+
+/// Whether a graph value that is no graph spec looks like a file name (it has a
+/// directory part or an alphabetic extension), so a missing file says so.
+fn looks_like_a_path(spec: &str) -> bool {
+    let path = Path::new(spec);
+    spec.contains(['/', '\\'])
+        || (!spec.contains(':')
+            && path
+                .extension()
+                .and_then(|e| e.to_str())
+                .is_some_and(|e| !e.is_empty() && e.chars().all(|c| c.is_ascii_alphabetic())))
+}
+
+/// A generator spec, or else the path of an edge-list file.
+pub fn load_graph(spec: &str) -> Result<Graph> {
+    match GraphSpec::parse(spec) {
+        Ok(parsed) => Ok(parsed.build()),
+        Err(spec_error) => {
+            let path = Path::new(spec);
+            if path.exists() {
+                let text = read_input(path, "edge list")?;
+                Ok(Graph::from_edge_list(spec, &text)?)
+            } else if looks_like_a_path(spec) {
+                Err(input(format!(
+                    "edge list `{}` does not exist (and it is not a graph spec such as chain15 or er:N:p:seed)",
+                    shown(spec)
+                )))
+            } else {
+                Err(spec_error.into())
+            }
+        }
+    }
+}
+
+/// The graph a [`GraphInput`] describes.
+pub fn graph(input: &GraphInput) -> Result<Graph> {
+    match input {
+        GraphInput::Spec(spec) => load_graph(spec),
+        GraphInput::Edges { name, nodes, edges } => Ok(Graph::from_edges(name.as_str(), *nodes, edges)?),
+    }
+}
+
+fn frequencies(choice: &str) -> Result<Frequencies> {
+    Ok(match choice {
+        "reference" => Frequencies::Reference,
+        "sorted" => Frequencies::Sorted,
+        "unimodal" => Frequencies::Unimodal,
+        "random" => Frequencies::Random,
+        list => Frequencies::Explicit(
+            list.split(',')
+                .map(|v| {
+                    v.trim().parse::<f64>().map_err(|_| {
+                        input(format!(
+                            "{} `{}`: `{}` is not a number (give reference, sorted, unimodal, random or v1,v2,…)",
+                            setting("omega"),
+                            shown(choice),
+                            shown(v)
+                        ))
+                    })
+                })
+                .collect::<Result<_>>()?,
+        ),
+    })
+}
+
+/// The model, its graph, its time grid and the truth's initial state.
+#[derive(Debug)]
+pub struct ModelSetup {
+    pub graph: Graph,
+    pub model: Model,
+    pub grid: TimeGrid,
+    pub x0: Vec<f64>,
+    pub record: ModelRecord,
+}
+
+impl ModelSetup {
+    /// Checks `settings` into a model on its graph.
+    pub fn new(settings: &ModelSettings) -> Result<Self> {
+        model_setup(settings)
+    }
+
+    /// The variables a sensor measures unless `measure` says otherwise:
+    /// Kuramoto x, a model file's `measure`, else y.
+    pub fn default_measure(&self) -> String {
+        match &self.model {
+            Model::Kuramoto(_) => "x".into(),
+            Model::File(f) => f.spec().defaults().measure.clone(),
+            Model::Rossler(_) | Model::Chaotic(_) => "y".into(),
+        }
+    }
+
+    /// The sensor set `sensors` (1-based nodes, e.g. `1,15` or `1:xz,15:y`)
+    /// measuring `measure`; a single system (one node) may leave it out.
+    pub fn sensor_set(&self, sensors: Option<&str>, measure: VarMask) -> Result<SensorSet> {
+        let spec = match sensors {
+            Some(spec) => spec,
+            None if self.graph.node_count() == 1 => "1",
+            None => {
+                return Err(Error::Missing {
+                    setting: "sensors",
+                    example: "1,15",
+                    instead: None,
+                });
+            }
+        };
+        Ok(SensorSet::parse(spec, measure, &self.model.layout())?)
+    }
+
+    /// `transient` in seconds, default 20% of the horizon; must leave samples.
+    pub fn transient(&self, given: Option<f64>) -> Result<f64> {
+        let horizon = self.grid.horizon();
+        let transient = given.unwrap_or(0.2 * horizon);
+        if transient.is_finite() && (0.0..horizon).contains(&transient) {
+            Ok(transient)
+        } else {
+            Err(input(format!(
+                "{} {transient}: must lie in [0, horizon = {horizon})",
+                setting("transient")
+            )))
+        }
+    }
+
+    /// Warnings about the graph: dropped edges, several components.
+    pub fn graph_warnings(&self) -> Vec<String> {
+        let mut warnings = self.graph.warnings().to_vec();
+        if !self.graph.is_connected() {
+            warnings.push(format!(
+                "graph `{}` is disconnected ({} components)",
+                self.graph.name(),
+                self.graph.components()
+            ));
+        }
+        warnings
+    }
+}
+
+/// Every model setting actually used.
+#[derive(Debug, Clone, Serialize)]
+pub struct ModelRecord {
+    pub graph: String,
+    pub dynamics: String,
+    /// The model file (its name and text), for a model file.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub model_file: Option<ModelFileRecord>,
+    /// ρ of the built-in networks (a model file's parameters are in its text).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coupling: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub couple: Option<&'static str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub omega: Option<String>,
+    /// The node parameter's values (ω_i or a_i), node 1 first.
+    pub node_parameter: Option<NodeParameterRecord>,
+    pub horizon: f64,
+    pub dt: f64,
+    pub steps: usize,
+    pub seed: u64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct NodeParameterRecord {
+    pub name: String,
+    pub values: Vec<f64>,
+}
+
+/// A model file as recorded: the path given and the text read, so a result
+/// says exactly which equations produced it (and a resume refuses an edited file).
+#[derive(Debug, Clone, Serialize)]
+pub struct ModelFileRecord {
+    pub path: String,
+    pub source: String,
+    /// Parameters set for every node, in the order given.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub params: Vec<(String, f64)>,
+}
+
+/// The model file `path`, parsed and compiled, with parameters set to one value
+/// for every node.
+pub fn load_model_file(path: &Path, params: &[(String, f64)]) -> Result<Arc<ModelSpec>> {
+    let text = read_input(path, "model file")?;
+    Ok(Arc::new(ModelSpec::parse_with(
+        &path.display().to_string(),
+        &text,
+        params,
+    )?))
+}
+
+fn model_setup(args: &ModelSettings) -> Result<ModelSetup> {
+    let missing_graph = || Error::Missing {
+        setting: "graph",
+        example: "chain15",
+        instead: Some(("system", "a single system")),
+    };
+    let (graph, model, default_dt, default_horizon, couple, omega) = if let Some(path) = &args.model {
+        let spec = load_model_file(path, &args.params)?;
+        let graph = match &args.graph {
+            Some(g) => graph(g)?,
+            None => Graph::from_edges(spec.name(), 1, &[])?,
+        };
+        let model = Model::File(spec.bind(&graph, args.seed)?);
+        let d = spec.defaults();
+        (graph, model, d.dt, d.horizon, None, None)
+    } else if let Some(name) = &args.system {
+        let system = ChaoticSystem::by_name(name)?;
+        let graph = Graph::from_edges(name.as_str(), 1, &[])?;
+        (graph, Model::Chaotic(system), system.default_step(), 200.0, None, None)
+    } else {
+        let graph = graph(args.graph.as_ref().ok_or_else(missing_graph)?)?;
+        match args.dynamics {
+            Dynamics::Kuramoto => {
+                let params = KuramotoParams {
+                    coupling: args.coupling,
+                    frequencies: frequencies(&args.omega)?,
+                };
+                let model = Model::Kuramoto(params.check(&graph, args.seed)?);
+                (graph, model, 0.1, 500.0, None, Some(args.omega.clone()))
+            }
+            Dynamics::Rossler => {
+                let couple: CouplingVariable = args.couple.parse()?;
+                let params = RosslerParams {
+                    coupling: args.coupling,
+                    couple,
+                    ..RosslerParams::default()
+                };
+                let model = Model::Rossler(params.check(&graph)?);
+                (graph, model, 0.01, 500.0, Some(couple.name()), None)
+            }
+        }
+    };
+    let dt = args.dt.unwrap_or(default_dt);
+    let grid = TimeGrid::new(args.horizon.unwrap_or(default_horizon), dt)?;
+    let x0 = model.initial_state(args.seed);
+    let record = ModelRecord {
+        graph: graph.name().to_string(),
+        dynamics: model.name().to_string(),
+        model_file: match &model {
+            Model::File(f) => Some(ModelFileRecord {
+                path: f.spec().file().to_string(),
+                source: f.spec().source().to_string(),
+                params: f.spec().overrides().to_vec(),
+            }),
+            _ => None,
+        },
+        coupling: match model {
+            Model::Chaotic(_) => Some(0.0),
+            Model::File(_) => None,
+            Model::Kuramoto(_) | Model::Rossler(_) => Some(args.coupling),
+        },
+        couple,
+        omega,
+        node_parameter: model.node_parameter().map(|p| NodeParameterRecord {
+            name: p.name.to_string(),
+            values: p.values.to_vec(),
+        }),
+        horizon: grid.horizon(),
+        dt,
+        steps: grid.steps(),
+        seed: args.seed,
+    };
+    Ok(ModelSetup {
+        graph,
+        model,
+        grid,
+        x0,
+        record,
+    })
+}
+
+/// Checked filter settings with what each sensor measures.
+#[derive(Debug)]
+pub struct FilterSetup {
+    pub config: FilterConfig,
+    pub measure: VarMask,
+    pub runs: u64,
+    pub normalization: Normalization,
+    pub record: FilterRecord,
+}
+
+/// Every filter setting actually used.
+#[derive(Debug, Clone, Serialize)]
+pub struct FilterRecord {
+    pub measure: String,
+    pub particles: usize,
+    pub runs: u64,
+    pub sigma_w: SigmaRecord,
+    pub sigma_v: f64,
+    pub resample: &'static str,
+    pub threshold: f64,
+    pub normalize: &'static str,
+    pub precision: &'static str,
+}
+
+fn precision(kind: PrecisionChoice) -> Precision {
+    match kind {
+        PrecisionChoice::Auto => Precision::Auto,
+        PrecisionChoice::F64 => Precision::F64,
+        PrecisionChoice::F32 => Precision::F32,
+    }
+}
+
+/// σ_w as recorded: one number, or one per node variable.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum SigmaRecord {
+    One(f64),
+    PerVariable(std::collections::BTreeMap<String, f64>),
+}
+
+impl std::fmt::Display for SigmaRecord {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SigmaRecord::One(s) => write!(f, "{s}"),
+            SigmaRecord::PerVariable(per) => {
+                let parts: Vec<String> = per.iter().map(|(v, s)| format!("{v} {s}")).collect();
+                f.write_str(&parts.join(", "))
+            }
+        }
+    }
+}
+
+impl SigmaRecord {
+    fn of(noise: ProcessNoise, layout: &netobs_dynamics::StateLayout) -> Self {
+        match noise.single() {
+            Some(s) => SigmaRecord::One(s),
+            None => SigmaRecord::PerVariable(
+                layout
+                    .variables()
+                    .iter()
+                    .cloned()
+                    .zip(noise.values().iter().copied())
+                    .collect(),
+            ),
+        }
+    }
+}
+
+impl FilterSetup {
+    /// Checks `args` for `model`; σ_w, σ_v, the measured variables and the
+    /// normalisation default to the model's own.
+    pub fn new(args: &FilterSettings, setup: &ModelSetup) -> Result<Self> {
+        let model = &setup.model;
+        let layout = model.layout();
+        let measure_spec = args.measure.clone().unwrap_or_else(|| setup.default_measure());
+        let measure = VarMask::parse(&measure_spec, &layout)?;
+        check_runs(args.runs)?;
+        let resampler = match args.resample {
+            Resample::Systematic => Resampler::Systematic,
+            Resample::Multinomial => Resampler::Multinomial,
+            Resample::Stratified => Resampler::Stratified,
+            Resample::Residual => Resampler::Residual,
+        };
+        let file_defaults = match model {
+            Model::File(f) => Some(f.spec().defaults()),
+            _ => None,
+        };
+        let normalization = match args.normalize {
+            Some(Normalize::PerNode) => Normalization::PerNode,
+            Some(Normalize::Global) => Normalization::Global,
+            Some(Normalize::PerVariable) => Normalization::PerVariable,
+            None => match file_defaults.map(|d| d.normalize) {
+                Some(NormalizeDefault::PerVariable) => Normalization::PerVariable,
+                Some(NormalizeDefault::PerNode) | None => Normalization::PerNode,
+            },
+        };
+        let sigma_w = match (&args.sigma_w, file_defaults) {
+            (Some(given), _) => ProcessNoise::per_variable(given)?,
+            (None, Some(d)) => ProcessNoise::per_variable(&d.sigma_w)?,
+            (None, None) => ProcessNoise::from(match model {
+                Model::Rossler(_) => 0.01,
+                _ => 0.1,
+            }),
+        };
+        let sigma_v = args.sigma_v.or(file_defaults.map(|d| d.sigma_v)).unwrap_or(0.1);
+        let config = FilterParams {
+            particles: args.particles,
+            threshold: args.threshold,
+            resampler,
+            sigma_w,
+            sigma_v,
+            precision: precision(args.precision),
+        }
+        .check()?;
+        let record = FilterRecord {
+            measure: measure.letters(&layout),
+            particles: config.particles(),
+            runs: args.runs,
+            sigma_w: SigmaRecord::of(sigma_w, &layout),
+            sigma_v: config.sigma_v(),
+            resample: resampler.name(),
+            threshold: config.threshold(),
+            normalize: normalization.name(),
+            precision: config.precision().name(),
+        };
+        Ok(FilterSetup {
+            config,
+            measure,
+            runs: args.runs,
+            normalization,
+            record,
+        })
+    }
+}
+
+/// Simulates the truth and pairs it with the filter; the record then names the
+/// precision the runs use (what `auto` resolved to). `warn` hears about state
+/// norms that barely move.
+pub fn experiment(model: &ModelSetup, filter: &mut FilterSetup, warn: &dyn Fn(&str)) -> Result<Experiment<Model>> {
+    let experiment = Experiment::new(
+        model.model.clone(),
+        model.model.layout(),
+        &model.x0,
+        model.grid,
+        filter.config,
+        model.record.seed,
+    )?;
+    filter.record.precision = experiment.precision().name();
+    if let Some(warning) = collapsed_norm_warning(&experiment, filter.normalization) {
+        warn(&warning);
+    }
+    Ok(experiment)
+}
+
+/// A warning when a node's state norm barely moves beside its variables (an
+/// oscillator on a circle): dividing by the norm's range then inflates η.
+fn collapsed_norm_warning(experiment: &Experiment<Model>, normalization: Normalization) -> Option<String> {
+    let nodes = collapsed_norms(experiment.truth(), experiment.layout(), normalization);
+    if nodes.is_empty() {
+        return None;
+    }
+    let shown: Vec<String> = nodes.iter().take(8).map(|i| (i + 1).to_string()).collect();
+    let more = if nodes.len() > 8 {
+        format!(" and {} more", nodes.len() - 8)
+    } else {
+        String::new()
+    };
+    Some(format!(
+        "the state norm of node{} {}{more} ranges over less than {}% of its variables' ranges (second half of the truth), so {normalize} {} divides by a near-constant and inflates η; {normalize} per-variable divides each variable's error by its own range",
+        if nodes.len() == 1 { "" } else { "s" },
+        shown.join(", "),
+        COLLAPSED_NORM * 100.0,
+        normalization.name(),
+        normalize = setting("normalize"),
+    ))
+}
+
+/// The racing settings, `None` with fixed runs; `default_keep` when `keep` is not given.
+pub fn racing(args: &RacingSettings, default_keep: usize) -> Result<Option<Racing>> {
+    if args.fixed_runs {
+        return Ok(None);
+    }
+    Ok(Some(
+        Racing {
+            keep: args.keep.unwrap_or(default_keep),
+            confidence: args.confidence,
+            round: args.round,
+        }
+        .check()?,
+    ))
+}
+
+/// Racing settings as recorded in a result's `config`.
+#[derive(Debug, Clone, Serialize)]
+pub struct RacingRecord {
+    pub keep: usize,
+    pub confidence: f64,
+    pub round: u64,
+}
+
+impl From<Racing> for RacingRecord {
+    fn from(r: Racing) -> Self {
+        RacingRecord {
+            keep: r.keep,
+            confidence: r.confidence,
+            round: r.round,
+        }
+    }
+}
+
+/// `score` by name.
+pub fn objective(name: &str) -> Result<Objective> {
+    Objective::by_name(name).ok_or_else(|| {
+        input(format!(
+            "{} `{}`: expected one of {}",
+            setting("score"),
+            shown(name),
+            Objective::NAMES.join(", ")
+        ))
+    })
+}
+
+/// δ_o, Gramian and structural scores along `experiment`'s truth, after `transient` seconds.
+pub fn observability_scorer<'a>(
+    experiment: &'a Experiment<Model>,
+    model: &ModelSetup,
+    transient: f64,
+    stride: usize,
+) -> Result<ObservabilityScorer<'a, Model>> {
+    let steps = (transient / model.grid.dt()).round() as usize;
+    Ok(ObservabilityScorer::new(
+        experiment.model(),
+        experiment.truth(),
+        experiment.layout().clone(),
+        steps,
+        stride,
+        model.record.seed,
+    )?)
+}
+
+/// The most Monte Carlo runs per set: far beyond any study's 100, and small
+/// enough that runs × sets never overflows a counter.
+pub const MAX_RUNS: u64 = 1_000_000;
+
+/// `runs`: at least one, at most [`MAX_RUNS`].
+pub fn check_runs(runs: u64) -> Result<()> {
+    if runs == 0 {
+        return Err(input(format!(
+            "{} = 0: need at least one Monte Carlo run",
+            setting("runs")
+        )));
+    }
+    if runs > MAX_RUNS {
+        return Err(input(format!(
+            "{} = {runs}: the limit is {MAX_RUNS} Monte Carlo runs per set",
+            setting("runs")
+        )));
+    }
+    Ok(())
+}
+
+/// The fewest and most bootstrap replicates a 95% interval is computed from:
+/// fewer than 10 put the 2.5% and 97.5% points on the extremes of a handful of
+/// draws (0 collapses every interval to [ρ, ρ]).
+pub const BOOTSTRAP_REPLICATES: std::ops::RangeInclusive<usize> = 10..=1_000_000;
+
+/// `bootstrap` within [`BOOTSTRAP_REPLICATES`].
+pub fn check_bootstrap(bootstrap: usize) -> Result<()> {
+    if BOOTSTRAP_REPLICATES.contains(&bootstrap) {
+        Ok(())
+    } else {
+        Err(input(format!(
+            "{} {bootstrap}: the confidence intervals need {} to {} bootstrap replicates (default 1000)",
+            setting("bootstrap"),
+            BOOTSTRAP_REPLICATES.start(),
+            BOOTSTRAP_REPLICATES.end()
+        )))
+    }
+}

@@ -1,0 +1,548 @@
+"""netobs: which nodes of a dynamical network to measure.
+
+netobs scores a sensor set by how well a particle filter, fed only those nodes'
+noisy measurements, reconstructs the whole network state (the normalised Monte
+Carlo error eta; lower is better), and sets eta beside the Lie-derivative
+coefficient delta_o, the Gramian and graph heuristics. This package is the same
+engine as the ``sensor-search`` command line: the same defaults, checks and bits.
+
+    >>> import netobs
+    >>> ranking = netobs.rank("chain15", k=2)
+    >>> ranking.table.head()
+
+A graph is a networkx Graph (its node labels are kept in every output, in the
+order of ``graph.nodes``), an edge list of label pairs (nodes in sorted order when
+the labels sort, else in order of appearance), a square numpy adjacency matrix
+(nodes 0..N-1), or a spec string such as ``"chain15"`` or ``"er:20:0.2:1"``
+(nodes 1..N, as in the CLI). Node order matters: node parameters such as the
+Kuramoto frequencies go by position.
+Every other keyword is a setting of the CLI with ``_`` for ``-`` (``particles``,
+``runs``, ``sigma_w``, ``horizon``, ``seed``, ...); ``help(netobs.settings)`` lists
+them with their defaults.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import warnings
+from collections.abc import Callable, Hashable, Iterable, Mapping
+from typing import Any
+
+import numpy as np
+
+from . import _netobs
+
+__version__: str = _netobs.__version__
+
+__all__ = [
+    "DeltaO",
+    "Evaluation",
+    "GreedySearch",
+    "NetobsWarning",
+    "Ranking",
+    "deltao",
+    "evaluate",
+    "greedy",
+    "rank",
+    "settings",
+    "simulate",
+]
+
+Progress = bool | Callable[[int, int], Any]
+
+
+class NetobsWarning(UserWarning):
+    """A warning from the engine: a disconnected graph, diverged runs, a collapsed norm."""
+
+
+_GROUPS = ("model", "filter", "window", "racing")
+_DEFAULTS: dict[str, dict[str, Any]] = {
+    kind: json.loads(_netobs.defaults(kind)) for kind in ("eval", "rank", "greedy", "deltao", "simulate")
+}
+_BUILT_IN = ("kuramoto", "rossler")
+
+
+def settings(kind: str = "rank") -> dict[str, Any]:
+    """The keyword settings of ``kind`` (eval, rank, greedy, deltao, simulate) with their defaults.
+
+    ``None`` means the model's own default (e.g. dt is 0.1 for Kuramoto, 0.01 for Rossler).
+    """
+    flat: dict[str, Any] = {}
+    for key, value in _DEFAULTS[kind].items():
+        if key in _GROUPS and kind != "simulate":
+            flat.update(value)
+        else:
+            flat[key] = value
+    flat.pop("graph", None)
+    flat.pop("sensors", None)
+    return flat
+
+
+# ---------------------------------------------------------------- graphs
+
+
+class _Graph:
+    """A graph as the engine takes it, with the caller's node labels (index i = engine node i + 1)."""
+
+    def __init__(self, value: Any, labels: list[Hashable] | None) -> None:
+        self.value = value
+        self._labels = labels
+
+    def labels(self, nodes: int) -> list[Hashable]:
+        return self._labels if self._labels is not None else list(range(1, nodes + 1))
+
+    def node(self, label: Hashable) -> int:
+        """The engine's 1-based node number of ``label``."""
+        if self._labels is None:
+            if isinstance(label, (int, np.integer)) and not isinstance(label, bool):
+                return int(label)
+            raise ValueError(f"sensors: {label!r} is not a node number (nodes are 1..N for a spec graph)")
+        try:
+            return self._index[label] + 1
+        except KeyError:
+            raise ValueError(f"sensors: node {label!r} is not in the graph") from None
+        except TypeError:
+            raise ValueError(f"sensors: {label!r} is not a node label") from None
+
+    @property
+    def _index(self) -> dict[Hashable, int]:
+        assert self._labels is not None
+        return {label: i for i, label in enumerate(self._labels)}
+
+
+def _graph(graph: Any) -> _Graph:
+    if graph is None:
+        return _Graph(None, None)
+    if isinstance(graph, (str, os.PathLike)):
+        return _Graph(os.fspath(graph), None)
+    if hasattr(graph, "is_directed") and hasattr(graph, "nodes") and hasattr(graph, "edges"):
+        return _networkx(graph)
+    if isinstance(graph, np.ndarray):
+        return _adjacency(graph)
+    if isinstance(graph, Iterable):
+        return _edge_list(graph)
+    raise ValueError(
+        f"graph: expected a networkx Graph, an edge list, an adjacency matrix or a spec string, not {type(graph).__name__}"
+    )
+
+
+def _edges_value(name: str, labels: list[Hashable], pairs: Iterable[tuple[Hashable, Hashable]]) -> _Graph:
+    index = {label: i for i, label in enumerate(labels)}
+    edges = [[index[u], index[v]] for u, v in pairs]
+    return _Graph({"name": name, "nodes": len(labels), "edges": edges}, labels)
+
+
+def _networkx(graph: Any) -> _Graph:
+    if graph.is_directed():
+        raise ValueError("graph: a directed graph; netobs couples nodes symmetrically (use graph.to_undirected())")
+    if graph.is_multigraph():
+        raise ValueError("graph: a multigraph; netobs couples each pair of nodes once (use networkx.Graph(graph))")
+    for u, v, data in graph.edges(data=True):
+        weight = data.get("weight", 1)
+        if weight != 1:
+            raise ValueError(
+                f"graph: edge ({u!r}, {v!r}) has weight {weight!r}; netobs models unweighted coupling "
+                "(every edge has weight 1), so weighted graphs are refused"
+            )
+    labels = list(graph.nodes)
+    name = str(graph.graph.get("name") or "networkx graph")
+    return _edges_value(name, labels, graph.edges())
+
+
+def _adjacency(matrix: np.ndarray) -> _Graph:
+    if matrix.ndim != 2 or matrix.shape[0] != matrix.shape[1]:
+        raise ValueError(f"graph: an adjacency matrix must be square, not of shape {matrix.shape}")
+    if not np.array_equal(matrix, matrix.T):
+        raise ValueError("graph: the adjacency matrix is not symmetric (a directed graph)")
+    values = np.unique(matrix)
+    if not set(values.tolist()) <= {0, 1}:
+        raise ValueError("graph: adjacency entries must be 0 or 1 (netobs models unweighted coupling)")
+    n = matrix.shape[0]
+    pairs = [(int(i), int(j)) for i, j in zip(*np.nonzero(np.triu(matrix, 1)))]
+    return _edges_value("adjacency matrix", list(range(n)), pairs)
+
+
+def _edge_list(pairs: Iterable[Any]) -> _Graph:
+    edges: list[tuple[Hashable, Hashable]] = []
+    labels: dict[Hashable, None] = {}
+    for pair in pairs:
+        try:
+            u, v = pair
+        except (TypeError, ValueError):
+            raise ValueError(f"graph: edge {pair!r} is not a pair of nodes") from None
+        labels.setdefault(u)
+        labels.setdefault(v)
+        edges.append((u, v))
+    # Node order matters (node parameters such as omega_i go by position): sorted
+    # labels when they sort, as networkx.Graph(edges) of integer nodes would not give.
+    try:
+        order: list[Hashable] = sorted(labels)  # type: ignore[type-var]
+    except TypeError:
+        order = list(labels)
+    return _edges_value("edge list", order, edges)
+
+
+# ---------------------------------------------------------------- requests
+
+
+def _request(kind: str, graph: _Graph, given: dict[str, Any]) -> dict[str, Any]:
+    request: dict[str, Any] = json.loads(json.dumps(_DEFAULTS[kind]))
+    model = request if kind == "simulate" else request["model"]
+    model["graph"] = graph.value
+    where: dict[str, dict[str, Any]] = {}
+    for key in request:
+        if key in _GROUPS and kind != "simulate":
+            for sub in request[key]:
+                where[sub] = request[key]
+        else:
+            where[key] = request
+    for key, value in given.items():
+        if value is None:
+            continue
+        if key == "model":
+            if str(value).lower() in _BUILT_IN:
+                model["dynamics"] = str(value).lower()
+            else:
+                model["model"] = os.fspath(value)
+            continue
+        if key == "params":
+            value = [[str(name), float(v)] for name, v in dict(value).items()]
+        elif key == "sigma_w" and not isinstance(value, (list, tuple, np.ndarray)):
+            value = [value]
+        elif key == "sigma_w":
+            value = [float(v) for v in value]
+        elif key == "k" and kind == "rank":
+            value = _set_size(value)
+        if key not in where or key == "graph":
+            raise TypeError(f"{kind}() got an unexpected keyword argument {key!r}")
+        where[key][key] = value
+    return request
+
+
+def _set_size(k: Any) -> str:
+    if isinstance(k, str):
+        return k
+    if isinstance(k, range):
+        return f"{k.start}..{k.stop - 1}"
+    if isinstance(k, tuple) and len(k) == 2:
+        return f"{k[0]}..{k[1]}"
+    return str(int(k))
+
+
+def _sensors(graph: _Graph, sensors: Any) -> str | None:
+    """Sensors as the engine's spec: labels → 1-based nodes; ``{label: "xz"}`` adds variables."""
+    if sensors is None:
+        return None
+    if isinstance(sensors, str) and graph._labels is None:
+        return sensors
+    if isinstance(sensors, Mapping):
+        return ",".join(f"{graph.node(label)}:{vars}" for label, vars in sensors.items())
+    if isinstance(sensors, Hashable) and not isinstance(sensors, tuple):
+        sensors = [sensors]
+    return ",".join(str(graph.node(label)) for label in sensors)
+
+
+def _journal(out: Any, resume: Any) -> tuple[str | None, bool]:
+    if resume not in (None, False, True):
+        if out is not None:
+            raise ValueError("out and resume: give one (resume=DIR continues the run journalled in DIR)")
+        return os.fspath(resume), True
+    if resume is True and out is None:
+        raise ValueError("resume=True needs out=DIR, the directory of the run to continue")
+    return (os.fspath(out) if out is not None else None), bool(resume)
+
+
+class _ProgressBar:
+    """``progress=True``: a tqdm bar when tqdm is installed; a callable gets (done, total)."""
+
+    def __init__(self, progress: Progress, what: str) -> None:
+        self.callback: Callable[[int, int], Any] | None = None
+        self.bar: Any = None
+        if callable(progress):
+            self.callback = progress
+        elif progress:
+            try:
+                from tqdm.auto import tqdm
+            except ImportError:
+                return
+            self.bar = tqdm(total=0, unit="run", desc=what)
+            self.callback = self._update
+
+    def _update(self, done: int, total: int) -> None:
+        if self.bar.total != total:
+            self.bar.total = total
+            self.bar.refresh()
+        self.bar.update(done - self.bar.n)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _warn(messages: list[str]) -> None:
+    for message in messages:
+        warnings.warn(message, NetobsWarning, stacklevel=3)
+
+
+def _supervised(call: Callable[..., Any], request: dict[str, Any], threads: int, out: Any, resume: Any,
+                progress: Progress, what: str) -> Any:
+    journal, resuming = _journal(out, resume)
+    bar = _ProgressBar(progress, what)
+    try:
+        return call(json.dumps(request), threads, journal, resuming, bar.callback)
+    finally:
+        bar.close()
+
+
+def _pandas() -> Any:
+    try:
+        import pandas
+    except ImportError:
+        raise ImportError("this needs pandas: pip install pandas") from None
+    return pandas
+
+
+# ---------------------------------------------------------------- results
+
+
+class Evaluation:
+    """One sensor set's eta over its Monte Carlo runs.
+
+    ``eta`` is the mean over nodes of the per-node medians eta_i; ``eta_q1``/``eta_q3``
+    the means of the per-node quartiles; ``errors`` is the runs x nodes matrix of
+    NRMSE_{i,r} (NaN for a diverged run).
+    """
+
+    def __init__(self, document_json: str, errors: np.ndarray, labels: list[Hashable], warnings_: list[str]) -> None:
+        self._json = document_json
+        self.document: dict[str, Any] = json.loads(document_json)
+        d = self.document
+        self.labels = labels
+        self.sensors: tuple[Hashable, ...] = tuple(labels[i - 1] for i in d["sensors"])
+        self.variables: list[str] = d["variables"]
+        self.eta: float | None = d["eta"]
+        self.eta_q1: float | None = d["eta_q1"]
+        self.eta_q3: float | None = d["eta_q3"]
+        self.eta_nodes = np.asarray(d["eta_nodes"], dtype=float)
+        self.eta_nodes_q1 = np.asarray(d["eta_nodes_q1"], dtype=float)
+        self.eta_nodes_q3 = np.asarray(d["eta_nodes_q3"], dtype=float)
+        self.eta_variables: dict[str, float] = d["eta_variables"]
+        self.errors = errors
+        self.runs: int = d["runs"]
+        self.diverged: int = d["diverged"]
+        self.config: dict[str, Any] = d["config"]
+        self.warnings = warnings_
+
+    def to_frame(self) -> Any:
+        """Per-node DataFrame indexed by node label: eta, q1, q3, measured (and the node parameter)."""
+        pd = _pandas()
+        frame = pd.DataFrame(
+            {"eta": self.eta_nodes, "q1": self.eta_nodes_q1, "q3": self.eta_nodes_q3},
+            index=pd.Index(self.labels[: len(self.eta_nodes)], name="node"),
+        )
+        frame["measured"] = [label in self.sensors for label in frame.index]
+        parameter = self.config.get("node_parameter")
+        if parameter:
+            frame[parameter["name"]] = parameter["values"]
+        return frame
+
+    def to_json(self) -> str:
+        """The result document, byte for byte what ``sensor-search eval --json`` writes."""
+        return self._json
+
+    def __repr__(self) -> str:
+        return f"Evaluation(sensors={self.sensors}, eta={self.eta}, runs={self.runs}, diverged={self.diverged})"
+
+
+_CSV_COLUMNS = [
+    "rank", "tie_group", "sensors", "variables", "eta", "eta_q1", "eta_q3", "runs", "diverged",
+    "path_length", "p_center", "dynamical_mismatch", "closeness", "degree", "delta_o", "gramian_lambda_min",
+]
+
+
+class Ranking:
+    """Every sensor set of the requested size(s), best first."""
+
+    def __init__(self, document_json: str, labels: list[Hashable], warnings_: list[str]) -> None:
+        self._json = document_json
+        self.document: dict[str, Any] = json.loads(document_json)
+        self.labels = labels
+        self.config: dict[str, Any] = self.document["config"]
+        self.sets: list[dict[str, Any]] = self.document["sets"]
+        self.warnings = warnings_
+
+    def sensors(self, record: Mapping[str, Any]) -> tuple[Hashable, ...]:
+        return tuple(self.labels[i - 1] for i in record["sensors"])
+
+    @property
+    def best(self) -> tuple[Hashable, ...]:
+        """The best set's node labels."""
+        return self.sensors(self.sets[0])
+
+    @property
+    def table(self) -> Any:
+        """The columns of result.csv, one row per set; sensors as tuples of node labels."""
+        pd = _pandas()
+        rows = []
+        for record in self.sets:
+            row = {column: record.get(column) for column in _CSV_COLUMNS}
+            row["sensors"] = self.sensors(record)
+            row["variables"] = tuple(record["variables"])
+            rows.append(row)
+        return pd.DataFrame(rows, columns=_CSV_COLUMNS)
+
+    @property
+    def correlations(self) -> Any:
+        """Spearman rho and Kendall tau of eta with each measure, with bootstrap 95% intervals."""
+        pd = _pandas()
+        rows = {}
+        for name, c in self.document["correlations"].items():
+            if c is None:
+                rows[name] = dict.fromkeys(
+                    ["n", "spearman", "spearman_lo", "spearman_hi", "kendall", "kendall_lo", "kendall_hi"]
+                )
+            else:
+                rows[name] = {
+                    "n": c["n"],
+                    "spearman": c["spearman"],
+                    "spearman_lo": c["spearman_ci"][0],
+                    "spearman_hi": c["spearman_ci"][1],
+                    "kendall": c["kendall"],
+                    "kendall_lo": c["kendall_ci"][0],
+                    "kendall_hi": c["kendall_ci"][1],
+                }
+        frame = pd.DataFrame.from_dict(rows, orient="index")
+        frame.index.name = "measure"
+        return frame
+
+    def to_json(self) -> str:
+        """The result document, byte for byte the CLI's result.json apart from ``timing``."""
+        return self._json
+
+    def __repr__(self) -> str:
+        return f"Ranking({len(self.sets)} sets, k={self.config['k']}, best={self.best})"
+
+
+class GreedySearch:
+    """Greedy forward selection: one row per step, and the heuristics' sets beside it."""
+
+    def __init__(self, document_json: str, labels: list[Hashable], warnings_: list[str]) -> None:
+        self._json = document_json
+        self.document: dict[str, Any] = json.loads(document_json)
+        self.labels = labels
+        self.config: dict[str, Any] = self.document["config"]
+        self.warnings = warnings_
+        last = self.document["steps"][-1]
+        self.sensors: tuple[Hashable, ...] = tuple(labels[i - 1] for i in last["sensors"])
+
+    @property
+    def steps(self) -> Any:
+        """One row per step: the node added, the set, its eta with quartiles, runs spent."""
+        pd = _pandas()
+        rows = []
+        for s in self.document["steps"]:
+            row = dict(s)
+            row["added"] = self.labels[s["added"] - 1]
+            row["sensors"] = tuple(self.labels[i - 1] for i in s["sensors"])
+            row["variables"] = tuple(s["variables"])
+            rows.append(row)
+        return pd.DataFrame(rows).set_index("step")
+
+    @property
+    def comparison(self) -> dict[str, dict[str, Any]]:
+        """The path-length and closeness heuristics' sets of the same size, with their eta."""
+        out = {}
+        for name, record in self.document["comparison"].items():
+            out[name] = dict(record, sensors=tuple(self.labels[i - 1] for i in record["sensors"]))
+        return out
+
+    def to_json(self) -> str:
+        return self._json
+
+    def __repr__(self) -> str:
+        return f"GreedySearch(k={self.config['k']}, sensors={self.sensors})"
+
+
+class DeltaO:
+    """delta_o (eigenvalue and SVD forms), the Gramian and the structural check of one set."""
+
+    def __init__(self, document_json: str, warnings_: list[str]) -> None:
+        self._json = document_json
+        self.document: dict[str, Any] = json.loads(document_json)
+        d = self.document
+        self.delta_o: float = d["delta_o"]
+        self.delta_o_svd: float = d["delta_o_svd"]
+        self.resolvable: bool = d["resolvable"]
+        self.gramian: dict[str, Any] = d["gramian"]
+        self.structurally_observable: bool = d["structurally_observable"]
+        self.minimum_sensors: int = d["minimum_sensors"]
+        self.config: dict[str, Any] = d["config"]
+        self.warnings = warnings_
+
+    def to_json(self) -> str:
+        return self._json
+
+    def __repr__(self) -> str:
+        return f"DeltaO(delta_o={self.delta_o:.4e}, gramian_lambda_min={self.gramian['lambda_min']:.4e})"
+
+
+# ---------------------------------------------------------------- the API
+
+
+def evaluate(graph: Any = None, sensors: Any = None, *, threads: int = 0, out: Any = None, resume: Any = None,
+             progress: Progress = True, **settings: Any) -> Evaluation:
+    """eta of one sensor set: per-node quartiles and the runs x nodes error matrix.
+
+    ``sensors`` is an iterable of node labels (``{label: "xz"}`` also names the
+    measured variables); a single system (``system="lorenz"``) may leave it out.
+    ``out=DIR`` journals every finished block into DIR/progress.jsonl;
+    ``resume=DIR`` continues such a run. Ctrl-C raises KeyboardInterrupt within a
+    second, keeping the journal.
+    """
+    g = _graph(graph)
+    request = _request("eval", g, settings)
+    request["sensors"] = _sensors(g, sensors)
+    document, warnings_, errors = _supervised(_netobs.evaluate, request, threads, out, resume, progress, "filter runs")
+    _warn(warnings_)
+    nodes = json.loads(document)["graph"]["nodes"]
+    return Evaluation(document, errors, g.labels(nodes), warnings_)
+
+
+def rank(graph: Any = None, k: Any = None, *, threads: int = 0, out: Any = None, resume: Any = None,
+         progress: Progress = True, **settings: Any) -> Ranking:
+    """Every sensor set of size ``k`` (an int, ``range(a, b + 1)``, ``(a, b)`` or ``"all"``) ranked by eta."""
+    g = _graph(graph)
+    request = _request("rank", g, dict(settings, k=k))
+    document, warnings_ = _supervised(_netobs.rank, request, threads, out, resume, progress, "filter runs")
+    _warn(warnings_)
+    return Ranking(document, g.labels(json.loads(document)["graph"]["nodes"]), warnings_)
+
+
+def greedy(graph: Any = None, k: int = 1, *, threads: int = 0, out: Any = None, resume: Any = None,
+           progress: Progress = True, **settings: Any) -> GreedySearch:
+    """Greedy forward selection of ``k`` sensors (for networks too large to enumerate)."""
+    g = _graph(graph)
+    request = _request("greedy", g, dict(settings, k=int(k)))
+    document, warnings_ = _supervised(_netobs.greedy, request, threads, out, resume, progress, "filter runs")
+    _warn(warnings_)
+    return GreedySearch(document, g.labels(json.loads(document)["graph"]["nodes"]), warnings_)
+
+
+def deltao(graph: Any = None, sensors: Any = None, **settings: Any) -> DeltaO:
+    """delta_o, the Gramian and the structural check of a sensor set (or of a single ``system=``)."""
+    g = _graph(graph)
+    request = _request("deltao", g, settings)
+    request["sensors"] = _sensors(g, sensors)
+    document, warnings_ = _netobs.deltao(json.dumps(request))
+    _warn(warnings_)
+    return DeltaO(document, warnings_)
+
+
+def simulate(graph: Any = None, **settings: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The RK4 truth: times (samples,) and states (samples x variables, node 1's variables first)."""
+    g = _graph(graph)
+    request = _request("simulate", g, settings)
+    times, states, _names, warnings_ = _netobs.simulate(json.dumps(request))
+    _warn(warnings_)
+    return times, states

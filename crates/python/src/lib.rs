@@ -1,0 +1,299 @@
+//! `netobs._netobs`: the native half of the Python package. Each function takes
+//! a request as JSON (the pure-Python layer builds it from keyword arguments),
+//! calls one function of the `netobs` crate on a worker thread with the GIL
+//! released, and returns the result document as JSON plus numpy arrays.
+//!
+//! The calling thread wakes every [`POLL`] to check for signals (Ctrl-C becomes
+//! a stop request, then `KeyboardInterrupt` once the runs in flight finish) and
+//! to report progress to a Python callback; rayon workers never touch Python.
+#![forbid(unsafe_code)]
+
+use std::path::PathBuf;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::Duration;
+
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+/// How often the calling thread checks for Ctrl-C and reports progress.
+const POLL: Duration = Duration::from_millis(50);
+
+/// (set, run) items done and expected, read by the polling thread.
+#[derive(Debug, Default)]
+struct Counter {
+    done: AtomicU64,
+    total: AtomicU64,
+}
+
+impl netobs_search::Progress for Counter {
+    fn advance(&self) {
+        self.done.fetch_add(1, Ordering::Relaxed);
+    }
+    fn advance_by(&self, items: u64) {
+        self.done.fetch_add(items, Ordering::Relaxed);
+    }
+    fn set_total(&self, total: u64) {
+        self.total.store(total, Ordering::Relaxed);
+    }
+}
+
+/// Where a request's journal goes and how it reports.
+struct Supervision<'py> {
+    py: Python<'py>,
+    threads: usize,
+    journal: Option<PathBuf>,
+    resume: bool,
+    progress: Option<Bound<'py, PyAny>>,
+}
+
+/// A library error as a Python exception: bad input → ValueError, a failed run
+/// → RuntimeError, an interrupt → KeyboardInterrupt; settings are named as
+/// keyword arguments.
+fn exception(e: netobs::Error) -> PyErr {
+    let message = e.render(&|s| s.to_string(), &|s, v| format!("{s}='{v}'"));
+    match e {
+        netobs::Error::Interrupted { journal } => PyKeyboardInterrupt::new_err(interrupted(journal.as_deref())),
+        netobs::Error::Unfinished { dir, blocks } => PyValueError::new_err(format!(
+            "{} holds an unfinished run ({blocks} finished blocks in {}); continue it with resume={:?} (or delete the \
+             file to start over)",
+            dir.display(),
+            netobs::journal::FILE,
+            dir.display().to_string()
+        )),
+        e if e.is_input_error() => PyValueError::new_err(message),
+        _ => PyRuntimeError::new_err(message),
+    }
+}
+
+fn interrupted(journal: Option<&std::path::Path>) -> String {
+    match journal {
+        Some(path) => format!(
+            "interrupted; finished runs are kept in {}; continue with resume={:?}",
+            path.display(),
+            path.parent().map(|d| d.display().to_string()).unwrap_or_default()
+        ),
+        None => "interrupted; nothing was kept (no out= directory)".into(),
+    }
+}
+
+/// `request` (JSON) as the request type `T`; a bad value names its setting.
+fn request<T: DeserializeOwned>(json: &str) -> PyResult<T> {
+    let mut de = serde_json::Deserializer::from_str(json);
+    serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let setting = e.path().iter().next_back().map(|s| s.to_string()).unwrap_or_default();
+        PyValueError::new_err(format!("{setting}: {}", e.inner()))
+    })
+}
+
+impl<'py> Supervision<'py> {
+    fn new(
+        py: Python<'py>,
+        threads: usize,
+        journal: Option<PathBuf>,
+        resume: bool,
+        progress: Option<Bound<'py, PyAny>>,
+    ) -> Self {
+        Supervision {
+            py,
+            threads,
+            journal,
+            resume,
+            progress,
+        }
+    }
+
+    /// Runs `work` on a worker thread with the GIL released, polling for Ctrl-C
+    /// and reporting progress until it ends. Returns its value and its warnings.
+    fn run<T: Send>(
+        self,
+        work: impl FnOnce(&netobs::Session<'_>) -> netobs::Result<T> + Send,
+    ) -> PyResult<(T, Vec<String>)> {
+        let stop = AtomicBool::new(false);
+        let counter = Counter::default();
+        let warnings = Mutex::new(Vec::new());
+        let warn = |w: &str| {
+            if let Ok(mut list) = warnings.lock() {
+                list.push(netobs::render_names(w, &|s| s.to_string()));
+            }
+        };
+        let session = netobs::Session {
+            threads: self.threads,
+            journal: self.journal.as_deref(),
+            resume: self.resume,
+            progress: &counter,
+            stop: &stop,
+            warn: &warn,
+        };
+        let mut signal: Option<PyErr> = None;
+        let result = std::thread::scope(|scope| {
+            let worker = scope.spawn(|| work(&session));
+            while !worker.is_finished() {
+                self.py.detach(|| std::thread::sleep(POLL));
+                if signal.is_none()
+                    && let Err(e) = self.py.check_signals()
+                {
+                    stop.store(true, Ordering::SeqCst);
+                    signal = Some(e);
+                }
+                if let Some(callback) = &self.progress {
+                    let done = counter.done.load(Ordering::Relaxed);
+                    let total = counter.total.load(Ordering::Relaxed);
+                    if let Err(e) = callback.call1((done, total)) {
+                        stop.store(true, Ordering::SeqCst);
+                        signal.get_or_insert(e);
+                    }
+                }
+            }
+            worker.join()
+        });
+        let warnings = warnings.into_inner().unwrap_or_default();
+        match result {
+            Err(_) => Err(PyRuntimeError::new_err("the netobs worker thread panicked")),
+            Ok(Ok(value)) => match signal {
+                // A signal after the last run: the work is complete; re-raise it.
+                Some(e) => Err(e),
+                None => Ok((value, warnings)),
+            },
+            Ok(Err(netobs::Error::Interrupted { journal })) => Err(match signal {
+                Some(e) if e.is_instance_of::<PyKeyboardInterrupt>(self.py) => {
+                    PyKeyboardInterrupt::new_err(interrupted(journal.as_deref()))
+                }
+                Some(e) => e,
+                None => PyKeyboardInterrupt::new_err(interrupted(journal.as_deref())),
+            }),
+            Ok(Err(e)) => Err(exception(e)),
+        }
+    }
+}
+
+/// The default request of `kind` (`eval`, `rank`, `greedy`, `deltao`, `simulate`)
+/// as JSON: the settings a caller may give and their defaults.
+#[pyfunction]
+fn defaults(kind: &str) -> PyResult<String> {
+    let value = match kind {
+        "eval" => serde_json::to_string(&netobs::EvalRequest::default()),
+        "rank" => serde_json::to_string(&netobs::RankRequest::default()),
+        "greedy" => serde_json::to_string(&netobs::GreedyRequest::default()),
+        "deltao" => serde_json::to_string(&netobs::DeltaoRequest::default()),
+        "simulate" => serde_json::to_string(&netobs::ModelSettings::default()),
+        other => return Err(PyValueError::new_err(format!("no request kind `{other}`"))),
+    };
+    value.map_err(|e| PyRuntimeError::new_err(e.to_string()))
+}
+
+type Document = (String, Vec<String>);
+
+/// `evaluate`: (document JSON, warnings, runs × nodes NRMSE matrix).
+#[pyfunction]
+#[pyo3(signature = (request_json, threads=0, journal=None, resume=false, progress=None))]
+fn evaluate<'py>(
+    py: Python<'py>,
+    request_json: &str,
+    threads: usize,
+    journal: Option<PathBuf>,
+    resume: bool,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<(String, Vec<String>, Bound<'py, PyArray2<f64>>)> {
+    let request: netobs::EvalRequest = request(request_json)?;
+    let supervision = Supervision::new(py, threads, journal, resume, progress);
+    let (evaluation, warnings) = supervision.run(|session| netobs::evaluate(&request, session))?;
+    let errors = evaluation.errors();
+    let nodes = evaluation.layout.nodes();
+    let flat: Vec<f64> = errors.into_iter().flatten().collect();
+    let matrix = Array2::from_shape_vec((flat.len() / nodes.max(1), nodes), flat)
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    let json = netobs::to_json(&evaluation.document).map_err(exception)?;
+    Ok((json, warnings, matrix.into_pyarray(py)))
+}
+
+/// Runs `work` on the request in `request_json` under `supervision`; returns the
+/// document `document` picks from its outcome, as JSON, with the warnings.
+fn document<R: DeserializeOwned + Sync, T: Send, D: Serialize>(
+    supervision: Supervision<'_>,
+    request_json: &str,
+    work: fn(&R, &netobs::Session<'_>) -> netobs::Result<T>,
+    document: fn(&T) -> &D,
+) -> PyResult<Document> {
+    let request: R = request(request_json)?;
+    let (outcome, warnings) = supervision.run(|session| work(&request, session))?;
+    Ok((netobs::to_json(document(&outcome)).map_err(exception)?, warnings))
+}
+
+/// `rank`: (document JSON, warnings).
+#[pyfunction]
+#[pyo3(signature = (request_json, threads=0, journal=None, resume=false, progress=None))]
+fn rank<'py>(
+    py: Python<'py>,
+    request_json: &str,
+    threads: usize,
+    journal: Option<PathBuf>,
+    resume: bool,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<Document> {
+    let supervision = Supervision::new(py, threads, journal, resume, progress);
+    document(supervision, request_json, netobs::rank, |o| &o.document)
+}
+
+/// `greedy`: (document JSON, warnings).
+#[pyfunction]
+#[pyo3(signature = (request_json, threads=0, journal=None, resume=false, progress=None))]
+fn greedy<'py>(
+    py: Python<'py>,
+    request_json: &str,
+    threads: usize,
+    journal: Option<PathBuf>,
+    resume: bool,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<Document> {
+    let supervision = Supervision::new(py, threads, journal, resume, progress);
+    document(supervision, request_json, netobs::greedy, |o| &o.document)
+}
+
+/// `deltao`: (document JSON, warnings).
+#[pyfunction]
+fn deltao(py: Python<'_>, request_json: &str) -> PyResult<Document> {
+    let supervision = Supervision::new(py, 0, None, false, None);
+    document(supervision, request_json, netobs::deltao, |o| &o.document)
+}
+
+type Trajectory<'py> = (
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    Vec<String>,
+    Vec<String>,
+);
+
+/// `simulate`: (times, states as samples × variables, variable names, warnings).
+#[pyfunction]
+fn simulate<'py>(py: Python<'py>, request_json: &str) -> PyResult<Trajectory<'py>> {
+    let settings: netobs::ModelSettings = request(request_json)?;
+    let supervision = Supervision::new(py, 0, None, false, None);
+    let (simulation, warnings) = supervision.run(|session| netobs::simulate(&settings, session))?;
+    let columns = simulation.names.len();
+    let flat: Vec<f64> = simulation.states.into_iter().flatten().collect();
+    let states = Array2::from_shape_vec((flat.len() / columns.max(1), columns), flat)
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    Ok((
+        simulation.times.into_pyarray(py),
+        states.into_pyarray(py),
+        simulation.names,
+        warnings,
+    ))
+}
+
+#[pymodule]
+fn _netobs(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", netobs::VERSION)?;
+    m.add_function(wrap_pyfunction!(defaults, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(rank, m)?)?;
+    m.add_function(wrap_pyfunction!(greedy, m)?)?;
+    m.add_function(wrap_pyfunction!(deltao, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    Ok(())
+}

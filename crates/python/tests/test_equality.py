@@ -1,0 +1,86 @@
+"""Python and the CLI compute the same bits for the same settings and seed."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+
+import numpy as np
+
+import netobs
+from conftest import FAST, FAST_FLAGS, cli, cli_json, without_timing
+
+
+def test_evaluate_equals_cli_eval_json() -> None:
+    result = netobs.evaluate("chain6", [1, 6], seed=3, progress=False, **FAST)
+    document = cli_json("eval", "--graph", "chain6", "--sensors", "1,6", "--seed", "3", *FAST_FLAGS)
+    assert result.eta == document["eta"]
+    assert without_timing(json.loads(result.to_json())) == without_timing(document)
+    assert result.sensors == (1, 6)
+    assert result.errors.shape == (6, 6)
+    # eta_i is the median over runs of NRMSE_{i,r}: the matrix and the summary agree.
+    np.testing.assert_allclose(np.median(result.errors, axis=0), result.eta_nodes, rtol=1e-14)
+
+
+def test_rank_to_json_equals_result_json(tmp_path) -> None:
+    ranking = netobs.rank("chain5", k=2, bootstrap=50, progress=False, **FAST)
+    cli("--graph", "chain5", "--k", "2", "--bootstrap", "50", *FAST_FLAGS, "--out", str(tmp_path), "--quiet")
+    written = json.loads((tmp_path / "result.json").read_text())
+    assert without_timing(json.loads(ranking.to_json())) == without_timing(written)
+    # The table has result.csv's columns and values.
+    rows = list(csv.DictReader(io.StringIO((tmp_path / "result.csv").read_text())))
+    table = ranking.table
+    assert list(table.columns) == list(rows[0].keys())
+    for (_, row), written_row in zip(table.iterrows(), rows):
+        assert " ".join(map(str, row["sensors"])) == written_row["sensors"]
+        assert repr(row["eta"]) == written_row["eta"] or str(row["eta"]) == written_row["eta"]
+
+
+def test_rossler_float_settings_equal_cli() -> None:
+    settings = dict(model="rossler", coupling=0.2, sigma_w=0.02, sigma_v=0.05, precision="f64", **FAST)
+    result = netobs.evaluate("ring4", [2], progress=False, **settings)
+    document = cli_json(
+        "eval", "--graph", "ring4", "--sensors", "2", "--dynamics", "rossler", "--coupling", "0.2",
+        "--sigma-w", "0.02", "--sigma-v", "0.05", "--precision", "f64", *FAST_FLAGS,
+    )
+    assert result.eta == document["eta"]
+    assert result.eta_nodes.tolist() == document["eta_nodes"]
+
+
+def test_model_file_and_params_equal_cli() -> None:
+    model = "configs/models/kuramoto.toml"
+    result = netobs.evaluate("chain5", [1], model=str(netobs_root() / model), params={"rho": 0.3},
+                             progress=False, **FAST)
+    document = cli_json("eval", "--graph", "chain5", "--sensors", "1", "--model", model, "--param", "rho=0.3",
+                        *FAST_FLAGS)
+    assert result.eta == document["eta"]
+
+
+def test_greedy_equals_cli() -> None:
+    search = netobs.greedy("chain6", k=2, progress=False, **FAST)
+    document = cli_json("greedy", "--graph", "chain6", "--k", "2", *FAST_FLAGS)
+    assert without_timing(json.loads(search.to_json())) == without_timing(document)
+    assert search.steps["sensors"].iloc[-1] == search.sensors
+
+
+def test_deltao_equals_cli() -> None:
+    result = netobs.deltao("chain4", [1], horizon=20.0)
+    document = cli_json("deltao", "--graph", "chain4", "--sensors", "1", "--horizon", "20")
+    assert without_timing(json.loads(result.to_json())) == without_timing(document)
+
+
+def test_simulate_equals_cli_csv() -> None:
+    t, states = netobs.simulate("ring3", horizon=2.0, seed=5)
+    text = cli("simulate", "--graph", "ring3", "--horizon", "2", "--seed", "5").stdout
+    rows = list(csv.reader(io.StringIO(text)))
+    assert rows[0] == ["t", "x1", "x2", "x3"]
+    values = np.array([[float(v) for v in row[1:]] for row in rows[1:]])
+    np.testing.assert_array_equal(values, states)
+    assert t[1] == 0.1 and len(t) == len(rows) - 1
+
+
+def netobs_root():
+    from conftest import ROOT
+
+    return ROOT

@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# The test command (README "Run the tests"; CI runs it from .ci/run):
+#   1. format and clippy, then every Rust test of the workspace;
+#   2. the Python package: a fresh venv in target/python, the package built as an
+#      abi3 wheel and installed with its test extras from the package registry,
+#      its type hints checked (mypy, and stubtest for the native part), then pytest
+#      (which compares Python with the CLI binary step 1 built, bit for bit);
+#   3. the same wheel imported and run on a second Python version, if one is installed.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+echo "== format"
+cargo fmt --all -- --check
+echo "== clippy"
+cargo clippy --workspace --all-targets --locked -- -D warnings
+echo "== rust tests"
+cargo test --workspace --locked
+
+echo "== python package"
+PYTHON=${PYTHON:-python3}
+VENV=target/python/venv
+rm -rf target/python
+"$PYTHON" -m venv "$VENV"
+"$VENV/bin/python" -m pip install --quiet --upgrade pip
+start=$(date +%s)
+"$VENV/bin/python" -m pip wheel --quiet --no-deps --wheel-dir target/python/wheels ./crates/python
+wheel=$(ls target/python/wheels/netobs-*.whl)
+"$VENV/bin/python" -m pip install --quiet "$wheel[test]"
+echo "built and installed $(basename "$wheel") in $(( $(date +%s) - start )) s"
+echo "== python types"
+"$VENV/bin/python" -m mypy --strict --ignore-missing-imports crates/python/python/netobs
+"$VENV/bin/python" -m mypy.stubtest netobs._netobs
+echo "== python tests"
+SENSOR_SEARCH=${SENSOR_SEARCH:-target/debug/sensor-search} "$VENV/bin/python" -m pytest crates/python/tests -q -rs
+
+# abi3: the wheel built above, on another CPython than the one that built it.
+built=$("$VENV/bin/python" -c 'import sys; print(f"{sys.version_info[0]}.{sys.version_info[1]}")')
+for other in python3.13 python3.12 python3.10; do
+    if command -v "$other" >/dev/null && [ "$("$other" -c 'import sys; print(f"{sys.version_info[0]}.{sys.version_info[1]}")' 2>/dev/null)" != "$built" ]; then
+        echo "== abi3 wheel on $other"
+        "$other" -m venv target/python/abi3
+        target/python/abi3/bin/python -m pip install --quiet "$wheel"
+        SENSOR_SEARCH=${SENSOR_SEARCH:-target/debug/sensor-search} target/python/abi3/bin/python crates/python/tests/abi3_check.py
+        break
+    fi
+done
