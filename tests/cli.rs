@@ -295,6 +295,83 @@ fn edge_list_files_are_graphs_and_bad_lines_are_named() {
     assert!(err.contains("line 2"), "{err}");
 }
 
+/// A labelled 5-node path a–e in GraphML, GML and node-link JSON (as networkx writes them).
+const PATH5_FILES: [(&str, &str); 3] = [
+    (
+        "p.graphml",
+        r#"<?xml version='1.0' encoding='utf-8'?>
+<graphml xmlns="http://graphml.graphdrawing.org/xmlns"><graph edgedefault="undirected">
+<node id="a" /><node id="b" /><node id="c" /><node id="d" /><node id="e" />
+<edge source="a" target="b" /><edge source="b" target="c" /><edge source="c" target="d" /><edge source="d" target="e" />
+</graph></graphml>
+"#,
+    ),
+    (
+        "p.gml",
+        "graph [\n  node [ id 0 label \"a\" ]\n  node [ id 1 label \"b\" ]\n  node [ id 2 label \"c\" ]\n  node [ id 3 label \"d\" ]\n  node [ id 4 label \"e\" ]\n  edge [ source 0 target 1 ]\n  edge [ source 1 target 2 ]\n  edge [ source 2 target 3 ]\n  edge [ source 3 target 4 ]\n]\n",
+    ),
+    (
+        "p.json",
+        r#"{"directed": false, "multigraph": false, "graph": {}, "nodes": [{"id": "a"}, {"id": "b"}, {"id": "c"}, {"id": "d"}, {"id": "e"}], "links": [{"source": "a", "target": "b"}, {"source": "b", "target": "c"}, {"source": "c", "target": "d"}, {"source": "d", "target": "e"}]}"#,
+    ),
+];
+
+#[test]
+fn graph_files_keep_their_labels_and_compute_the_specs_bits() {
+    let dir = tempfile::tempdir().unwrap();
+    let fast = ["--horizon", "20", "--particles", "64", "--runs", "3", "--seed", "7"];
+    let rank_chain = run_json(&[&["--graph", "chain5", "--k", "2", "--bootstrap", "20"][..], &fast].concat());
+    let eval_chain = run_json(&[&["eval", "--graph", "chain5", "--sensors", "1,5"][..], &fast].concat());
+    for (name, text) in PATH5_FILES {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        let path = path.to_str().unwrap();
+        let ranked = run_json(&[&["--graph", path, "--k", "2", "--bootstrap", "20"][..], &fast].concat());
+        assert_eq!(
+            ranked["graph"]["labels"],
+            serde_json::json!(["a", "b", "c", "d", "e"]),
+            "{name}"
+        );
+        for (file_set, chain_set) in ranked["sets"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(rank_chain["sets"].as_array().unwrap())
+        {
+            assert_eq!(
+                file_set["eta"], chain_set["eta"],
+                "{name}: the same graph gives the same bits"
+            );
+            assert_eq!(file_set["sensors"], chain_set["sensors"]);
+            let labels: Vec<String> = file_set["sensors"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|s| ["a", "b", "c", "d", "e"][s.as_u64().unwrap() as usize - 1].to_string())
+                .collect();
+            assert_eq!(file_set["sensor_labels"], serde_json::json!(labels));
+        }
+        // Sensors are named by label; the table shows the labels.
+        let evaluated = run_json(&[&["eval", "--graph", path, "--sensors", "a,e"][..], &fast].concat());
+        assert_eq!(evaluated["eta"], eval_chain["eta"], "{name}");
+        assert_eq!(evaluated["sensor_labels"], serde_json::json!(["a", "e"]));
+        let out = sensor_search()
+            .args(["eval", "--graph", path, "--sensors", "b"])
+            .args(fast)
+            .arg("--quiet")
+            .output()
+            .unwrap();
+        let table = String::from_utf8(out.stdout).unwrap();
+        assert!(table.starts_with("sensors b on "), "{table}");
+        assert!(
+            table
+                .lines()
+                .any(|l| l.trim_start().starts_with("b ") && l.ends_with("sensor")),
+            "{table}"
+        );
+    }
+}
+
 /// Bad input: one line on stderr naming the problem, exit code 2, never a panic.
 #[test]
 fn bad_input_gets_a_one_line_error_and_exit_code_2() {

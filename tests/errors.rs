@@ -198,6 +198,33 @@ row!(edges_nonexistent_file_says_so: rank_on("nosuch.txt", &["--k", "1"])
 row!(edges_missing_in_a_directory: rank_on("data/g.txt", &["--k", "1"]) => 2, "edge list `data/g.txt` does not exist");
 row!(edges_no_extension_is_a_spec: rank_on("nosuch", &["--k", "1"]) => 2, "graph spec `nosuch`: unknown graph kind");
 row!(edges_directory: files [("adir/", b"")] rank_on("adir", &["--k", "1"]) => 2, "edge list `adir` is a directory, not a file");
+
+// ---------------------------------------------------------------- graph files
+row!(graphml_weighted: files [("g.graphml", b"<graphml><key id=\"w\" for=\"edge\" attr.name=\"weight\"/><graph edgedefault=\"undirected\">\n<node id=\"a\"/><node id=\"b\"/>\n<edge source=\"a\" target=\"b\"><data key=\"w\">2</data></edge>\n</graph></graphml>")]
+    rank_on("g.graphml", &["--k", "1"]) => 2,
+    "graph file `g.graphml` line 3, column 29: edge weight `2`: netobs models unweighted coupling (every edge has weight 1), so weighted graphs are refused");
+row!(graphml_directed: files [("g.graphml", b"<graphml><graph edgedefault=\"directed\">\n<node id=\"a\"/><node id=\"b\"/>\n<edge source=\"a\" target=\"b\"/>\n</graph></graphml>")]
+    rank_on("g.graphml", &["--k", "1"]) => 2, "graph file `g.graphml` line 3, column 1: a directed edge");
+row!(graphml_not_xml: files [("g.graphml", b"<graphml><graph>\n<node id=\"a\">\n")]
+    rank_on("g.graphml", &["--k", "1"]) => 2, "graph file `g.graphml` line 1, column 1: not GraphML: the root node was opened but never closed");
+row!(graphml_unknown_node: files [("g.graphml", b"<graphml><graph>\n<node id=\"a\"/>\n<edge source=\"a\" target=\"z\"/>\n</graph></graphml>")]
+    rank_on("g.graphml", &["--k", "1"]) => 2, "line 3, column 1: edge names node `z`, which is not declared");
+row!(gml_directed: files [("g.gml", b"graph [\n  directed 1\n  node [ id 0 ]\n]\n")]
+    rank_on("g.gml", &["--k", "1"]) => 2, "graph file `g.gml` line 2, column 3: a directed graph");
+row!(gml_unclosed: files [("g.gml", b"graph [\n  node [ id 0 ]\n")]
+    rank_on("g.gml", &["--k", "1"]) => 2, "graph file `g.gml` line 2, column 15: the graph list is not closed by `]`");
+row!(gml_weighted: files [("g.gml", b"graph [\n node [ id 0 ]\n node [ id 1 ]\n edge [ source 0 target 1 weight 0.5 ]\n]\n")]
+    rank_on("g.gml", &["--k", "1"]) => 2, "graph file `g.gml` line 4, column 2: edge weight `0.5`");
+row!(node_link_not_json: files [("g.json", b"{\"nodes\": [\n")]
+    rank_on("g.json", &["--k", "1"]) => 2, "graph file `g.json` line 2, column 1: not JSON: EOF while parsing a list");
+row!(node_link_no_links: files [("g.json", b"{\"nodes\": [{\"id\": 1}]}")]
+    rank_on("g.json", &["--k", "1"]) => 2, "graph `g.json`: no \"links\" (or \"edges\") list: not networkx node-link JSON");
+row!(node_link_directed: files [("g.json", b"{\"directed\": true, \"nodes\": [], \"links\": []}")]
+    rank_on("g.json", &["--k", "1"]) => 2, "graph `g.json`: a directed graph");
+row!(graph_file_missing: rank_on("nosuch.graphml", &["--k", "1"]) => 2, "graph file `nosuch.graphml` does not exist");
+row!(sensors_unknown_label: files [("g.json", b"{\"nodes\": [{\"id\": \"a\"}, {\"id\": \"b\"}], \"links\": [{\"source\": \"a\", \"target\": \"b\"}]}")]
+    ["eval", "--graph", "g.json", "--sensors", "a,q", "--horizon", "1", "--particles", "8", "--runs", "3", "--quiet"] => 2,
+    "sensors `a,q`: node `q` is not in the graph");
 row!(edges_not_utf8: files [("g.txt", b"\xff\xfe 1 2\n")] rank_on("g.txt", &["--k", "1"])
     => 2, "edge list `g.txt` is not UTF-8 text (invalid byte at offset 0)");
 

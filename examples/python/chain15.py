@@ -8,7 +8,6 @@ and summary.txt into OUT_DIR. Needs netobs, pandas and matplotlib.
 """
 
 import sys
-import time
 from pathlib import Path
 
 import matplotlib
@@ -21,9 +20,7 @@ import netobs  # noqa: E402
 out = Path(sys.argv[1] if len(sys.argv) > 1 else Path(__file__).with_suffix(""))
 out.mkdir(parents=True, exist_ok=True)
 
-started = time.monotonic()
 ranking = netobs.rank("chain15", k=2, progress=False)  # the study's settings: the CLI's defaults
-ranked_seconds = time.monotonic() - started
 table = ranking.table
 table.to_csv(out / "ranking.csv", index=False)
 ranking.correlations.to_csv(out / "correlations.csv")
@@ -45,7 +42,7 @@ fig.tight_layout()
 fig.savefig(out / "best_set_boxplot.png", dpi=120)
 
 lines = [
-    f"netobs {netobs.__version__}: chain15, k = 2, the study's settings, {ranked_seconds:.0f} s",
+    f"netobs {netobs.__version__}: chain15, k = 2, the study's settings ({ranking.config['precision']} particles)",
     f"best pair {best}: eta {evaluation.eta:.5f} (IQR [{evaluation.eta_q1:.5f}, {evaluation.eta_q3:.5f}])",
     "",
     table.head(10).to_string(index=False, columns=["rank", "sensors", "eta", "eta_q1", "eta_q3", "runs",

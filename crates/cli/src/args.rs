@@ -29,8 +29,9 @@ use crate::setup::input_error;
 )]
 #[command(
     after_help = "Nodes are numbered 1..N in all input and output. Graph specs: chainN, ringN, starN, \
-completeN, gridRxC, er:N:p:seed, ba:N:m:seed, ws:N:k:beta:seed, or an edge-list file (`u v` per line, \
-1-based, # comments)."
+completeN, gridRxC, er:N:p:seed, ba:N:m:seed, ws:N:k:beta:seed, an edge-list file (`u v` per line, \
+1-based, # comments), or a GraphML (.graphml), GML (.gml) or networkx node-link JSON (.json) file, whose \
+node ids are labels that --sensors takes and every output shows (unweighted, undirected graphs only)."
 )]
 pub struct Cli {
     #[command(subcommand)]
@@ -73,7 +74,7 @@ pub enum Command {
 /// The model and its truth.
 #[derive(Debug, Clone, Args)]
 pub struct ModelArgs {
-    /// Graph spec or edge-list file.
+    /// Graph spec, edge-list file, or GraphML/GML/node-link JSON file.
     #[arg(long, value_name = "SPEC", conflicts_with = "system")]
     pub graph: Option<String>,
     /// A single chaotic benchmark instead of a network: rossler, lorenz, lorenz84, cord, chua.

@@ -27,7 +27,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let rows = (0..layout.nodes()).map(|i| {
         let q = score.nodes.get(i);
         vec![
-            (i + 1).to_string(),
+            model.graph.node_name(i),
             csv_number(parameter.map(|p| p.values[i])),
             csv_number(q.map(|q| q.median)),
             csv_number(q.map(|q| q.q1)),
@@ -57,10 +57,15 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             "{} ({}), sensors {{{}}}: η_i over {} runs",
             model.graph.name(),
             model.model.name(),
-            set.label(layout),
+            output::set_name(set, layout, &model.graph),
             score.runs - score.diverged
         );
-        let svg = plots::node_boxplot(&title, &boxes, parameter.map(|p| (p.name, p.values)))?;
+        let svg = plots::node_boxplot(
+            &title,
+            &boxes,
+            parameter.map(|p| (p.name, p.values)),
+            model.graph.labels(),
+        )?;
         output::write_to(&dir.join("boxplot.svg"), svg.as_bytes())?;
     }
     if setup::stdout_taken(&args.output) {
@@ -70,7 +75,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let _ = writeln!(
         t,
         "sensors {} on {} ({}) · measure {} · {} · {} runs · horizon {} s · seed {}\n",
-        set.label(layout),
+        output::set_name(set, layout, &model.graph),
         model.graph.name(),
         model.model.name(),
         filter.measure,
@@ -90,7 +95,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         let _ = writeln!(
             t,
             "{:>5}  {:>9}  {:>9}  {:>9}  {:>9}{}",
-            i + 1,
+            model.graph.node_name(i),
             cell(parameter.map(|p| p.values[i]), 5),
             cell(q.map(|q| q.median), 5),
             cell(q.map(|q| q.q1), 5),

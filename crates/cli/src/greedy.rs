@@ -83,7 +83,7 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
         crate::report::write_greedy(dir, &serde_json::to_value(document)?)?;
     }
     if !setup::stdout_taken(&args.output) {
-        output::print(&table(document))?;
+        output::print(&table(document, &model.graph))?;
     }
     Ok(())
 }
@@ -157,11 +157,7 @@ fn iqr(q1: Option<f64>, q3: Option<f64>) -> String {
     }
 }
 
-fn label(sensors: &[usize]) -> String {
-    sensors.iter().map(usize::to_string).collect::<Vec<_>>().join(",")
-}
-
-fn table(doc: &GreedyDocument) -> String {
+fn table(doc: &GreedyDocument, graph: &netobs_topology::Graph) -> String {
     let c = &doc.config;
     let mut t = String::new();
     let _ = writeln!(
@@ -213,7 +209,7 @@ fn table(doc: &GreedyDocument) -> String {
             "{:>4}  {:>5}  {:<24} {:>9}  {:<21}{value}  {:>5}  {:>10}  {:>10}{diverged}",
             s.step,
             s.added,
-            label(&s.sensors),
+            output::node_names(&s.sensors, graph),
             cell(s.eta, 5),
             iqr(s.eta_q1, s.eta_q3),
             s.runs,
@@ -258,7 +254,7 @@ fn table(doc: &GreedyDocument) -> String {
             t,
             "{:<12}  {:<24} {:>9}  {:<21}  {:>11}",
             name,
-            label(sensors),
+            output::node_names(sensors, graph),
             cell(eta, 5),
             iqr(q1, q3),
             cell(path, 0)

@@ -108,6 +108,32 @@ pub fn particles(count: impl std::fmt::Display, precision: &str) -> String {
     }
 }
 
+/// A sensor set as tables and plots show it: `set.label` (`1,15`, `1:xz,15:y`),
+/// or the nodes' labels on a graph file's graph.
+pub fn set_name(
+    set: &netobs_dynamics::SensorSet,
+    layout: &netobs_dynamics::StateLayout,
+    graph: &netobs_topology::Graph,
+) -> String {
+    if graph.labels().is_none() {
+        return set.label(layout);
+    }
+    set.sensors()
+        .iter()
+        .map(|s| graph.node_name(s.node))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// 1-based `nodes` as tables show them: numbers, or labels on a graph file's graph.
+pub fn node_names(nodes: &[usize], graph: &netobs_topology::Graph) -> String {
+    nodes
+        .iter()
+        .map(|&n| graph.node_name(n - 1))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
 /// A number for a table cell, or `-` when undefined.
 pub fn cell(value: Option<f64>, decimals: usize) -> String {
     value.map_or_else(|| "-".into(), |v| format!("{v:.decimals$}"))

@@ -75,7 +75,20 @@ type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 /// Boxplot of η_i per node (whiskers min..max, box Q1..Q3, median line; sensor nodes highlighted), with the node
 /// parameter (ω_i or a_i; `values[i]` belongs to node i+1) as a stem plot in a panel above — the study's main figure
 /// type.
-pub fn node_boxplot(title: &str, nodes: &[NodeBox], parameter: Option<(&str, &[f64])>) -> anyhow::Result<String> {
+/// `labels[i]` names node i+1 on the x axis (a graph file's labels; numbers without).
+pub fn node_boxplot(
+    title: &str,
+    nodes: &[NodeBox],
+    parameter: Option<(&str, &[f64])>,
+    labels: Option<&[String]>,
+) -> anyhow::Result<String> {
+    let node_label = |x: &f64| match labels {
+        Some(labels) if (x - x.round()).abs() < 1e-6 && x.round() >= 1.0 && x.round() as usize <= labels.len() => {
+            labels[x.round() as usize - 1].clone()
+        }
+        Some(_) => String::new(),
+        None => fmt_int(x),
+    };
     let boxes: Vec<&NodeBox> = nodes.iter().filter(|b| b.is_finite() && b.node >= 1).collect();
     if boxes.is_empty() {
         return no_data(title, WIDTH, BOX_HEIGHT);
@@ -183,7 +196,7 @@ pub fn node_boxplot(title: &str, nodes: &[NodeBox], parameter: Option<(&str, &[f
             .configure_mesh()
             .disable_x_mesh()
             .x_labels(x_ticks)
-            .x_label_formatter(&fmt_int)
+            .x_label_formatter(&node_label)
             .y_labels(8)
             .y_label_formatter(&fmt_num)
             .x_desc("node")
@@ -838,14 +851,20 @@ mod tests {
     #[test]
     fn plots_boxplot_has_title_labels_and_parameter_panel() {
         let omega: Vec<f64> = (0..15).map(|i| 0.96 + 0.006 * i as f64).collect();
-        let svg = node_boxplot("Kuramoto 15 nodes", &boxes(15), Some(("ω_i", &omega))).unwrap();
+        let svg = node_boxplot("Kuramoto 15 nodes", &boxes(15), Some(("ω_i", &omega)), None).unwrap();
         well_formed(&svg);
         for text in ["Kuramoto 15 nodes", "node", ETA_LABEL, "ω_i", "sensor node", "median"] {
             assert!(svg.contains(text), "missing {text}");
         }
-        let svg = node_boxplot("no parameter", &boxes(3), None).unwrap();
+        let svg = node_boxplot("no parameter", &boxes(3), None, None).unwrap();
         well_formed(&svg);
         assert!(svg.contains(ETA_LABEL));
+        let labels = ["alpha", "beta", "gamma"].map(String::from);
+        let svg = node_boxplot("labelled", &boxes(3), None, Some(&labels)).unwrap();
+        well_formed(&svg);
+        for label in &labels {
+            assert!(svg.contains(label.as_str()), "the x axis names node {label}");
+        }
     }
 
     #[test]
@@ -926,8 +945,8 @@ mod tests {
     fn plots_degenerate_inputs_do_not_panic() {
         let nan = f64::NAN;
         for svg in [
-            node_boxplot("empty", &[], None).unwrap(),
-            node_boxplot("empty", &[], Some(("ω_i", &[]))).unwrap(),
+            node_boxplot("empty", &[], None, None).unwrap(),
+            node_boxplot("empty", &[], Some(("ω_i", &[])), None).unwrap(),
             ranked_sets("empty", &[], true).unwrap(),
             eta_vs_count("empty", &[]).unwrap(),
             eta_vs_count("empty", &[("a".to_string(), vec![])]).unwrap(),
@@ -965,10 +984,11 @@ mod tests {
                 "flat",
                 &[flat.clone(), bad.clone()],
                 Some(("a_i", &[1.0, 1.0, f64::INFINITY])),
+                None,
             )
             .unwrap(),
-            node_boxplot("zero", &[zero], Some(("a_i", &[0.0, 0.0, 0.0]))).unwrap(),
-            node_boxplot("bad", &[bad], None).unwrap(),
+            node_boxplot("zero", &[zero], Some(("a_i", &[0.0, 0.0, 0.0])), None).unwrap(),
+            node_boxplot("bad", &[bad], None, None).unwrap(),
             ranked_sets(
                 "flat",
                 &[RankedPoint {

@@ -7,6 +7,7 @@ use anyhow::Result;
 use netobs::{RankDocument, RankOutcome, RankRequest, SetRecord};
 use netobs_dynamics::StateLayout;
 use netobs_search::Ranking;
+use netobs_topology::Graph;
 
 use crate::args::RankArgs;
 use crate::output::{self, cell, csv_number};
@@ -52,13 +53,14 @@ fn execute(
             dir,
             ranking,
             layout,
+            &model.graph,
             &format!("{} ({})", model.graph.name(), model.model.name()),
             log_scale,
         )?;
         crate::report::write(dir, &serde_json::to_value(document)?)?;
     }
     if !setup::stdout_taken(output_args) {
-        output::print(&table(ranking, layout, document))?;
+        output::print(&table(ranking, layout, &model.graph, document))?;
     }
     Ok(())
 }
@@ -69,6 +71,7 @@ fn write_plots(
     dir: &std::path::Path,
     ranking: &Ranking,
     layout: &StateLayout,
+    graph: &Graph,
     what: &str,
     log_scale: bool,
 ) -> Result<()> {
@@ -78,7 +81,7 @@ fn write_plots(
         .filter_map(|r| {
             let e = &r.scored.eta;
             Some(plots::RankedPoint {
-                label: r.scored.set.label(layout),
+                label: output::set_name(&r.scored.set, layout, graph),
                 eta: e.eta?,
                 q1: e.eta_q1?,
                 q3: e.eta_q3?,
@@ -125,29 +128,35 @@ fn write_plots(
     Ok(())
 }
 
+/// result.csv; a graph file's graph adds the sensors' labels (joined by `;`) as a last column.
 fn ranking_csv(sets: &[SetRecord]) -> Result<Vec<u8>> {
     let join = |v: &[usize]| v.iter().map(usize::to_string).collect::<Vec<_>>().join(" ");
+    let labelled = sets.iter().any(|s| s.eta.sensor_labels.is_some());
+    let mut header = vec![
+        "rank",
+        "tie_group",
+        "sensors",
+        "variables",
+        "eta",
+        "eta_q1",
+        "eta_q3",
+        "runs",
+        "diverged",
+        "path_length",
+        "p_center",
+        "dynamical_mismatch",
+        "closeness",
+        "degree",
+        "delta_o",
+        "gramian_lambda_min",
+    ];
+    if labelled {
+        header.push("sensor_labels");
+    }
     output::csv_bytes(
-        &[
-            "rank",
-            "tie_group",
-            "sensors",
-            "variables",
-            "eta",
-            "eta_q1",
-            "eta_q3",
-            "runs",
-            "diverged",
-            "path_length",
-            "p_center",
-            "dynamical_mismatch",
-            "closeness",
-            "degree",
-            "delta_o",
-            "gramian_lambda_min",
-        ],
+        &header,
         sets.iter().map(|s| {
-            vec![
+            let mut row = vec![
                 s.rank.to_string(),
                 s.tie_group.to_string(),
                 join(&s.eta.sensors),
@@ -164,12 +173,16 @@ fn ranking_csv(sets: &[SetRecord]) -> Result<Vec<u8>> {
                 csv_number(Some(s.degree)),
                 csv_number(s.delta_o),
                 csv_number(s.gramian_lambda_min),
-            ]
+            ];
+            if let Some(labels) = &s.eta.sensor_labels {
+                row.push(labels.join(";"));
+            }
+            row
         }),
     )
 }
 
-fn table(ranking: &Ranking, layout: &StateLayout, doc: &RankDocument) -> String {
+fn table(ranking: &Ranking, layout: &StateLayout, graph: &Graph, doc: &RankDocument) -> String {
     let c = &doc.config;
     let mut t = String::new();
     let _ = writeln!(
@@ -202,7 +215,7 @@ fn table(ranking: &Ranking, layout: &StateLayout, doc: &RankDocument) -> String 
     );
     for ranked in &ranking.sets {
         let s = &ranked.scored;
-        let label = s.set.label(layout);
+        let label = output::set_name(&s.set, layout, graph);
         let iqr = match (s.eta.eta_q1, s.eta.eta_q3) {
             (Some(a), Some(b)) => format!("[{a:.5}, {b:.5}]"),
             _ => "-".into(),

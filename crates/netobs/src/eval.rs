@@ -114,7 +114,7 @@ pub fn evaluate(request: &EvalRequest, session: &Session<'_>) -> Result<Evaluati
         (session.warn)(&warning);
     }
     let document = EvalDocument {
-        eta: EtaRecord::of(&set, &score, &layout),
+        eta: EtaRecord::of(&set, &score, &layout, &model.graph),
         config,
         graph: GraphRecord::of(&model.graph),
         version: VERSION,

@@ -3,14 +3,14 @@
 
 use std::time::Instant;
 
-use netobs_dynamics::{SensorSet, StateLayout};
+use netobs_dynamics::SensorSet;
 use netobs_filter::{EtaScore, MonteCarlo, Ranges};
 use netobs_search::{Greedy, GreedySettings, HeuristicChoice, Heuristics, Objective, PartProgress, heuristic_set};
 use serde::Serialize;
 
 use crate::error::{Result, input, setting};
 use crate::journal::Header;
-use crate::records::{GraphRecord, Timing, VERSION, sensors_and_variables};
+use crate::records::{GraphRecord, Timing, VERSION, sensor_labels, sensors_and_variables};
 use crate::session::Session;
 use crate::settings::GreedyRequest;
 use crate::setup::{
@@ -41,6 +41,9 @@ pub struct StepRecord {
     /// 1-based.
     pub added: usize,
     pub sensors: Vec<usize>,
+    /// The sensors' labels, on a graph file's graph.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensor_labels: Option<Vec<String>>,
     pub variables: Vec<String>,
     pub eta: Option<f64>,
     pub eta_q1: Option<f64>,
@@ -60,6 +63,8 @@ pub struct StepRecord {
 #[derive(Debug, Clone, Serialize)]
 pub struct SetEtaRecord {
     pub sensors: Vec<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensor_labels: Option<Vec<String>>,
     pub eta: Option<f64>,
     pub eta_q1: Option<f64>,
     pub eta_q3: Option<f64>,
@@ -93,9 +98,11 @@ pub struct GreedyOutcome {
     pub model: ModelSetup,
 }
 
-fn set_eta_record(set: &SensorSet, eta: &EtaScore, layout: &StateLayout, heuristics: &Heuristics) -> SetEtaRecord {
+fn set_eta_record(set: &SensorSet, eta: &EtaScore, setup: &ModelSetup, heuristics: &Heuristics) -> SetEtaRecord {
+    let sensors = sensors_and_variables(set, &setup.model.layout()).0;
     SetEtaRecord {
-        sensors: sensors_and_variables(set, layout).0,
+        sensor_labels: sensor_labels(&sensors, &setup.graph),
+        sensors,
         eta: eta.eta,
         eta_q1: eta.eta_q1,
         eta_q3: eta.eta_q3,
@@ -105,7 +112,8 @@ fn set_eta_record(set: &SensorSet, eta: &EtaScore, layout: &StateLayout, heurist
     }
 }
 
-fn step_records(result: &Greedy, layout: &StateLayout, heuristics: &Heuristics) -> Vec<StepRecord> {
+fn step_records(result: &Greedy, setup: &ModelSetup, heuristics: &Heuristics) -> Vec<StepRecord> {
+    let layout = &setup.model.layout();
     result
         .steps
         .iter()
@@ -115,6 +123,7 @@ fn step_records(result: &Greedy, layout: &StateLayout, heuristics: &Heuristics) 
             StepRecord {
                 step: i + 1,
                 added: s.added + 1,
+                sensor_labels: sensor_labels(&sensors, &setup.graph),
                 sensors,
                 variables,
                 eta: s.eta.eta,
@@ -227,10 +236,10 @@ pub fn greedy(request: &GreedyRequest, session: &Session<'_>) -> Result<GreedyOu
     let document = GreedyDocument {
         config,
         graph: GraphRecord::of(&model.graph),
-        steps: step_records(&result, &layout, &heuristics),
+        steps: step_records(&result, &model, &heuristics),
         comparison: Comparison {
-            path_length: set_eta_record(&compare[0], &etas[0], &layout, &heuristics),
-            closeness: set_eta_record(&compare[1], &etas[1], &layout, &heuristics),
+            path_length: set_eta_record(&compare[0], &etas[0], &model, &heuristics),
+            closeness: set_eta_record(&compare[1], &etas[1], &model, &heuristics),
         },
         version: VERSION,
         timing: Timing {

@@ -7,6 +7,7 @@ use std::time::Instant;
 use netobs_dynamics::{SensorSet, StateLayout};
 use netobs_filter::MonteCarlo;
 use netobs_search::{Heuristics, RankCorrelation, RankSettings, RankedSet, Ranking, SizeRange, all_sets, rank_sets};
+use netobs_topology::Graph;
 use serde::Serialize;
 
 use crate::error::{Error, Result, input, setting};
@@ -105,14 +106,14 @@ pub struct RankOutcome {
     pub model: ModelSetup,
 }
 
-fn set_record(ranked: &RankedSet, layout: &StateLayout) -> SetRecord {
+fn set_record(ranked: &RankedSet, layout: &StateLayout, graph: &Graph) -> SetRecord {
     let s = &ranked.scored;
     let h = &s.heuristics;
     let o = s.observability.as_ref();
     SetRecord {
         rank: ranked.rank,
         tie_group: ranked.tie_group,
-        eta: EtaRecord::of(&s.set, &s.eta, layout),
+        eta: EtaRecord::of(&s.set, &s.eta, layout, graph),
         path_length: h.path_length,
         p_center: h.p_center,
         dynamical_mismatch: h.dynamical_mismatch,
@@ -250,7 +251,11 @@ fn execute(request: &RankRequest, session: &Session<'_>, recall_only: bool) -> R
         config,
         shard,
         graph: GraphRecord::of(&model.graph),
-        sets: ranking.sets.iter().map(|s| set_record(s, &layout)).collect(),
+        sets: ranking
+            .sets
+            .iter()
+            .map(|s| set_record(s, &layout, &model.graph))
+            .collect(),
         correlations: ranking
             .correlations
             .iter()

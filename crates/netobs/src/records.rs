@@ -25,6 +25,9 @@ pub struct GraphRecord {
     pub nodes: usize,
     pub edges: usize,
     pub components: usize,
+    /// Node labels of a graph file, node 1 first.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub labels: Option<Vec<String>>,
 }
 
 impl GraphRecord {
@@ -34,6 +37,7 @@ impl GraphRecord {
             nodes: graph.node_count(),
             edges: graph.edge_count(),
             components: graph.components(),
+            labels: graph.labels().map(<[String]>::to_vec),
         }
     }
 }
@@ -52,10 +56,20 @@ pub fn sensors_and_variables(set: &SensorSet, layout: &StateLayout) -> (Vec<usiz
         .unzip()
 }
 
+/// The labels of 1-based `sensors` on a graph with labels.
+pub fn sensor_labels(sensors: &[usize], graph: &Graph) -> Option<Vec<String>> {
+    graph
+        .labels()
+        .map(|labels| sensors.iter().map(|&s| labels[s - 1].clone()).collect())
+}
+
 /// A sensor set's η with its quartiles, per node and per variable.
 #[derive(Debug, Clone, Serialize)]
 pub struct EtaRecord {
     pub sensors: Vec<usize>,
+    /// The sensors' labels, on a graph file's graph.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensor_labels: Option<Vec<String>>,
     pub variables: Vec<String>,
     pub eta: Option<f64>,
     pub eta_q1: Option<f64>,
@@ -69,9 +83,10 @@ pub struct EtaRecord {
 }
 
 impl EtaRecord {
-    pub fn of(set: &SensorSet, score: &EtaScore, layout: &StateLayout) -> Self {
+    pub fn of(set: &SensorSet, score: &EtaScore, layout: &StateLayout, graph: &Graph) -> Self {
         let (sensors, variables) = sensors_and_variables(set, layout);
         EtaRecord {
+            sensor_labels: sensor_labels(&sensors, graph),
             sensors,
             variables,
             eta: score.eta,

@@ -14,7 +14,7 @@ use netobs_filter::{
     collapsed_norms,
 };
 use netobs_search::{Objective, ObservabilityScorer, Racing};
-use netobs_topology::{Graph, GraphSpec, shown};
+use netobs_topology::{Graph, GraphFormat, GraphSpec, shown};
 use serde::Serialize;
 
 use crate::error::{Error, Result, input, setting};
@@ -57,18 +57,23 @@ fn looks_like_a_path(spec: &str) -> bool {
                 .is_some_and(|e| !e.is_empty() && e.chars().all(|c| c.is_ascii_alphabetic())))
 }
 
-/// A generator spec, or else the path of an edge-list file.
+/// A generator spec, or else the path of a graph file: GraphML, GML or
+/// networkx node-link JSON by extension (node ids become labels), else an edge list.
 pub fn load_graph(spec: &str) -> Result<Graph> {
     match GraphSpec::parse(spec) {
         Ok(parsed) => Ok(parsed.build()),
         Err(spec_error) => {
             let path = Path::new(spec);
+            let what = match GraphFormat::of_name(spec) {
+                GraphFormat::EdgeList => "edge list",
+                GraphFormat::GraphMl | GraphFormat::Gml | GraphFormat::NodeLink => "graph file",
+            };
             if path.exists() {
-                let text = read_input(path, "edge list")?;
-                Ok(Graph::from_edge_list(spec, &text)?)
+                let text = read_input(path, what)?;
+                Ok(Graph::from_file_text(spec, &text)?)
             } else if looks_like_a_path(spec) {
                 Err(input(format!(
-                    "edge list `{}` does not exist (and it is not a graph spec such as chain15 or er:N:p:seed)",
+                    "{what} `{}` does not exist (and it is not a graph spec such as chain15 or er:N:p:seed)",
                     shown(spec)
                 )))
             } else {
@@ -135,8 +140,9 @@ impl ModelSetup {
         }
     }
 
-    /// The sensor set `sensors` (1-based nodes, e.g. `1,15` or `1:xz,15:y`)
-    /// measuring `measure`; a single system (one node) may leave it out.
+    /// The sensor set `sensors` (1-based nodes, e.g. `1,15` or `1:xz,15:y`; node
+    /// labels on a graph file's graph) measuring `measure`; a single system (one
+    /// node) may leave it out.
     pub fn sensor_set(&self, sensors: Option<&str>, measure: VarMask) -> Result<SensorSet> {
         let spec = match sensors {
             Some(spec) => spec,
@@ -149,7 +155,11 @@ impl ModelSetup {
                 });
             }
         };
-        Ok(SensorSet::parse(spec, measure, &self.model.layout())?)
+        let numbered = match self.graph.labels() {
+            Some(labels) => numbered_sensors(spec, labels)?,
+            None => spec.to_string(),
+        };
+        Ok(SensorSet::parse(&numbered, measure, &self.model.layout())?)
     }
 
     /// `transient` in seconds, default 20% of the horizon; must leave samples.
@@ -178,6 +188,32 @@ impl ModelSetup {
         }
         warnings
     }
+}
+
+/// A sensor spec over node labels (`a,b` or `a:xz,b:y`) as one over 1-based node numbers.
+fn numbered_sensors(spec: &str, labels: &[String]) -> Result<String> {
+    let items: Result<Vec<String>> = spec
+        .split(',')
+        .map(|item| {
+            let (label, vars) = match item.trim().rsplit_once(':') {
+                Some((label, vars)) if !labels.iter().any(|l| l == item.trim()) => (label, Some(vars)),
+                _ => (item.trim(), None),
+            };
+            let node = labels.iter().position(|l| l == label).ok_or_else(|| {
+                input(format!(
+                    "{} `{}`: node `{}` is not in the graph",
+                    setting("sensors"),
+                    shown(spec),
+                    shown(label)
+                ))
+            })?;
+            Ok(match vars {
+                Some(vars) => format!("{}:{vars}", node + 1),
+                None => (node + 1).to_string(),
+            })
+        })
+        .collect();
+    Ok(items?.join(","))
 }
 
 /// Every model setting actually used.

@@ -53,3 +53,30 @@ def test_directed_multigraph_weighted_refused() -> None:
 def test_unknown_sensor_label() -> None:
     with pytest.raises(ValueError, match="node 'z' is not in the graph"):
         chain_eta(nx.path_graph(["a", "b"]), ["z"])
+
+
+@pytest.mark.parametrize("suffix", ["graphml", "gml", "json"])
+def test_graph_files_written_by_networkx(tmp_path, suffix) -> None:
+    graph = nx.relabel_nodes(nx.path_graph(5), {i: f"n{i}" for i in range(5)})
+    path = tmp_path / f"path.{suffix}"
+    if suffix == "graphml":
+        nx.write_graphml(graph, path)
+    elif suffix == "gml":
+        nx.write_gml(graph, path)
+    else:
+        import json
+
+        path.write_text(json.dumps(nx.node_link_data(graph, edges="links")))
+    from_file = chain_eta(path, ["n0", "n4"])
+    assert from_file.sensors == ("n0", "n4")
+    assert from_file.labels == ["n0", "n1", "n2", "n3", "n4"]
+    assert from_file.eta == chain_eta(graph, ["n0", "n4"]).eta
+    ranking = netobs.rank(path, k=1, bootstrap=20, progress=False, **FAST)
+    assert set(ranking.table["sensors"]) == {(f"n{i}",) for i in range(5)}
+
+
+def test_weighted_graph_file_refused(tmp_path) -> None:
+    path = tmp_path / "w.graphml"
+    nx.write_graphml(nx.Graph([(0, 1, {"weight": 3.0})]), path)
+    with pytest.raises(ValueError, match="edge weight `3.0`"):
+        chain_eta(path, ["0"])

@@ -29,6 +29,17 @@ pub enum TopologyError {
         /// What is wrong.
         reason: String,
     },
+    /// A GraphML, GML or node-link JSON file cannot be used: where and why.
+    #[error("graph file `{}` line {line}, column {column}: {reason}", shown(.name))]
+    GraphFile {
+        /// The file's name.
+        name: String,
+        /// 1-based line and column.
+        line: usize,
+        column: usize,
+        /// What is wrong.
+        reason: String,
+    },
     /// Edges handed to [`crate::Graph::from_edges`] are invalid.
     #[error("graph `{}`: {reason}", shown(.name))]
     Edges {

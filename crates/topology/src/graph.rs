@@ -21,6 +21,8 @@ pub struct Graph {
     adjacency: Vec<usize>,
     warnings: Vec<String>,
     petgraph: UnGraph<(), ()>,
+    /// Node labels from a graph file (node `i` is `labels[i]`); `None`: nodes are 1..=n.
+    labels: Option<Vec<String>>,
 }
 
 impl Graph {
@@ -173,6 +175,27 @@ impl Graph {
             adjacency,
             warnings,
             petgraph,
+            labels: None,
+        }
+    }
+
+    /// The same graph with node `i` labelled `labels[i]` (one label per node).
+    pub fn with_labels(mut self, labels: Vec<String>) -> Graph {
+        debug_assert_eq!(labels.len(), self.node_count());
+        self.labels = Some(labels);
+        self
+    }
+
+    /// Node labels from a graph file, node 0 first; `None` when nodes are just 1..=n.
+    pub fn labels(&self) -> Option<&[String]> {
+        self.labels.as_deref()
+    }
+
+    /// How a user names node `i`: its label, else its 1-based number.
+    pub fn node_name(&self, i: usize) -> String {
+        match &self.labels {
+            Some(labels) => labels[i].clone(),
+            None => (i + 1).to_string(),
         }
     }
 

@@ -3,16 +3,20 @@
 //! A [`Graph`] is undirected and unweighted with nodes `0..n` internally; everything a
 //! user reads (edge lists, warnings, error messages) numbers nodes `1..=n`. Graphs come
 //! from spec strings ([`GraphSpec`], e.g. `chain15`, `er:100:0.05:7`), from edge-list
-//! text ([`Graph::from_edge_list`]) or from 0-based edges ([`Graph::from_edges`]).
+//! text ([`Graph::from_edge_list`]), from GraphML, GML or networkx node-link JSON
+//! text ([`Graph::from_file_text`], node ids kept as labels) or from 0-based edges
+//! ([`Graph::from_edges`]).
 //! This crate does no file IO: callers read files and hand the text in.
 #![forbid(unsafe_code)]
 
 mod error;
+mod formats;
 mod graph;
 mod metrics;
 mod spec;
 
 pub use error::{TopologyError, shown};
+pub use formats::GraphFormat;
 pub use graph::Graph;
 pub use metrics::DistanceMatrix;
 pub use spec::GraphSpec;

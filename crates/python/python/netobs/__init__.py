@@ -89,14 +89,22 @@ class _Graph:
         self.value = value
         self._labels = labels
 
-    def labels(self, nodes: int) -> list[Hashable]:
-        return self._labels if self._labels is not None else list(range(1, nodes + 1))
+    def labels(self, document: Mapping[str, Any]) -> list[Hashable]:
+        """The caller's labels; a graph file's labels (from the document); else 1..N."""
+        if self._labels is not None:
+            return self._labels
+        graph = document["graph"]
+        if "labels" in graph:
+            return list(graph["labels"])
+        return list(range(1, graph["nodes"] + 1))
 
-    def node(self, label: Hashable) -> int:
+    def node(self, label: Hashable) -> int | str:
         """The engine's 1-based node number of ``label``."""
         if self._labels is None:
             if isinstance(label, (int, np.integer)) and not isinstance(label, bool):
                 return int(label)
+            if isinstance(label, str):  # a graph file's label; the engine looks it up
+                return label
             raise ValueError(f"sensors: {label!r} is not a node number (nodes are 1..N for a spec graph)")
         try:
             return self._index[label] + 1
@@ -234,7 +242,7 @@ def _sensors(graph: _Graph, sensors: Any) -> str | None:
     """Sensors as the engine's spec: labels → 1-based nodes; ``{label: "xz"}`` adds variables."""
     if sensors is None:
         return None
-    if isinstance(sensors, str) and graph._labels is None:
+    if isinstance(sensors, str) and graph._labels is None and "," in sensors:
         return sensors
     if isinstance(sensors, Mapping):
         return ",".join(f"{graph.node(label)}:{vars}" for label, vars in sensors.items())
@@ -397,7 +405,10 @@ class Ranking:
         """Spearman rho and Kendall tau of eta with each measure, with bootstrap 95% intervals."""
         pd = _pandas()
         rows = {}
+        observed = "transient" in self.config  # delta_o and the Gramian were computed
         for name, c in self.document["correlations"].items():
+            if c is None and not observed and name in ("delta_o", "gramian_lambda_min", "gramian_log_det"):
+                continue  # not computed (observability=True computes them), as the CLI's table leaves them out
             if c is None:
                 rows[name] = dict.fromkeys(
                     ["n", "spearman", "spearman_lo", "spearman_hi", "kendall", "kendall_lo", "kendall_hi"]
@@ -505,8 +516,7 @@ def evaluate(graph: Any = None, sensors: Any = None, *, threads: int = 0, out: A
     request["sensors"] = _sensors(g, sensors)
     document, warnings_, errors = _supervised(_netobs.evaluate, request, threads, out, resume, progress, "filter runs")
     _warn(warnings_)
-    nodes = json.loads(document)["graph"]["nodes"]
-    return Evaluation(document, errors, g.labels(nodes), warnings_)
+    return Evaluation(document, errors, g.labels(json.loads(document)), warnings_)
 
 
 def rank(graph: Any = None, k: Any = None, *, threads: int = 0, out: Any = None, resume: Any = None,
@@ -516,7 +526,7 @@ def rank(graph: Any = None, k: Any = None, *, threads: int = 0, out: Any = None,
     request = _request("rank", g, dict(settings, k=k))
     document, warnings_ = _supervised(_netobs.rank, request, threads, out, resume, progress, "filter runs")
     _warn(warnings_)
-    return Ranking(document, g.labels(json.loads(document)["graph"]["nodes"]), warnings_)
+    return Ranking(document, g.labels(json.loads(document)), warnings_)
 
 
 def greedy(graph: Any = None, k: int = 1, *, threads: int = 0, out: Any = None, resume: Any = None,
@@ -526,7 +536,7 @@ def greedy(graph: Any = None, k: int = 1, *, threads: int = 0, out: Any = None, 
     request = _request("greedy", g, dict(settings, k=int(k)))
     document, warnings_ = _supervised(_netobs.greedy, request, threads, out, resume, progress, "filter runs")
     _warn(warnings_)
-    return GreedySearch(document, g.labels(json.loads(document)["graph"]["nodes"]), warnings_)
+    return GreedySearch(document, g.labels(json.loads(document)), warnings_)
 
 
 def deltao(graph: Any = None, sensors: Any = None, **settings: Any) -> DeltaO:
