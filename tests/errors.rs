@@ -310,7 +310,7 @@ row!(config_nonexistent: run("nosuch.toml") => 2, "config `nosuch.toml` does not
 row!(config_directory: files [("cdir/", b"")] run("cdir") => 2, "config `cdir` is a directory, not a file");
 row!(config_not_utf8: files [("c.toml", b"\xff\xfe")] run("c.toml")
     => 2, "config `c.toml` is not UTF-8 text (invalid byte at offset 0)");
-row!(benchmarks_config_nonexistent: ["benchmarks", "--config", "nosuch.toml"] => 2, "cannot read config `nosuch.toml`");
+row!(benchmarks_config_nonexistent: ["benchmarks", "--config", "nosuch.toml"] => 2, "config `nosuch.toml` does not exist");
 row!(benchmarks_config_unknown_field: files [("b.toml", b"colour = 1\n")] ["benchmarks", "--config", "b.toml"]
     => 2, "unknown field `colour`");
 

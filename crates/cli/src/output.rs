@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use serde::Serialize;
 
 /// Whether `path` means standard output.
 pub fn is_stdout(path: &Path) -> bool {
@@ -51,12 +50,6 @@ pub fn write_to(path: &Path, bytes: &[u8]) -> Result<()> {
     std::fs::write(&tmp, bytes).with_context(|| format!("cannot write `{}`", tmp.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("cannot write `{}`", path.display()))?;
     Ok(())
-}
-
-pub fn json_bytes<T: Serialize>(value: &T) -> Result<Vec<u8>> {
-    let mut bytes = serde_json::to_vec_pretty(value).context("cannot encode JSON")?;
-    bytes.push(b'\n');
-    Ok(bytes)
 }
 
 /// CSV from a header and rows of cells.

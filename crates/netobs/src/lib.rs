@@ -15,6 +15,7 @@
 //! ```
 #![forbid(unsafe_code)]
 
+mod benchmarks;
 mod deltao;
 mod error;
 mod eval;
@@ -27,6 +28,9 @@ mod settings;
 pub mod setup;
 mod simulate;
 
+pub use benchmarks::{
+    BenchmarksDocument, BenchmarksRequest, ConfigRecord, RankingRecord, RowRecord, TablePrecision, benchmarks,
+};
 pub use deltao::{DeltaoConfig, DeltaoDocument, DeltaoOutcome, GramianRecord, deltao};
 pub use error::{Error, Result, render_names};
 pub use eval::{EvalConfig, EvalDocument, Evaluation, evaluate};

@@ -171,7 +171,7 @@ impl<'py> Supervision<'py> {
     }
 }
 
-/// The default request of `kind` (`eval`, `rank`, `greedy`, `deltao`, `simulate`)
+/// The default request of `kind` (`eval`, `rank`, `greedy`, `deltao`, `simulate`, `benchmarks`)
 /// as JSON: the settings a caller may give and their defaults.
 #[pyfunction]
 fn defaults(kind: &str) -> PyResult<String> {
@@ -181,6 +181,7 @@ fn defaults(kind: &str) -> PyResult<String> {
         "greedy" => serde_json::to_string(&netobs::GreedyRequest::default()),
         "deltao" => serde_json::to_string(&netobs::DeltaoRequest::default()),
         "simulate" => serde_json::to_string(&netobs::ModelSettings::default()),
+        "benchmarks" => serde_json::to_string(&netobs::BenchmarksRequest::default()),
         other => return Err(PyValueError::new_err(format!("no request kind `{other}`"))),
     };
     value.map_err(|e| PyRuntimeError::new_err(e.to_string()))
@@ -261,6 +262,19 @@ fn deltao(py: Python<'_>, request_json: &str) -> PyResult<Document> {
     document(supervision, request_json, netobs::deltao, |o| &o.document)
 }
 
+/// `benchmarks`: (document JSON, warnings).
+#[pyfunction]
+#[pyo3(signature = (request_json, threads=0, progress=None))]
+fn benchmarks<'py>(
+    py: Python<'py>,
+    request_json: &str,
+    threads: usize,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<Document> {
+    let supervision = Supervision::new(py, threads, None, false, progress);
+    document(supervision, request_json, netobs::benchmarks, |d| d)
+}
+
 type Trajectory<'py> = (
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray2<f64>>,
@@ -295,5 +309,6 @@ fn _netobs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(greedy, m)?)?;
     m.add_function(wrap_pyfunction!(deltao, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(benchmarks, m)?)?;
     Ok(())
 }

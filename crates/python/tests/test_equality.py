@@ -7,6 +7,7 @@ import io
 import json
 
 import numpy as np
+import pytest
 
 import netobs
 from conftest import FAST, FAST_FLAGS, cli, cli_json, without_timing
@@ -68,6 +69,14 @@ def test_deltao_equals_cli() -> None:
     result = netobs.deltao("chain4", [1], horizon=20.0)
     document = cli_json("deltao", "--graph", "chain4", "--sensors", "1", "--horizon", "20")
     assert without_timing(json.loads(result.to_json())) == without_timing(document)
+
+
+@pytest.mark.filterwarnings("ignore::netobs.NetobsWarning")  # 40 particles: some Rössler z runs diverge
+def test_benchmarks_equal_cli() -> None:
+    table = netobs.benchmarks(system="rossler", runs=3, particles=40, horizon=50.0, progress=False)
+    document = cli_json("benchmarks", "--system", "rossler", "--runs", "3", "--particles", "40", "--horizon", "50")
+    assert without_timing(json.loads(table.to_json())) == without_timing(document)
+    assert list(table.table.index) == [("rossler", "x"), ("rossler", "y"), ("rossler", "z")]
 
 
 def test_simulate_equals_cli_csv() -> None:

@@ -36,11 +36,13 @@ from . import _netobs
 __version__: str = _netobs.__version__
 
 __all__ = [
+    "Benchmarks",
     "DeltaO",
     "Evaluation",
     "GreedySearch",
     "NetobsWarning",
     "Ranking",
+    "benchmarks",
     "deltao",
     "evaluate",
     "greedy",
@@ -58,19 +60,19 @@ class NetobsWarning(UserWarning):
 
 _GROUPS = ("model", "filter", "window", "racing")
 _DEFAULTS: dict[str, dict[str, Any]] = {
-    kind: json.loads(_netobs.defaults(kind)) for kind in ("eval", "rank", "greedy", "deltao", "simulate")
+    kind: json.loads(_netobs.defaults(kind)) for kind in ("eval", "rank", "greedy", "deltao", "simulate", "benchmarks")
 }
 _BUILT_IN = ("kuramoto", "rossler")
 
 
 def settings(kind: str = "rank") -> dict[str, Any]:
-    """The keyword settings of ``kind`` (eval, rank, greedy, deltao, simulate) with their defaults.
+    """The keyword settings of ``kind`` (eval, rank, greedy, deltao, simulate, benchmarks) with their defaults.
 
     ``None`` means the model's own default (e.g. dt is 0.1 for Kuramoto, 0.01 for Rossler).
     """
     flat: dict[str, Any] = {}
     for key, value in _DEFAULTS[kind].items():
-        if key in _GROUPS and kind != "simulate":
+        if key in _GROUPS and kind not in ("simulate", "benchmarks"):
             flat.update(value)
         else:
             flat[key] = value
@@ -196,11 +198,13 @@ def _edge_list(pairs: Iterable[Any]) -> _Graph:
 
 def _request(kind: str, graph: _Graph, given: dict[str, Any]) -> dict[str, Any]:
     request: dict[str, Any] = json.loads(json.dumps(_DEFAULTS[kind]))
-    model = request if kind == "simulate" else request["model"]
-    model["graph"] = graph.value
+    flat = kind in ("simulate", "benchmarks")
+    model = request if flat else request["model"]
+    if kind != "benchmarks":
+        model["graph"] = graph.value
     where: dict[str, dict[str, Any]] = {}
     for key in request:
-        if key in _GROUPS and kind != "simulate":
+        if key in _GROUPS and not flat:
             for sub in request[key]:
                 where[sub] = request[key]
         else:
@@ -208,7 +212,7 @@ def _request(kind: str, graph: _Graph, given: dict[str, Any]) -> dict[str, Any]:
     for key, value in given.items():
         if value is None:
             continue
-        if key == "model":
+        if key == "model" and kind != "benchmarks":
             if str(value).lower() in _BUILT_IN:
                 model["dynamics"] = str(value).lower()
             else:
@@ -475,6 +479,30 @@ class GreedySearch:
         return f"GreedySearch(k={self.config['k']}, sensors={self.sensors})"
 
 
+class Benchmarks:
+    """The study's table of the five chaotic systems: delta_o and eta quartiles per measured variable."""
+
+    def __init__(self, document_json: str, warnings_: list[str]) -> None:
+        self._json = document_json
+        self.document: dict[str, Any] = json.loads(document_json)
+        self.config: dict[str, Any] = self.document["config"]
+        self.rows: list[dict[str, Any]] = self.document["rows"]
+        self.rankings: dict[str, dict[str, Any]] = self.document["rankings"]
+        self.warnings = warnings_
+
+    @property
+    def table(self) -> Any:
+        """One row per (system, variable), indexed by both."""
+        return _pandas().DataFrame(self.rows).set_index(["system", "variable"])
+
+    def to_json(self) -> str:
+        """The result document, as ``sensor-search benchmarks --json`` writes it."""
+        return self._json
+
+    def __repr__(self) -> str:
+        return f"Benchmarks({len(self.rows)} rows, systems {sorted(self.rankings)})"
+
+
 class DeltaO:
     """delta_o (eigenvalue and SVD forms), the Gramian and the structural check of one set."""
 
@@ -556,3 +584,17 @@ def simulate(graph: Any = None, **settings: Any) -> tuple[np.ndarray, np.ndarray
     times, states, _names, warnings_ = _netobs.simulate(json.dumps(request))
     _warn(warnings_)
     return times, states
+
+
+def benchmarks(*, threads: int = 0, progress: Progress = True, **settings: Any) -> Benchmarks:
+    """The chaotic-benchmark table (``sensor-search benchmarks``): ``config`` (a path; default the
+    built-in configs/chaotic-benchmarks.toml), ``particles``, ``runs``, ``horizon``, ``seed``,
+    ``system`` (only its rows) and ``precision`` ("f64" or "f32") override its settings."""
+    request = _request("benchmarks", _Graph(None, None), settings)
+    bar = _ProgressBar(progress, "filter runs")
+    try:
+        document, warnings_ = _netobs.benchmarks(json.dumps(request), threads, bar.callback)
+    finally:
+        bar.close()
+    _warn(warnings_)
+    return Benchmarks(document, warnings_)

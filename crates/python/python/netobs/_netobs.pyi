@@ -6,7 +6,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["__version__", "defaults", "deltao", "evaluate", "greedy", "rank", "simulate"]
+__all__ = ["__version__", "benchmarks", "defaults", "deltao", "evaluate", "greedy", "rank", "simulate"]
 __version__: str
 
 _Callback = Callable[[int, int], Any] | None
@@ -37,3 +37,8 @@ def deltao(request_json: str) -> tuple[str, list[str]]: ...
 def simulate(
     request_json: str,
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], list[str], list[str]]: ...
+def benchmarks(
+    request_json: str,
+    threads: int = 0,
+    progress: _Callback = None,
+) -> tuple[str, list[str]]: ...

@@ -1,0 +1,415 @@
+//! The study's table of the five 3-D chaotic systems. Per (system, measured
+//! variable): δ_o along the truth and the quartiles of the filter's η, then the
+//! variable ranking each measure implies.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use netobs_dynamics::{ChaoticSystem, Model, SensorSet, TimeGrid, VarMask};
+use netobs_filter::{
+    EtaScore, Experiment, FilterConfig, FilterParams, MonteCarlo, Normalization, Precision, Ranges, Resampler,
+};
+use netobs_observability::global_delta_o;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Result, input, setting};
+use crate::records::{Timing, VERSION};
+use crate::session::Session;
+use crate::setup::{MAX_RUNS, read_input};
+
+/// The committed table, built in so every front end works from any directory.
+const DEFAULT_CONFIG: &str = include_str!("../../../configs/chaotic-benchmarks.toml");
+const DEFAULT_SOURCE: &str = "configs/chaotic-benchmarks.toml (built in)";
+const VARIABLES: [&str; 3] = ["x", "y", "z"];
+
+/// The table to compute: a config (default: the built-in
+/// configs/chaotic-benchmarks.toml) with some of its settings overridden.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BenchmarksRequest {
+    /// A config file of settings and `[[row]]`s.
+    pub config: Option<PathBuf>,
+    pub particles: Option<usize>,
+    pub runs: Option<u64>,
+    pub horizon: Option<f64>,
+    pub seed: Option<u64>,
+    /// Only this system's rows: rossler, lorenz, lorenz84, cord, chua.
+    pub system: Option<String>,
+    /// f64 (the default, like the study) or f32 for the whole table; no `auto`,
+    /// which could resolve differently row by row.
+    pub precision: TablePrecision,
+}
+
+/// One precision for the whole table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+#[serde(rename_all = "kebab-case")]
+pub enum TablePrecision {
+    #[default]
+    F64,
+    F32,
+}
+
+/// The config file as written.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ConfigFile {
+    particles: usize,
+    runs: u64,
+    horizon: f64,
+    transient: f64,
+    stride: usize,
+    seed: u64,
+    threshold: f64,
+    resample: String,
+    #[serde(rename = "row")]
+    rows: Vec<RowSpec>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RowSpec {
+    system: String,
+    variable: String,
+    process_variance: f64,
+    measurement_variance: f64,
+}
+
+/// Every setting actually used.
+#[derive(Debug, Clone, Serialize)]
+pub struct ConfigRecord {
+    pub source: String,
+    pub particles: usize,
+    pub runs: u64,
+    pub horizon: f64,
+    pub transient: f64,
+    pub stride: usize,
+    pub seed: u64,
+    pub threshold: f64,
+    pub resample: &'static str,
+    pub normalize: &'static str,
+    pub precision: &'static str,
+    pub truth: &'static str,
+    pub filter_model: &'static str,
+    pub system: Option<&'static str>,
+}
+
+/// One checked row of the table.
+#[derive(Debug)]
+struct Row {
+    system: ChaoticSystem,
+    variable: usize,
+    process_variance: f64,
+    measurement_variance: f64,
+    grid: TimeGrid,
+    filter: FilterConfig,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct RowRecord {
+    pub system: &'static str,
+    pub variable: &'static str,
+    pub process_variance: f64,
+    pub measurement_variance: f64,
+    pub sigma_w: f64,
+    pub sigma_v: f64,
+    pub dt: f64,
+    pub steps: usize,
+    pub delta_o: f64,
+    pub delta_o_svd: f64,
+    pub resolvable: bool,
+    pub svd_resolvable: bool,
+    pub resolvable_fraction: f64,
+    pub delta_o_samples: usize,
+    pub eta_q1: Option<f64>,
+    pub eta: Option<f64>,
+    pub eta_q3: Option<f64>,
+    pub runs: usize,
+    pub diverged: usize,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct RankingRecord {
+    pub delta_o: String,
+    pub eta: String,
+    pub agree: bool,
+}
+
+/// The result document of the benchmarks table.
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchmarksDocument {
+    pub config: ConfigRecord,
+    pub rows: Vec<RowRecord>,
+    pub rankings: BTreeMap<&'static str, RankingRecord>,
+    pub version: &'static str,
+    pub timing: Timing,
+}
+
+/// Computes the table: every row's δ_o and η quartiles, then the rankings.
+pub fn benchmarks(request: &BenchmarksRequest, session: &Session<'_>) -> Result<BenchmarksDocument> {
+    let started = Instant::now();
+    let (source, text) = match &request.config {
+        Some(path) => (path.display().to_string(), read_input(path, "config")?),
+        None => (DEFAULT_SOURCE.to_string(), DEFAULT_CONFIG.to_string()),
+    };
+    let (config, rows) = plan(request, source, &text)?;
+    let monte_carlo = MonteCarlo::new(session.threads)?;
+    session
+        .progress
+        .set_total((rows.len() as u64).saturating_mul(config.runs));
+    let mut records = Vec::with_capacity(rows.len());
+    for row in &rows {
+        records.push(evaluate(row, &config, &monte_carlo, &|| session.progress.advance())?);
+        let last = records.last().expect("just pushed");
+        if last.diverged > 0 {
+            (session.warn)(&format!(
+                "{} {}: {} of {} runs diverged and are left out of the quartiles",
+                last.system, last.variable, last.diverged, last.runs
+            ));
+        }
+    }
+    Ok(BenchmarksDocument {
+        rankings: rankings(&records),
+        config,
+        rows: records,
+        version: VERSION,
+        timing: Timing {
+            wall_seconds: started.elapsed().as_secs_f64(),
+            threads: monte_carlo.threads(),
+        },
+    })
+}
+
+/// Parses and checks the config with the command-line overrides, before any work.
+fn plan(args: &BenchmarksRequest, source: String, text: &str) -> Result<(ConfigRecord, Vec<Row>)> {
+    let file: ConfigFile = toml::from_str(text).map_err(|e| {
+        let line = e.span().map_or(String::new(), |s| {
+            format!("line {}: ", text[..s.start].matches('\n').count() + 1)
+        });
+        input(format!("config `{source}`: {line}{}", e.message().replace('\n', " ")))
+    })?;
+    let precision = match args.precision {
+        TablePrecision::F64 => Precision::F64,
+        TablePrecision::F32 => Precision::F32,
+    };
+    let overridden = |key: &str| match key {
+        "particles" => args.particles.is_some(),
+        "runs" => args.runs.is_some(),
+        "horizon" => args.horizon.is_some(),
+        _ => false,
+    };
+    let name = |key: &str| {
+        if overridden(key) {
+            setting(key)
+        } else {
+            format!("config `{source}`: `{key}`")
+        }
+    };
+    let particles = args.particles.unwrap_or(file.particles);
+    let runs = args.runs.unwrap_or(file.runs);
+    let horizon = args.horizon.unwrap_or(file.horizon);
+    let seed = args.seed.unwrap_or(file.seed);
+    let (transient, stride, threshold) = (file.transient, file.stride, file.threshold);
+    if particles == 0 {
+        return Err(input(format!("{} = 0: need at least one particle", name("particles"))));
+    }
+    if runs == 0 || runs > MAX_RUNS {
+        return Err(input(format!(
+            "{} = {runs}: need 1 to {} Monte Carlo runs",
+            name("runs"),
+            MAX_RUNS
+        )));
+    }
+    if !(horizon.is_finite() && horizon > 0.0) {
+        return Err(input(format!(
+            "{} = {horizon}: must be a positive finite number of seconds",
+            name("horizon")
+        )));
+    }
+    if !(transient.is_finite() && (0.0..horizon).contains(&transient)) {
+        return Err(input(format!(
+            "{} = {transient}: must be at least 0 and shorter than the horizon ({horizon} s)",
+            name("transient")
+        )));
+    }
+    if stride == 0 {
+        return Err(input(format!("{} = 0: must be at least 1", name("stride"))));
+    }
+    if !(0.0..=1.0).contains(&threshold) {
+        return Err(input(format!(
+            "{} = {threshold}: is a fraction of the particle count and must lie in [0, 1]",
+            name("threshold")
+        )));
+    }
+    let resampler = Resampler::by_name(&file.resample).ok_or_else(|| {
+        input(format!(
+            "{} = \"{}\": expected one of {}",
+            name("resample"),
+            file.resample,
+            Resampler::NAMES.join(", ")
+        ))
+    })?;
+    if file.rows.is_empty() {
+        return Err(input(format!("config `{source}`: no [[row]] tables")));
+    }
+    let mut rows: Vec<Row> = Vec::with_capacity(file.rows.len());
+    for (i, spec) in file.rows.iter().enumerate() {
+        let at = format!("config `{source}`: row {}", i + 1);
+        let system = ChaoticSystem::by_name(&spec.system).map_err(|e| input(format!("{at}: {e}")))?;
+        let variable = VARIABLES.iter().position(|v| *v == spec.variable).ok_or_else(|| {
+            input(format!(
+                "{at}: variable = \"{}\": expected one of x, y, z",
+                spec.variable
+            ))
+        })?;
+        let at = format!("{at} ({} {})", system.name(), spec.variable);
+        for (key, v) in [
+            ("process_variance", spec.process_variance),
+            ("measurement_variance", spec.measurement_variance),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(input(format!("{at}: {key} = {v}: must be a positive finite number")));
+            }
+        }
+        if rows.iter().any(|r| r.system == system && r.variable == variable) {
+            return Err(input(format!(
+                "{at}: the same system and variable appear in an earlier row"
+            )));
+        }
+        let grid = TimeGrid::new(horizon, system.default_step()).map_err(|e| input(format!("{at}: {e}")))?;
+        let filter = FilterParams {
+            particles,
+            threshold,
+            resampler,
+            sigma_w: spec.process_variance.sqrt().into(),
+            sigma_v: spec.measurement_variance.sqrt(),
+            precision,
+        }
+        .check()?;
+        rows.push(Row {
+            system,
+            variable,
+            process_variance: spec.process_variance,
+            measurement_variance: spec.measurement_variance,
+            grid,
+            filter,
+        });
+    }
+    let only = match &args.system {
+        Some(wanted) => {
+            let system = ChaoticSystem::by_name(wanted).map_err(|e| input(format!("{}: {e}", setting("system"))))?;
+            rows.retain(|r| r.system.name() == system.name());
+            if rows.is_empty() {
+                return Err(input(format!(
+                    "{} {wanted}: the config `{source}` has no rows for it",
+                    setting("system")
+                )));
+            }
+            Some(system.name())
+        }
+        None => None,
+    };
+    let record = ConfigRecord {
+        source,
+        particles,
+        runs,
+        horizon,
+        transient,
+        stride,
+        seed,
+        threshold,
+        resample: resampler.name(),
+        normalize: Normalization::PerNode.name(),
+        precision: precision.name(),
+        truth: "rk4",
+        filter_model: "euler",
+        system: only,
+    };
+    Ok((record, rows))
+}
+
+/// δ_o and the η quartiles of one row.
+fn evaluate(row: &Row, config: &ConfigRecord, monte_carlo: &MonteCarlo, done: &(dyn Fn() + Sync)) -> Result<RowRecord> {
+    let model = Model::Chaotic(row.system);
+    let layout = model.layout();
+    let x0 = model.initial_state(config.seed);
+    let experiment = Experiment::new(model, layout.clone(), &x0, row.grid, row.filter, config.seed)?;
+    let set = SensorSet::new(&[0], VarMask::single(row.variable), &layout)?;
+    let ranges = Ranges::of(experiment.truth(), &layout, Normalization::PerNode)?;
+    let outcomes = monte_carlo.evaluate(&experiment, std::slice::from_ref(&set), 0..config.runs, done);
+    let score = EtaScore::from_runs(&outcomes[0], &layout, &ranges);
+    let dt = row.grid.dt();
+    let transient_steps = (config.transient / dt).round() as usize;
+    let delta = monte_carlo.install(|| {
+        global_delta_o(
+            experiment.model(),
+            experiment.truth(),
+            &[row.variable],
+            transient_steps,
+            config.stride,
+        )
+    })?;
+    let node = score.nodes.first();
+    Ok(RowRecord {
+        system: row.system.name(),
+        variable: VARIABLES[row.variable],
+        process_variance: row.process_variance,
+        measurement_variance: row.measurement_variance,
+        sigma_w: row.filter.sigma_w().values()[0],
+        sigma_v: row.filter.sigma_v(),
+        dt,
+        steps: row.grid.steps(),
+        delta_o: delta.delta_o,
+        delta_o_svd: delta.delta_o_svd,
+        resolvable: delta.resolvable,
+        svd_resolvable: delta.svd_resolvable,
+        resolvable_fraction: delta.resolvable_fraction,
+        delta_o_samples: delta.samples,
+        eta_q1: node.map(|q| q.q1),
+        eta: node.map(|q| q.median),
+        eta_q3: node.map(|q| q.q3),
+        runs: score.runs,
+        diverged: score.diverged,
+    })
+}
+
+/// Variables best first, e.g. `y > x = z`; those without a value (δ_o below what f64
+/// resolves, every run diverged) tie last.
+fn order(items: &[(&'static str, Option<f64>)], larger_is_better: bool) -> String {
+    let mut sorted = items.to_vec();
+    sorted.sort_by(|a, b| match (a.1, b.1) {
+        (Some(x), Some(y)) if larger_is_better => y.total_cmp(&x),
+        (Some(x), Some(y)) => x.total_cmp(&y),
+        (a, b) => b.is_some().cmp(&a.is_some()),
+    });
+    let mut text = String::new();
+    for (i, (name, value)) in sorted.iter().enumerate() {
+        if i > 0 {
+            text.push_str(if *value == sorted[i - 1].1 { " = " } else { " > " });
+        }
+        text.push_str(name);
+    }
+    text
+}
+
+/// Per system, the ranking δ_o (larger = more observable) and η (smaller = better) imply.
+fn rankings(rows: &[RowRecord]) -> BTreeMap<&'static str, RankingRecord> {
+    let mut by_system: BTreeMap<&'static str, Vec<&RowRecord>> = BTreeMap::new();
+    for r in rows {
+        by_system.entry(r.system).or_default().push(r);
+    }
+    by_system
+        .into_iter()
+        .map(|(system, rows)| {
+            let delta: Vec<_> = rows
+                .iter()
+                .map(|r| (r.variable, r.resolvable.then_some(r.delta_o)))
+                .collect();
+            let eta: Vec<_> = rows.iter().map(|r| (r.variable, r.eta)).collect();
+            let (delta_o, eta) = (order(&delta, true), order(&eta, false));
+            let agree = delta_o == eta;
+            (system, RankingRecord { delta_o, eta, agree })
+        })
+        .collect()
+}
