@@ -33,14 +33,14 @@ echo "== python types"
 echo "== python tests"
 SENSOR_SEARCH=${SENSOR_SEARCH:-target/debug/sensor-search} "$VENV/bin/python" -m pytest crates/python/tests -q -rs
 
-# abi3: the wheel built above, on another CPython than the one that built it.
-built=$("$VENV/bin/python" -c 'import sys; print(f"{sys.version_info[0]}.{sys.version_info[1]}")')
-for other in python3.13 python3.12 python3.10; do
-    if command -v "$other" >/dev/null && [ "$("$other" -c 'import sys; print(f"{sys.version_info[0]}.{sys.version_info[1]}")' 2>/dev/null)" != "$built" ]; then
-        echo "== abi3 wheel on $other"
-        "$other" -m venv target/python/abi3
-        target/python/abi3/bin/python -m pip install --quiet "$wheel"
-        SENSOR_SEARCH=${SENSOR_SEARCH:-target/debug/sensor-search} target/python/abi3/bin/python crates/python/tests/abi3_check.py
-        break
-    fi
+# abi3: the wheel built above, on another CPython (≥ 3.10) than the one that built it.
+built=$("$VENV/bin/python" -c 'import sys; print(sys.version_info[:2])')
+for other in python3.13 python3.12 python3.10 "$HOME"/.pyenv/versions/3.1[0-9]*/bin/python3; do
+    version=$("$other" -c 'import sys; assert sys.version_info >= (3, 10); print(sys.version_info[:2])' 2>/dev/null) || continue
+    [ "$version" != "$built" ] || continue
+    echo "== abi3 wheel on $other"
+    "$other" -m venv target/python/abi3
+    target/python/abi3/bin/python -m pip install --quiet "$wheel"
+    SENSOR_SEARCH=${SENSOR_SEARCH:-target/debug/sensor-search} target/python/abi3/bin/python crates/python/tests/abi3_check.py
+    break
 done

@@ -220,6 +220,10 @@ fn numbered_sensors(spec: &str, labels: &[String]) -> Result<String> {
 #[derive(Debug, Clone, Serialize)]
 pub struct ModelRecord {
     pub graph: String,
+    /// A graph read from a file or given as edges: FNV-1a (64-bit, hex) of its
+    /// node count and edges, so a resume refuses another graph under the same name.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub graph_fingerprint: Option<String>,
     pub dynamics: String,
     /// The model file (its name and text), for a model file.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -312,8 +316,14 @@ fn model_setup(args: &ModelSettings) -> Result<ModelSetup> {
     let dt = args.dt.unwrap_or(default_dt);
     let grid = TimeGrid::new(args.horizon.unwrap_or(default_horizon), dt)?;
     let x0 = model.initial_state(args.seed);
+    let from_a_generator = match &args.graph {
+        Some(GraphInput::Spec(spec)) => GraphSpec::parse(spec).is_ok(),
+        Some(GraphInput::Edges { .. }) => false,
+        None => true,
+    };
     let record = ModelRecord {
         graph: graph.name().to_string(),
+        graph_fingerprint: (!from_a_generator).then(|| fingerprint(&graph)),
         dynamics: model.name().to_string(),
         model_file: match &model {
             Model::File(f) => Some(ModelFileRecord {
@@ -346,6 +356,26 @@ fn model_setup(args: &ModelSettings) -> Result<ModelSetup> {
         x0,
         record,
     })
+}
+
+/// FNV-1a over the node count and the sorted edges (and labels), as 16 hex digits.
+fn fingerprint(graph: &Graph) -> String {
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |bytes: &[u8]| {
+        for &b in bytes {
+            hash = (hash ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    eat(&(graph.node_count() as u64).to_le_bytes());
+    for &(u, v) in graph.edges() {
+        eat(&(u as u64).to_le_bytes());
+        eat(&(v as u64).to_le_bytes());
+    }
+    for label in graph.labels().unwrap_or_default() {
+        eat(label.as_bytes());
+        eat(&[0]);
+    }
+    format!("{hash:016x}")
 }
 
 /// Checked filter settings with what each sensor measures.

@@ -72,3 +72,11 @@ def test_missing_model_file() -> None:
 def test_resume_without_journal(tmp_path) -> None:
     with pytest.raises(ValueError, match="nothing to resume"):
         netobs.evaluate("chain3", [1], resume=tmp_path, progress=False, **FAST)
+
+
+def test_resume_refuses_another_graph_with_the_same_name(tmp_path) -> None:
+    import networkx as nx
+
+    netobs.evaluate(nx.path_graph(4), [0], out=tmp_path, progress=False, **FAST)
+    with pytest.raises(ValueError, match="different settings: config.graph_fingerprint"):
+        netobs.evaluate(nx.cycle_graph(4), [0], resume=tmp_path, progress=False, **FAST)
