@@ -90,6 +90,7 @@ class _Graph:
     def __init__(self, value: Any, labels: list[Hashable] | None) -> None:
         self.value = value
         self._labels = labels
+        self._index = {label: i for i, label in enumerate(labels)} if labels is not None else {}
 
     def labels(self, document: Mapping[str, Any]) -> list[Hashable]:
         """The caller's labels; a graph file's labels (from the document); else 1..N."""
@@ -114,11 +115,6 @@ class _Graph:
             raise ValueError(f"sensors: node {label!r} is not in the graph") from None
         except TypeError:
             raise ValueError(f"sensors: {label!r} is not a node label") from None
-
-    @property
-    def _index(self) -> dict[Hashable, int]:
-        assert self._labels is not None
-        return {label: i for i, label in enumerate(self._labels)}
 
 
 def _graph(graph: Any) -> _Graph:
