@@ -125,11 +125,6 @@ pub struct ModelSetup {
 }
 
 impl ModelSetup {
-    /// Checks `settings` into a model on its graph.
-    pub fn new(settings: &ModelSettings) -> Result<Self> {
-        model_setup(settings)
-    }
-
     /// The variables a sensor measures unless `measure` says otherwise:
     /// Kuramoto x, a model file's `measure`, else y.
     pub fn default_measure(&self) -> String {
@@ -271,91 +266,94 @@ pub fn load_model_file(path: &Path, params: &[(String, f64)]) -> Result<Arc<Mode
     )?))
 }
 
-fn model_setup(args: &ModelSettings) -> Result<ModelSetup> {
-    let missing_graph = || Error::Missing {
-        setting: "graph",
-        example: "chain15",
-        instead: Some(("system", "a single system")),
-    };
-    let (graph, model, default_dt, default_horizon, couple, omega) = if let Some(path) = &args.model {
-        let spec = load_model_file(path, &args.params)?;
-        let graph = match &args.graph {
-            Some(g) => graph(g)?,
-            None => Graph::from_edges(spec.name(), 1, &[])?,
+impl ModelSetup {
+    /// Checks `args` into a model on its graph.
+    pub fn new(args: &ModelSettings) -> Result<Self> {
+        let missing_graph = || Error::Missing {
+            setting: "graph",
+            example: "chain15",
+            instead: Some(("system", "a single system")),
         };
-        let model = Model::File(spec.bind(&graph, args.seed)?);
-        let d = spec.defaults();
-        (graph, model, d.dt, d.horizon, None, None)
-    } else if let Some(name) = &args.system {
-        let system = ChaoticSystem::by_name(name)?;
-        let graph = Graph::from_edges(name.as_str(), 1, &[])?;
-        (graph, Model::Chaotic(system), system.default_step(), 200.0, None, None)
-    } else {
-        let graph = graph(args.graph.as_ref().ok_or_else(missing_graph)?)?;
-        match args.dynamics {
-            Dynamics::Kuramoto => {
-                let params = KuramotoParams {
-                    coupling: args.coupling,
-                    frequencies: frequencies(&args.omega)?,
-                };
-                let model = Model::Kuramoto(params.check(&graph, args.seed)?);
-                (graph, model, 0.1, 500.0, None, Some(args.omega.clone()))
+        let (graph, model, default_dt, default_horizon, couple, omega) = if let Some(path) = &args.model {
+            let spec = load_model_file(path, &args.params)?;
+            let graph = match &args.graph {
+                Some(g) => graph(g)?,
+                None => Graph::from_edges(spec.name(), 1, &[])?,
+            };
+            let model = Model::File(spec.bind(&graph, args.seed)?);
+            let d = spec.defaults();
+            (graph, model, d.dt, d.horizon, None, None)
+        } else if let Some(name) = &args.system {
+            let system = ChaoticSystem::by_name(name)?;
+            let graph = Graph::from_edges(name.as_str(), 1, &[])?;
+            (graph, Model::Chaotic(system), system.default_step(), 200.0, None, None)
+        } else {
+            let graph = graph(args.graph.as_ref().ok_or_else(missing_graph)?)?;
+            match args.dynamics {
+                Dynamics::Kuramoto => {
+                    let params = KuramotoParams {
+                        coupling: args.coupling,
+                        frequencies: frequencies(&args.omega)?,
+                    };
+                    let model = Model::Kuramoto(params.check(&graph, args.seed)?);
+                    (graph, model, 0.1, 500.0, None, Some(args.omega.clone()))
+                }
+                Dynamics::Rossler => {
+                    let couple: CouplingVariable = args.couple.parse()?;
+                    let params = RosslerParams {
+                        coupling: args.coupling,
+                        couple,
+                        ..RosslerParams::default()
+                    };
+                    let model = Model::Rossler(params.check(&graph)?);
+                    (graph, model, 0.01, 500.0, Some(couple.name()), None)
+                }
             }
-            Dynamics::Rossler => {
-                let couple: CouplingVariable = args.couple.parse()?;
-                let params = RosslerParams {
-                    coupling: args.coupling,
-                    couple,
-                    ..RosslerParams::default()
-                };
-                let model = Model::Rossler(params.check(&graph)?);
-                (graph, model, 0.01, 500.0, Some(couple.name()), None)
-            }
-        }
-    };
-    let dt = args.dt.unwrap_or(default_dt);
-    let grid = TimeGrid::new(args.horizon.unwrap_or(default_horizon), dt)?;
-    let x0 = model.initial_state(args.seed);
-    let from_a_generator = match &args.graph {
-        Some(GraphInput::Spec(spec)) => GraphSpec::parse(spec).is_ok(),
-        Some(GraphInput::Edges { .. }) => false,
-        None => true,
-    };
-    let record = ModelRecord {
-        graph: graph.name().to_string(),
-        graph_fingerprint: (!from_a_generator).then(|| fingerprint(&graph)),
-        dynamics: model.name().to_string(),
-        model_file: match &model {
-            Model::File(f) => Some(ModelFileRecord {
-                path: f.spec().file().to_string(),
-                source: f.spec().source().to_string(),
-                params: f.spec().overrides().to_vec(),
+        };
+        let dt = args.dt.unwrap_or(default_dt);
+        let grid = TimeGrid::new(args.horizon.unwrap_or(default_horizon), dt)?;
+        let x0 = model.initial_state(args.seed);
+        let from_a_generator = match &args.graph {
+            Some(GraphInput::Spec(spec)) => GraphSpec::parse(spec).is_ok(),
+            Some(GraphInput::Edges { .. }) => false,
+            None => true,
+        };
+        let record = ModelRecord {
+            graph: graph.name().to_string(),
+            graph_fingerprint: (!from_a_generator).then(|| fingerprint(&graph)),
+            dynamics: model.name().to_string(),
+            model_file: match &model {
+                Model::File(f) => Some(ModelFileRecord {
+                    path: f.spec().file().to_string(),
+                    source: f.spec().source().to_string(),
+                    params: f.spec().overrides().to_vec(),
+                }),
+                _ => None,
+            },
+            coupling: match model {
+                Model::Chaotic(_) => Some(0.0),
+                Model::File(_) => None,
+                Model::Kuramoto(_) | Model::Rossler(_) => Some(args.coupling),
+            },
+            couple,
+            omega,
+            node_parameter: model.node_parameter().map(|p| NodeParameterRecord {
+                name: p.name.to_string(),
+                values: p.values.to_vec(),
             }),
-            _ => None,
-        },
-        coupling: match model {
-            Model::Chaotic(_) => Some(0.0),
-            Model::File(_) => None,
-            Model::Kuramoto(_) | Model::Rossler(_) => Some(args.coupling),
-        },
-        couple,
-        omega,
-        node_parameter: model.node_parameter().map(|p| NodeParameterRecord {
-            name: p.name.to_string(),
-            values: p.values.to_vec(),
-        }),
-        horizon: grid.horizon(),
-        dt,
-        steps: grid.steps(),
-        seed: args.seed,
-    };
-    Ok(ModelSetup {
-        graph,
-        model,
-        grid,
-        x0,
-        record,
-    })
+            horizon: grid.horizon(),
+            dt,
+            steps: grid.steps(),
+            seed: args.seed,
+        };
+        Ok(ModelSetup {
+            graph,
+            model,
+            grid,
+            x0,
+            record,
+        })
+    }
 }
 
 /// FNV-1a over the node count and the sorted edges (and labels), as 16 hex digits.

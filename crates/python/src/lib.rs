@@ -81,6 +81,14 @@ fn interrupted(journal: Option<&std::path::Path>) -> String {
     }
 }
 
+/// Rows of `columns` values each as a 2-D numpy array.
+fn matrix(py: Python<'_>, rows: Vec<Vec<f64>>, columns: usize) -> PyResult<Bound<'_, PyArray2<f64>>> {
+    let flat: Vec<f64> = rows.into_iter().flatten().collect();
+    let array = Array2::from_shape_vec((flat.len() / columns.max(1), columns), flat)
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    Ok(array.into_pyarray(py))
+}
+
 /// `request` (JSON) as the request type `T`; a bad value names its setting.
 fn request<T: DeserializeOwned>(json: &str) -> PyResult<T> {
     let mut de = serde_json::Deserializer::from_str(json);
@@ -203,13 +211,9 @@ fn evaluate<'py>(
     let request: netobs::EvalRequest = request(request_json)?;
     let supervision = Supervision::new(py, threads, journal, resume, progress);
     let (evaluation, warnings) = supervision.run(|session| netobs::evaluate(&request, session))?;
-    let errors = evaluation.errors();
-    let nodes = evaluation.layout.nodes();
-    let flat: Vec<f64> = errors.into_iter().flatten().collect();
-    let matrix = Array2::from_shape_vec((flat.len() / nodes.max(1), nodes), flat)
-        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    let errors = matrix(py, evaluation.errors(), evaluation.layout.nodes())?;
     let json = netobs::to_json(&evaluation.document).map_err(exception)?;
-    Ok((json, warnings, matrix.into_pyarray(py)))
+    Ok((json, warnings, errors))
 }
 
 /// Runs `work` on the request in `request_json` under `supervision`; returns the
@@ -288,16 +292,8 @@ fn simulate<'py>(py: Python<'py>, request_json: &str) -> PyResult<Trajectory<'py
     let settings: netobs::ModelSettings = request(request_json)?;
     let supervision = Supervision::new(py, 0, None, false, None);
     let (simulation, warnings) = supervision.run(|session| netobs::simulate(&settings, session))?;
-    let columns = simulation.names.len();
-    let flat: Vec<f64> = simulation.states.into_iter().flatten().collect();
-    let states = Array2::from_shape_vec((flat.len() / columns.max(1), columns), flat)
-        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-    Ok((
-        simulation.times.into_pyarray(py),
-        states.into_pyarray(py),
-        simulation.names,
-        warnings,
-    ))
+    let states = matrix(py, simulation.states, simulation.names.len())?;
+    Ok((simulation.times.into_pyarray(py), states, simulation.names, warnings))
 }
 
 #[pymodule]

@@ -322,11 +322,11 @@ class Evaluation:
     NRMSE_{i,r} (NaN for a diverged run).
     """
 
-    def __init__(self, document_json: str, errors: np.ndarray, labels: list[Hashable], warnings_: list[str]) -> None:
+    def __init__(self, document_json: str, errors: np.ndarray, graph: _Graph, warnings_: list[str]) -> None:
         self._json = document_json
         self.document: dict[str, Any] = json.loads(document_json)
         d = self.document
-        self.labels = labels
+        self.labels = labels = graph.labels(d)
         self.sensors: tuple[Hashable, ...] = tuple(labels[i - 1] for i in d["sensors"])
         self.variables: list[str] = d["variables"]
         self.eta: float | None = d["eta"]
@@ -372,10 +372,10 @@ _CSV_COLUMNS = [
 class Ranking:
     """Every sensor set of the requested size(s), best first."""
 
-    def __init__(self, document_json: str, labels: list[Hashable], warnings_: list[str]) -> None:
+    def __init__(self, document_json: str, graph: _Graph, warnings_: list[str]) -> None:
         self._json = document_json
         self.document: dict[str, Any] = json.loads(document_json)
-        self.labels = labels
+        self.labels = graph.labels(self.document)
         self.config: dict[str, Any] = self.document["config"]
         self.sets: list[dict[str, Any]] = self.document["sets"]
         self.warnings = warnings_
@@ -438,10 +438,10 @@ class Ranking:
 class GreedySearch:
     """Greedy forward selection: one row per step, and the heuristics' sets beside it."""
 
-    def __init__(self, document_json: str, labels: list[Hashable], warnings_: list[str]) -> None:
+    def __init__(self, document_json: str, graph: _Graph, warnings_: list[str]) -> None:
         self._json = document_json
         self.document: dict[str, Any] = json.loads(document_json)
-        self.labels = labels
+        self.labels = labels = graph.labels(self.document)
         self.config: dict[str, Any] = self.document["config"]
         self.warnings = warnings_
         last = self.document["steps"][-1]
@@ -540,7 +540,7 @@ def evaluate(graph: Any = None, sensors: Any = None, *, threads: int = 0, out: A
     request["sensors"] = _sensors(g, sensors)
     document, warnings_, errors = _supervised(_netobs.evaluate, request, threads, out, resume, progress, "filter runs")
     _warn(warnings_)
-    return Evaluation(document, errors, g.labels(json.loads(document)), warnings_)
+    return Evaluation(document, errors, g, warnings_)
 
 
 def rank(graph: Any = None, k: Any = None, *, threads: int = 0, out: Any = None, resume: Any = None,
@@ -550,7 +550,7 @@ def rank(graph: Any = None, k: Any = None, *, threads: int = 0, out: Any = None,
     request = _request("rank", g, dict(settings, k=k))
     document, warnings_ = _supervised(_netobs.rank, request, threads, out, resume, progress, "filter runs")
     _warn(warnings_)
-    return Ranking(document, g.labels(json.loads(document)), warnings_)
+    return Ranking(document, g, warnings_)
 
 
 def greedy(graph: Any = None, k: int = 1, *, threads: int = 0, out: Any = None, resume: Any = None,
@@ -560,7 +560,7 @@ def greedy(graph: Any = None, k: int = 1, *, threads: int = 0, out: Any = None, 
     request = _request("greedy", g, dict(settings, k=int(k)))
     document, warnings_ = _supervised(_netobs.greedy, request, threads, out, resume, progress, "filter runs")
     _warn(warnings_)
-    return GreedySearch(document, g.labels(json.loads(document)), warnings_)
+    return GreedySearch(document, g, warnings_)
 
 
 def deltao(graph: Any = None, sensors: Any = None, **settings: Any) -> DeltaO:
