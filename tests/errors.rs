@@ -617,6 +617,22 @@ row!(model_config_inline_and_setting: files [("m.toml", MODEL_OK.as_bytes()), ("
         "[model]\nvariables = [\"x\"]\n[model.equations]\nx = \"-x\"\n"))]
     run("c.toml") => 2, "config `c.toml` holds a [model] table and names a model file in its settings; keep one");
 
+// ---------------------------------------------------------------- ensemble Kalman filter
+row!(enkf_one_member: eval(&["--sensors", "1", "--filter", "enkf", "--particles", "1"])
+    => 2, "particles = 1: the ensemble Kalman filter needs at least 2 members for a covariance");
+row!(enkf_localize_zero: eval(&["--sensors", "1", "--filter", "enkf", "--localize", "0"])
+    => 2, "localize = 0: must be a positive finite number");
+row!(enkf_inflation_below_one: eval(&["--sensors", "1", "--filter", "enkf", "--inflation", "0.9"])
+    => 2, "inflation = 0.9: is a factor on the ensemble spread and must be a finite number ≥ 1");
+row!(enkf_precision_f32: eval(&["--sensors", "1", "--filter", "enkf", "--precision", "f32"])
+    => 2, "precision = f32: the ensemble Kalman filter runs in f64; f32 is for the particle filter");
+row!(localize_without_enkf: eval(&["--sensors", "1", "--localize", "2"])
+    => 2, "--localize applies only to the ensemble Kalman filter (--filter set to enkf)");
+row!(inflation_without_enkf: eval(&["--sensors", "1", "--inflation", "1.1"])
+    => 2, "--inflation applies only to the ensemble Kalman filter (--filter set to enkf)");
+row!(filter_unknown: eval(&["--sensors", "1", "--filter", "ukf"])
+    => 2, "invalid value 'ukf' for '--filter <FILTER>' [possible values: pf, enkf]");
+
 // ---------------------------------------------------------------- sensor specs
 row!(precision_f32_too_coarse: eval(&["--sensors", "1", "--precision", "f32", "--sigma-w", "1e-6"])
     => 2, "precision = f32: the truth reaches |x| = ");

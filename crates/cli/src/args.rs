@@ -4,8 +4,8 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 use netobs::{
-    Dynamics, EvalRequest, FilterSettings, GraphInput, ModelSettings, Normalize, PrecisionChoice, RacingSettings,
-    RankRequest, Resample, WindowSettings,
+    Dynamics, Estimator, EvalRequest, FilterSettings, GraphInput, ModelSettings, Normalize, PrecisionChoice,
+    RacingSettings, RankRequest, Resample, WindowSettings,
 };
 
 use crate::setup::input_error;
@@ -124,11 +124,15 @@ pub struct ModelArgs {
 /// The particle filter and its Monte Carlo evaluation.
 #[derive(Debug, Clone, Args)]
 pub struct FilterArgs {
+    /// The estimator: the bootstrap particle filter, or the ensemble Kalman filter
+    /// (stochastic, perturbed observations) for networks of hundreds of nodes.
+    #[arg(long, value_enum, default_value_t = Estimator::Pf)]
+    pub filter: Estimator,
     /// Variables measured at each sensor node, e.g. y, xz, xyz, or names joined by + (v+w)
     /// (default: Kuramoto x, Rössler y, a model file's own).
     #[arg(long, value_name = "VARS")]
     pub measure: Option<String>,
-    /// Particles N_p.
+    /// Particles N_p (the EnKF's ensemble members).
     #[arg(long, default_value_t = FilterSettings::default().particles)]
     pub particles: usize,
     /// Monte Carlo runs R per sensor set.
@@ -153,6 +157,13 @@ pub struct FilterArgs {
     /// Precision of the particle states (weights, truth and errors stay f64).
     #[arg(long, value_enum, default_value_t = PrecisionChoice::Auto)]
     pub precision: PrecisionChoice,
+    /// EnKF: localise the gain by a Gaspari–Cohn taper over hop distance, half-width
+    /// R hops (weight 1 at a sensor, 0.21 at R hops, 0 from 2R) (default: global).
+    #[arg(long, value_name = "R")]
+    pub localize: Option<f64>,
+    /// EnKF: multiply the forecast anomalies by this factor ≥ 1 each step.
+    #[arg(long, default_value_t = FilterSettings::default().inflation)]
+    pub inflation: f64,
 }
 
 /// The part of the truth the observability measures use (rank, greedy, deltao).
@@ -317,6 +328,9 @@ impl FilterArgs {
             threshold: self.threshold,
             normalize: self.normalize,
             precision: self.precision,
+            filter: self.filter,
+            localize: self.localize,
+            inflation: self.inflation,
         }
     }
 }

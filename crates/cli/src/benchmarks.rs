@@ -108,7 +108,7 @@ fn table(doc: &BenchmarksDocument) -> String {
         t,
         "chaotic benchmarks from {} · {} · {} runs · horizon {} s · seed {}",
         c.source,
-        output::particles(c.particles, c.precision),
+        output::particles(c.particles, c.precision, "pf"),
         c.runs,
         c.horizon,
         c.seed

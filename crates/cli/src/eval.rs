@@ -79,7 +79,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         model.graph.name(),
         model.model.name(),
         filter.measure,
-        output::particles(filter.particles, filter.precision),
+        output::particles(filter.particles, filter.precision, filter.filter),
         filter.runs,
         model.record.horizon,
         model.record.seed
@@ -105,12 +105,14 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     }
     let _ = writeln!(
         t,
-        "\neta = {} (mean of node medians; IQR [{}, {}]) over {} runs, {} diverged · wall time {:.1} s",
+        "\neta = {} (mean of node medians; IQR [{}, {}]) over {} runs, {} diverged · {} {} · wall time {:.1} s",
         cell(score.eta, 5),
         cell(score.eta_q1, 5),
         cell(score.eta_q3, 5),
         score.runs,
         score.diverged,
+        output::health_head(filter.filter),
+        cell(score.ess_fraction.or(score.spread_ratio), 3),
         document.timing.wall_seconds
     );
     output::print(&t)

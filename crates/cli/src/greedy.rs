@@ -30,6 +30,12 @@ pub struct GreedyArgs {
     /// conjecture). Default: every unused node.
     #[arg(long, value_name = "M")]
     pub shortlist: Option<usize>,
+    /// Score every candidate at every step. By default η steps from the third on
+    /// are lazy (CELF): candidates go in order of the gain they showed at their
+    /// last step, and those whose gain, if it only shrinks as the set grows,
+    /// cannot beat the best found are skipped.
+    #[arg(long)]
+    pub no_lazy: bool,
     #[command(flatten)]
     pub window: WindowArgs,
     #[command(flatten)]
@@ -46,6 +52,7 @@ impl GreedyArgs {
             k: self.k,
             score: self.score.clone(),
             shortlist: self.shortlist,
+            lazy: !self.no_lazy,
             window: self.window.settings(),
             racing: self.racing.settings(),
         })
@@ -106,7 +113,9 @@ fn greedy_csv(doc: &GreedyDocument) -> Result<Vec<u8>> {
             s.runs.to_string(),
             s.runs_spent.to_string(),
             s.candidates.to_string(),
+            s.skipped.to_string(),
             csv_number(s.path_length),
+            csv_number(output::health(&s.health)),
         ]
     });
     let heuristic = |name: &str, r: &SetEtaRecord| {
@@ -122,7 +131,9 @@ fn greedy_csv(doc: &GreedyDocument) -> Result<Vec<u8>> {
             r.runs.to_string(),
             r.runs.to_string(),
             "1".to_string(),
+            "0".to_string(),
             csv_number(r.path_length),
+            csv_number(output::health(&r.health)),
         ]
     };
     let rows: Vec<Vec<String>> = steps
@@ -144,7 +155,13 @@ fn greedy_csv(doc: &GreedyDocument) -> Result<Vec<u8>> {
             "runs",
             "runs_spent",
             "candidates",
+            "skipped",
             "path_length",
+            if doc.config.filter.filter == "enkf" {
+                "spread_ratio"
+            } else {
+                "ess_fraction"
+            },
         ],
         rows,
     )
@@ -169,7 +186,7 @@ fn table(doc: &GreedyDocument, graph: &netobs_topology::Graph) -> String {
         c.model.dynamics,
         c.score,
         c.filter.measure,
-        output::particles(c.filter.particles, c.filter.precision),
+        output::particles(c.filter.particles, c.filter.precision, c.filter.filter),
         c.filter.runs,
         c.model.horizon,
         c.model.dt,
@@ -185,8 +202,17 @@ fn table(doc: &GreedyDocument, graph: &netobs_topology::Graph) -> String {
     };
     let _ = writeln!(
         t,
-        "\n{:>4}  {:>5}  {:<24} {:>9}  {:<21}{value_head}  {:>5}  {:>10}  {:>10}",
-        "step", "added", "sensors", "eta", "IQR", "runs", "runs spent", "candidates"
+        "\n{:>4}  {:>5}  {:<24} {:>9}  {:<21}{value_head}  {:>5}  {:>10}  {:>10}  {:>7}  {:>10}",
+        "step",
+        "added",
+        "sensors",
+        "eta",
+        "IQR",
+        "runs",
+        "runs spent",
+        "candidates",
+        "skipped",
+        output::health_head(c.filter.filter)
     );
     for s in &doc.steps {
         let value = if eta_objective {
@@ -206,7 +232,7 @@ fn table(doc: &GreedyDocument, graph: &netobs_topology::Graph) -> String {
         };
         let _ = writeln!(
             t,
-            "{:>4}  {:>5}  {:<24} {:>9}  {:<21}{value}  {:>5}  {:>10}  {:>10}{diverged}",
+            "{:>4}  {:>5}  {:<24} {:>9}  {:<21}{value}  {:>5}  {:>10}  {:>10}  {:>7}  {:>10}{diverged}",
             s.step,
             s.added,
             output::node_names(&s.sensors, graph),
@@ -214,7 +240,9 @@ fn table(doc: &GreedyDocument, graph: &netobs_topology::Graph) -> String {
             iqr(s.eta_q1, s.eta_q3),
             s.runs,
             s.runs_spent,
-            s.candidates
+            s.candidates,
+            s.skipped,
+            cell(output::health(&s.health), 3)
         );
     }
     let _ = writeln!(

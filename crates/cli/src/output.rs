@@ -93,12 +93,25 @@ impl netobs_search::Progress for Bar {
 }
 
 /// `500 particles`, or `500 f32 particles` when the particles are f32.
-pub fn particles(count: impl std::fmt::Display, precision: &str) -> String {
-    if precision == "f32" {
+pub fn particles(count: impl std::fmt::Display, precision: &str, filter: &str) -> String {
+    if filter == "enkf" {
+        format!("EnKF of {count} members")
+    } else if precision == "f32" {
         format!("{count} f32 particles")
     } else {
         format!("{count} particles")
     }
+}
+
+/// The column of the filter's health in tables: the particle filter's median
+/// N_eff/N_p, or the EnKF's median spread-to-error ratio.
+pub fn health_head(filter: &str) -> &'static str {
+    if filter == "enkf" { "spread/err" } else { "N_eff/N_p" }
+}
+
+/// The health value of a record, for tables and CSV.
+pub fn health(record: &netobs::HealthRecord) -> Option<f64> {
+    record.ess_fraction.or(record.spread_ratio)
 }
 
 /// A sensor set as tables and plots show it: `set.label` (`1,15`, `1:xz,15:y`),

@@ -46,7 +46,7 @@ fn execute(
         model,
     } = &outcome;
     let json = netobs::to_json(document)?;
-    let csv = ranking_csv(&document.sets)?;
+    let csv = ranking_csv(&document.sets, document.config.filter.filter)?;
     setup::write_results(output_args, "result", json.as_bytes(), &csv)?;
     if let Some(dir) = output_args.dir() {
         write_plots(
@@ -129,7 +129,12 @@ fn write_plots(
 }
 
 /// result.csv; a graph file's graph adds the sensors' labels (joined by `;`) as a last column.
-fn ranking_csv(sets: &[SetRecord]) -> Result<Vec<u8>> {
+fn ranking_csv(sets: &[SetRecord], filter: &str) -> Result<Vec<u8>> {
+    let health_column = if filter == "enkf" {
+        "spread_ratio"
+    } else {
+        "ess_fraction"
+    };
     let join = |v: &[usize]| v.iter().map(usize::to_string).collect::<Vec<_>>().join(" ");
     let labelled = sets.iter().any(|s| s.eta.sensor_labels.is_some());
     let mut header = vec![
@@ -142,6 +147,7 @@ fn ranking_csv(sets: &[SetRecord]) -> Result<Vec<u8>> {
         "eta_q3",
         "runs",
         "diverged",
+        health_column,
         "path_length",
         "p_center",
         "dynamical_mismatch",
@@ -166,6 +172,7 @@ fn ranking_csv(sets: &[SetRecord]) -> Result<Vec<u8>> {
                 csv_number(s.eta.eta_q3),
                 s.eta.runs.to_string(),
                 s.eta.diverged.to_string(),
+                csv_number(output::health(&s.eta.health)),
                 csv_number(s.path_length),
                 csv_number(s.p_center),
                 csv_number(s.dynamical_mismatch),
@@ -194,7 +201,7 @@ fn table(ranking: &Ranking, layout: &StateLayout, graph: &Graph, doc: &RankDocum
         doc.graph.nodes,
         c.model.dynamics,
         c.filter.measure,
-        output::particles(c.filter.particles, c.filter.precision),
+        output::particles(c.filter.particles, c.filter.precision, c.filter.filter),
         c.filter.runs,
         c.model.horizon,
         c.model.dt,
@@ -210,8 +217,16 @@ fn table(ranking: &Ranking, layout: &StateLayout, graph: &Graph, doc: &RankDocum
     };
     let _ = writeln!(
         t,
-        "\nranked by {} (best first)\n{:>5}  {:>4}  {:<16} {:>9}  {:<21} {:>11}  {:>8}{extra}",
-        c.score, "rank", "tie", "sensors", "eta", "IQR", "path_length", "mismatch"
+        "\nranked by {} (best first)\n{:>5}  {:>4}  {:<16} {:>9}  {:<21} {:>10} {:>11}  {:>8}{extra}",
+        c.score,
+        "rank",
+        "tie",
+        "sensors",
+        "eta",
+        "IQR",
+        output::health_head(c.filter.filter),
+        "path_length",
+        "mismatch"
     );
     for ranked in &ranking.sets {
         let s = &ranked.scored;
@@ -245,12 +260,13 @@ fn table(ranking: &Ranking, layout: &StateLayout, graph: &Graph, doc: &RankDocum
         };
         let _ = writeln!(
             t,
-            "{:>5}  {:>4}  {:<16} {:>9}  {:<21} {:>11}  {:>8}{extra}{}",
+            "{:>5}  {:>4}  {:<16} {:>9}  {:<21} {:>10} {:>11}  {:>8}{extra}{}",
             ranked.rank,
             ranked.tie_group,
             label,
             cell(s.eta.eta, 5),
             iqr,
+            cell(s.eta.ess_fraction.or(s.eta.spread_ratio), 3),
             cell(s.heuristics.path_length, 0),
             cell(s.heuristics.dynamical_mismatch, 4),
             diverged

@@ -351,7 +351,11 @@ pub fn write_greedy(dir: &Path, doc: &Value) -> Result<()> {
 fn filter_settings(c: &Value) -> String {
     format!(
         "{} · up to {} runs · horizon {} s · seed {}",
-        output::particles(text(&c["particles"]), c["precision"].as_str().unwrap_or("f64")),
+        output::particles(
+            text(&c["particles"]),
+            c["precision"].as_str().unwrap_or("f64"),
+            c["filter"].as_str().unwrap_or("pf"),
+        ),
         text(&c["runs"]),
         text(&c["horizon"]),
         text(&c["seed"])

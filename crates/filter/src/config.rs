@@ -63,6 +63,30 @@ impl ProcessNoise {
 /// Most particles a filter may have.
 pub const MAX_PARTICLES: usize = 10_000_000;
 
+/// Which estimator a run uses (SPEC §4, §12).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum FilterKind {
+    /// The bootstrap particle filter ([`crate::ParticleFilter`]).
+    #[default]
+    Particle,
+    /// The stochastic ensemble Kalman filter ([`crate::EnsembleKalman`]).
+    EnsembleKalman {
+        /// Gaspari–Cohn half-width c in hops (`None`: no localisation).
+        localize: Option<f64>,
+        /// Multiplicative inflation λ ≥ 1 of the forecast anomalies.
+        inflation: f64,
+    },
+}
+
+impl FilterKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            FilterKind::Particle => "pf",
+            FilterKind::EnsembleKalman { .. } => "enkf",
+        }
+    }
+}
+
 /// Unchecked particle-filter settings (defaults: the study's Kuramoto settings).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FilterParams {
@@ -77,6 +101,8 @@ pub struct FilterParams {
     pub sigma_v: f64,
     /// Precision of the particle states.
     pub precision: Precision,
+    /// The estimator; the EnKF calls its particles ensemble members.
+    pub kind: FilterKind,
 }
 
 impl Default for FilterParams {
@@ -88,6 +114,7 @@ impl Default for FilterParams {
             sigma_w: ProcessNoise::from(0.1),
             sigma_v: 0.1,
             precision: Precision::F64,
+            kind: FilterKind::Particle,
         }
     }
 }
@@ -119,7 +146,34 @@ impl FilterParams {
                 "is a fraction of the particle count and must lie in [0, 1]",
             ));
         }
+        if let FilterKind::EnsembleKalman { localize, inflation } = self.kind {
+            if self.particles < 2 {
+                return Err(FilterError::parameter(
+                    "particles",
+                    self.particles,
+                    "the ensemble Kalman filter needs at least 2 members for a covariance",
+                ));
+            }
+            if let Some(c) = localize {
+                positive("localize", c)?;
+            }
+            if !(inflation.is_finite() && inflation >= 1.0) {
+                return Err(FilterError::parameter(
+                    "inflation",
+                    inflation,
+                    "is a factor on the ensemble spread and must be a finite number ≥ 1",
+                ));
+            }
+            if self.precision == Precision::F32 {
+                return Err(FilterError::parameter(
+                    "precision",
+                    "f32",
+                    "the ensemble Kalman filter runs in f64; f32 is for the particle filter",
+                ));
+            }
+        }
         Ok(FilterConfig {
+            kind: self.kind,
             particles: self.particles,
             threshold: self.threshold,
             resampler: self.resampler,
@@ -138,6 +192,7 @@ impl FilterParams {
 /// Checked particle-filter settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FilterConfig {
+    kind: FilterKind,
     particles: usize,
     threshold: f64,
     resampler: Resampler,
@@ -147,6 +202,9 @@ pub struct FilterConfig {
 }
 
 impl FilterConfig {
+    pub fn kind(&self) -> FilterKind {
+        self.kind
+    }
     pub fn particles(&self) -> usize {
         self.particles
     }

@@ -5,7 +5,21 @@ use netobs_dynamics::stream::{Purpose, stream};
 use netobs_dynamics::{Measurement, SensorSet, StateLayout, TimeGrid, Trajectory, VectorField, simulate};
 use rand_distr::{Distribution, StandardNormal};
 
-use crate::{Batch, FilterConfig, FilterError, Lanes, Lanes32, ParticleFilter, Precision, StepOutcome};
+use std::sync::Arc;
+
+use crate::{
+    Batch, EnsembleKalman, FilterConfig, FilterError, FilterKind, HopDistances, Lanes, Lanes32, ParticleFilter,
+    Precision, StepOutcome,
+};
+
+/// How well a run's sample represented the posterior, summed over its steps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Degeneracy {
+    /// Particle filter: Σ_k N_eff,k / N_p, N_eff taken before any resampling.
+    Weights { ess_fraction_sum: f64 },
+    /// EnKF: Σ_k Σ_v the analysis ensemble's variance of state v.
+    Spread { variance_sum: f64 },
+}
 
 /// The squared estimation errors of one filter run, summed over k = 1..K.
 #[derive(Debug, Clone, PartialEq)]
@@ -14,10 +28,39 @@ pub struct RunOutcome {
     pub squared_error: Vec<f64>,
     /// Steps completed (K unless diverged).
     pub steps: usize,
-    /// Every particle lost its weight at some step.
+    /// Every particle lost its weight (or an ensemble member turned non-finite) at some step.
     pub diverged: bool,
     /// Number of resampling steps.
     pub resamples: usize,
+    pub degeneracy: Degeneracy,
+}
+
+impl RunOutcome {
+    /// Particle filter: the mean over the steps run of N_eff / N_p (`None` when
+    /// unknown: no step, or a journal record without it).
+    pub fn ess_fraction(&self) -> Option<f64> {
+        match self.degeneracy {
+            Degeneracy::Weights { ess_fraction_sum } if self.steps > 0 => {
+                Some(ess_fraction_sum / self.steps as f64).filter(|f| f.is_finite())
+            }
+            _ => None,
+        }
+    }
+
+    /// EnKF: √(Σ_k Σ_v var_{k,v} / Σ_k Σ_v (x_{v,k} − x̂_{v,k})²), the ensemble's
+    /// spread against the error of its mean (1 when it is calibrated, ≪ 1 when it
+    /// is overconfident and weighs the measurements too little).
+    pub fn spread_ratio(&self) -> Option<f64> {
+        match self.degeneracy {
+            Degeneracy::Spread { variance_sum } => {
+                let error: f64 = self.squared_error.iter().sum();
+                (error > 0.0 && !self.diverged)
+                    .then(|| (variance_sum / error).sqrt())
+                    .filter(|r| r.is_finite())
+            }
+            Degeneracy::Weights { .. } => None,
+        }
+    }
 }
 
 /// A model with its truth and filter settings; every run's noise is keyed by the
@@ -36,6 +79,8 @@ pub struct Experiment<F> {
     /// The precision the runs use: F64 or F32, never Auto.
     precision: Precision,
     seed: u64,
+    /// What a localised EnKF measures distance in.
+    hops: Option<Arc<HopDistances>>,
 }
 
 /// f32 particles are refused (and `Auto` picks f64) when the truth reaches values
@@ -106,7 +151,7 @@ impl<F: VectorField> Experiment<F> {
                 f32_fits()?;
                 Precision::F32
             }
-            Precision::Auto if f32_fits().is_ok() => Precision::F32,
+            Precision::Auto if filter.kind() == FilterKind::Particle && f32_fits().is_ok() => Precision::F32,
             Precision::Auto => Precision::F64,
         };
         Ok(Experiment {
@@ -116,7 +161,29 @@ impl<F: VectorField> Experiment<F> {
             filter,
             precision,
             seed,
+            hops: None,
         })
+    }
+
+    /// The graph's hop distances, which a localised EnKF needs (one row per node
+    /// of the layout).
+    pub fn with_hop_distances(mut self, hops: HopDistances) -> Result<Self, FilterError> {
+        if hops.nodes() != self.layout.nodes() {
+            return Err(FilterError::parameter(
+                "hop distances",
+                format!("{} nodes", hops.nodes()),
+                format!("the model has {} nodes", self.layout.nodes()),
+            ));
+        }
+        self.hops = Some(Arc::new(hops));
+        Ok(self)
+    }
+
+    /// Whether a localised EnKF is asked for without the distances it needs.
+    pub fn lacks_hop_distances(&self) -> bool {
+        matches!(self.filter.kind(), FilterKind::EnsembleKalman { localize: Some(_), .. })
+            && self.hops.is_none()
+            && self.layout.nodes() > 1
     }
 
     pub fn model(&self) -> &F {
@@ -141,32 +208,102 @@ impl<F: VectorField> Experiment<F> {
 
     /// Filter run `run` on `set`, against the truth.
     pub fn run(&self, set: &SensorSet, run: u64) -> RunOutcome {
-        match self.precision {
-            Precision::F32 => self.run_in::<Lanes32>(set, run),
-            Precision::F64 | Precision::Auto => self.run_in::<Lanes>(set, run),
+        match (self.filter.kind(), self.precision) {
+            (FilterKind::EnsembleKalman { .. }, _) => self.run_ensemble(set, run),
+            (FilterKind::Particle, Precision::F32) => self.run_particles::<Lanes32>(set, run),
+            (FilterKind::Particle, Precision::F64 | Precision::Auto) => self.run_particles::<Lanes>(set, run),
         }
     }
 
-    fn run_in<B: Batch>(&self, set: &SensorSet, run: u64) -> RunOutcome {
-        let measurement =
-            Measurement::new(set, &self.layout, self.filter.sigma_v()).expect("sigma_v is checked by FilterConfig");
-        let dim = self.model.dim();
-        let dt = self.truth.grid().dt();
-        let mut noise_rng = stream(self.seed, Purpose::Measurement, &[run]);
+    fn measurement(&self, set: &SensorSet) -> Measurement {
+        Measurement::new(set, &self.layout, self.filter.sigma_v()).expect("sigma_v is checked by FilterConfig")
+    }
+
+    fn run_particles<B: Batch>(&self, set: &SensorSet, run: u64) -> RunOutcome {
+        let measurement = self.measurement(set);
         let mut filter_rng = stream(self.seed, Purpose::Filter, &[set.key(), run]);
         let mut filter = ParticleFilter::<F, B>::new(
             &self.model,
             self.filter,
-            dt,
+            self.truth.grid().dt(),
             self.truth.state(0),
             measurement.rows(),
             &mut filter_rng,
         );
+        let n = self.filter.particles() as f64;
+        let mut resamples = 0;
+        let mut ess_fraction_sum = 0.0;
+        let (squared_error, steps) =
+            self.track(&measurement, run, |y, estimate| match filter.step(y, &mut filter_rng) {
+                StepOutcome::Diverged => false,
+                StepOutcome::Updated { ess, resampled } => {
+                    resamples += usize::from(resampled);
+                    ess_fraction_sum += ess / n;
+                    estimate.copy_from_slice(filter.estimate());
+                    true
+                }
+            });
+        RunOutcome {
+            squared_error,
+            diverged: steps < self.truth.len() - 1,
+            steps,
+            resamples,
+            degeneracy: Degeneracy::Weights { ess_fraction_sum },
+        }
+    }
+
+    fn run_ensemble(&self, set: &SensorSet, run: u64) -> RunOutcome {
+        assert!(
+            !self.lacks_hop_distances(),
+            "a localised EnKF needs Experiment::with_hop_distances"
+        );
+        let measurement = self.measurement(set);
+        let mut filter_rng = stream(self.seed, Purpose::Filter, &[set.key(), run]);
+        let mut filter = EnsembleKalman::new(
+            &self.model,
+            self.filter,
+            self.truth.grid().dt(),
+            self.truth.state(0),
+            measurement.rows(),
+            self.layout.vars_per_node(),
+            self.hops.as_deref(),
+            &mut filter_rng,
+        );
+        let mut variance_sum = 0.0;
+        let (squared_error, steps) = self.track(&measurement, run, |y, estimate| {
+            let updated = filter.step(y, &mut filter_rng);
+            if updated {
+                variance_sum += filter.variance();
+                estimate.copy_from_slice(filter.estimate());
+            }
+            updated
+        });
+        RunOutcome {
+            squared_error,
+            diverged: steps < self.truth.len() - 1,
+            steps,
+            resamples: 0,
+            degeneracy: Degeneracy::Spread { variance_sum },
+        }
+    }
+
+    /// Feeds the measurements of run `run` to a filter step by step: `step` takes
+    /// y_k, writes x̂_k into its second argument and returns false when the filter
+    /// diverged (which ends the run). Returns Σ_k (x_k − x̂_k)² per state and the
+    /// steps completed.
+    fn track(
+        &self,
+        measurement: &Measurement,
+        run: u64,
+        mut step: impl FnMut(&[f64], &mut [f64]) -> bool,
+    ) -> (Vec<f64>, usize) {
+        let dim = self.model.dim();
+        let mut noise_rng = stream(self.seed, Purpose::Measurement, &[run]);
         let mut all_noise = vec![0.0; dim];
         let mut noise = vec![0.0; measurement.outputs()];
         let mut y = vec![0.0; measurement.outputs()];
         let mut squared_error = vec![0.0; dim];
-        let mut resamples = 0;
+        let mut estimate = vec![0.0; dim];
         let steps = self.truth.len() - 1;
         for k in 1..=steps {
             let x = self.truth.state(k);
@@ -177,26 +314,13 @@ impl<F: VectorField> Experiment<F> {
                 *n = all_noise[row];
             }
             measurement.observe(x, &noise, &mut y);
-            match filter.step(&y, &mut filter_rng) {
-                StepOutcome::Diverged => {
-                    return RunOutcome {
-                        squared_error,
-                        steps: k - 1,
-                        diverged: true,
-                        resamples,
-                    };
-                }
-                StepOutcome::Updated { resampled, .. } => resamples += usize::from(resampled),
+            if !step(&y, &mut estimate) {
+                return (squared_error, k - 1);
             }
-            for ((se, &xv), &ev) in squared_error.iter_mut().zip(x).zip(filter.estimate()) {
+            for ((se, &xv), &ev) in squared_error.iter_mut().zip(x).zip(&estimate) {
                 *se += (xv - ev) * (xv - ev);
             }
         }
-        RunOutcome {
-            squared_error,
-            steps,
-            diverged: false,
-            resamples,
-        }
+        (squared_error, steps)
     }
 }

@@ -1,6 +1,8 @@
-//! The bootstrap particle filter and the Monte Carlo score η it yields.
+//! The bootstrap particle filter, the ensemble Kalman filter, and the Monte Carlo
+//! score η they yield.
 //!
-//! [`ParticleFilter`] runs one filter over structure-of-arrays [`Particles`] whose
+//! [`EnsembleKalman`] (SPEC §12) shares the particles' propagation and replaces
+//! the weights by a localised Kalman update. [`ParticleFilter`] runs one filter over structure-of-arrays [`Particles`] whose
 //! propagation evaluates the model's generic `f` on [`Lanes`] batches (f64, or
 //! [`Lanes32`] at [`Precision::F32`]).
 //! [`Experiment`] pairs a model with its truth and keys every run's noise by the
@@ -9,6 +11,7 @@
 
 mod aligned;
 mod config;
+mod ensemble;
 mod error;
 mod experiment;
 mod filter;
@@ -23,13 +26,17 @@ mod resample;
 mod score;
 pub mod weights;
 
-pub use config::{FilterConfig, FilterParams, ProcessNoise};
+pub use config::{FilterConfig, FilterKind, FilterParams, ProcessNoise};
+pub use ensemble::{EnsembleKalman, HopDistances, gaspari_cohn};
 pub use error::FilterError;
-pub use experiment::{Experiment, RunOutcome};
+pub use experiment::{Degeneracy, Experiment, RunOutcome};
 pub use filter::{ParticleFilter, StepOutcome};
 pub use lanes::{Lanes, Lanes32};
 pub use montecarlo::{MonteCarlo, Watch};
 pub use particles::Particles;
 pub use precision::{Batch, Precision};
 pub use resample::Resampler;
-pub use score::{COLLAPSED_NORM, EtaScore, Normalization, Quartiles, Ranges, collapsed_norms, quantile_sorted};
+pub use score::{
+    COLLAPSED_NORM, EtaScore, Normalization, OVERCONFIDENT_SPREAD_RATIO, Quartiles, Ranges, collapsed_norms,
+    quantile_sorted,
+};

@@ -61,6 +61,11 @@ impl<B: Batch> Particles<B> {
         &self.states[v * self.stride..v * self.stride + self.count]
     }
 
+    /// Variable v of every particle (padding excluded), to update in place.
+    pub(crate) fn variable_mut(&mut self, v: usize) -> &mut [B::Elem] {
+        &mut self.states[v * self.stride..v * self.stride + self.count]
+    }
+
     /// Sets every variable of particle p to `value`.
     pub fn reset_particle(&mut self, p: usize, value: f64) {
         for v in 0..self.dim {

@@ -192,6 +192,37 @@ pub struct EtaScore {
     /// Runs evaluated, diverged included.
     pub runs: usize,
     pub diverged: usize,
+    /// Particle filter: median over runs of the run's mean N_eff / N_p.
+    pub ess_fraction: Option<f64>,
+    /// EnKF: median over finished runs of the spread-to-error ratio.
+    pub spread_ratio: Option<f64>,
+}
+
+/// An EnKF whose spread is below this fraction of its mean's error is
+/// overconfident: its gain, which scales with the ensemble variance, weighs the
+/// measurements as if its own error were 25 times (0.2²) smaller than it is. On
+/// ba:200:2:1 a global EnKF of 50 members sits at 0.12–0.19 with η 30–45 % worse
+/// than the same ensemble localised (1.4–1.6); 200 or 500 members stay above 0.25.
+pub const OVERCONFIDENT_SPREAD_RATIO: f64 = 0.2;
+
+impl EtaScore {
+    /// Whether the particle filter collapsed in the typical run: the median
+    /// over runs of the mean N_eff is below the number of state variables. A
+    /// weighted sample of N_eff effective points spans at most N_eff − 1
+    /// directions, so it cannot represent the posterior of a larger state; on
+    /// ba:200:2:1 (200 states) this is where η stops falling as sensors are
+    /// added (N_eff/N_p 0.55 with 1 sensor, 0.14 with 5, 0.03 with 10, 200
+    /// particles). `particles` is N_p and `states` the state dimension.
+    pub fn collapsed(&self, particles: usize, states: usize) -> bool {
+        self.ess_fraction
+            .is_some_and(|f| f * (particles as f64) < states as f64)
+    }
+
+    /// Whether the EnKF was overconfident in the typical run (the median
+    /// spread-to-error ratio below [`OVERCONFIDENT_SPREAD_RATIO`]).
+    pub fn overconfident(&self) -> bool {
+        self.spread_ratio.is_some_and(|r| r < OVERCONFIDENT_SPREAD_RATIO)
+    }
 }
 
 impl RunOutcome {
@@ -263,7 +294,10 @@ impl EtaScore {
                 })
                 .collect()
         };
+        let median = |mut values: Vec<f64>| Quartiles::of(&mut values).map(|q| q.median);
         EtaScore {
+            ess_fraction: median(outcomes.iter().filter_map(RunOutcome::ess_fraction).collect()),
+            spread_ratio: median(finished.iter().filter_map(|o| o.spread_ratio()).collect()),
             eta: mean(|q| q.median),
             eta_q1: mean(|q| q.q1),
             eta_q3: mean(|q| q.q3),
@@ -295,6 +329,7 @@ mod tests {
             steps,
             diverged,
             resamples: 0,
+            degeneracy: crate::Degeneracy::Weights { ess_fraction_sum: 0.0 },
         }
     }
 

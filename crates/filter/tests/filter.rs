@@ -37,6 +37,7 @@ fn pf_vs_kalman_rms<B: Batch>(particles: usize, resampler: Resampler, seed: u64)
         sigma_w: sw.into(),
         sigma_v: sv,
         precision: Precision::F64,
+        ..FilterParams::default()
     }
     .check()
     .unwrap();

@@ -285,6 +285,7 @@ fn plan(args: &BenchmarksRequest, source: String, text: &str) -> Result<(ConfigR
             sigma_w: spec.process_variance.sqrt().into(),
             sigma_v: spec.measurement_variance.sqrt(),
             precision,
+            ..FilterParams::default()
         }
         .check()?;
         rows.push(Row {

@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use crate::error::Result;
 use crate::journal::Header;
-use crate::records::{EtaRecord, GraphRecord, Timing, VERSION, divergence_warning};
+use crate::records::{EtaRecord, GraphRecord, Timing, VERSION, degeneracy_warning, divergence_warning};
 use crate::session::Session;
 use crate::settings::EvalRequest;
 use crate::setup::{FilterRecord, FilterSetup, ModelRecord, ModelSetup, experiment};
@@ -110,7 +110,13 @@ pub fn evaluate(request: &EvalRequest, session: &Session<'_>) -> Result<Evaluati
         journal.finish()?;
     }
     let score = EtaScore::from_runs(&outcomes, &layout, &ranges);
-    if let Some(warning) = divergence_warning(&score) {
+    for warning in [
+        divergence_warning(&score),
+        degeneracy_warning([&score], filter.config.particles(), layout.dim(), "sets"),
+    ]
+    .into_iter()
+    .flatten()
+    {
         (session.warn)(&warning);
     }
     let document = EvalDocument {

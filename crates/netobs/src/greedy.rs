@@ -10,7 +10,9 @@ use serde::Serialize;
 
 use crate::error::{Result, input, setting};
 use crate::journal::Header;
-use crate::records::{GraphRecord, Timing, VERSION, sensor_labels, sensors_and_variables};
+use crate::records::{
+    GraphRecord, HealthRecord, Timing, VERSION, degeneracy_warning, sensor_labels, sensors_and_variables,
+};
 use crate::session::Session;
 use crate::settings::GreedyRequest;
 use crate::setup::{
@@ -27,6 +29,8 @@ pub struct GreedyConfig {
     pub k: usize,
     pub score: &'static str,
     pub shortlist: Option<usize>,
+    /// η steps used CELF bounds.
+    pub lazy: bool,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub transient: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -55,8 +59,13 @@ pub struct StepRecord {
     pub diverged: usize,
     /// Filter runs spent on the step over all candidates.
     pub runs_spent: u64,
+    /// Candidates scored at the step.
     pub candidates: usize,
+    /// Candidates lazy evaluation skipped by their bound.
+    pub skipped: usize,
     pub path_length: Option<f64>,
+    #[serde(flatten)]
+    pub health: HealthRecord,
 }
 
 /// A heuristic's set with its η.
@@ -71,6 +80,8 @@ pub struct SetEtaRecord {
     pub runs: usize,
     pub diverged: usize,
     pub path_length: Option<f64>,
+    #[serde(flatten)]
+    pub health: HealthRecord,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -109,6 +120,7 @@ fn set_eta_record(set: &SensorSet, eta: &EtaScore, setup: &ModelSetup, heuristic
         runs: eta.runs,
         diverged: eta.diverged,
         path_length: heuristics.score(&set.nodes()).path_length,
+        health: HealthRecord::of(eta),
     }
 }
 
@@ -134,7 +146,9 @@ fn step_records(result: &Greedy, setup: &ModelSetup, heuristics: &Heuristics) ->
                 diverged: s.eta.diverged,
                 runs_spent: s.runs,
                 candidates: s.candidates,
+                skipped: s.skipped,
                 path_length: heuristics.score(&s.set.nodes()).path_length,
+                health: HealthRecord::of(&s.eta),
             }
         })
         .collect()
@@ -188,6 +202,7 @@ pub fn greedy(request: &GreedyRequest, session: &Session<'_>) -> Result<GreedyOu
         racing: if objective == Objective::Eta { racing } else { None },
         measure: filter.measure,
         shortlist: request.shortlist,
+        lazy: request.lazy,
     };
     session.progress.set_total(settings.items(n) + compare_items);
     let config = GreedyConfig {
@@ -196,6 +211,7 @@ pub fn greedy(request: &GreedyRequest, session: &Session<'_>) -> Result<GreedyOu
         k,
         score: objective.measure(),
         shortlist: request.shortlist,
+        lazy: settings.lazy && objective == Objective::Eta,
         transient: with_observability.then_some(transient),
         stride: with_observability.then_some(request.window.stride),
         racing: settings.racing.map(RacingRecord::from),
@@ -233,6 +249,15 @@ pub fn greedy(request: &GreedyRequest, session: &Session<'_>) -> Result<GreedyOu
         .iter()
         .map(|o| EtaScore::from_runs(o, &layout, &ranges))
         .collect();
+    let scored = result.steps.iter().map(|s| &s.eta).chain(&etas);
+    if let Some(warning) = degeneracy_warning(
+        scored,
+        filter.config.particles(),
+        layout.dim(),
+        "sets (the chosen sets and the heuristics')",
+    ) {
+        (session.warn)(&warning);
+    }
     let document = GreedyDocument {
         config,
         graph: GraphRecord::of(&model.graph),

@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 use netobs_dynamics::{SensorSet, StateLayout};
-use netobs_filter::RunOutcome;
+use netobs_filter::{Degeneracy, RunOutcome};
 use netobs_search::Journal;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -97,15 +97,27 @@ struct OutcomeRecord {
     steps: usize,
     diverged: bool,
     resamples: usize,
+    /// Particle filter: bits of Σ_k N_eff,k / N_p.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    ess_fraction_sum_bits: Option<u64>,
+    /// EnKF: bits of Σ_k Σ_v the analysis variance.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    variance_sum_bits: Option<u64>,
 }
 
 impl From<&RunOutcome> for OutcomeRecord {
     fn from(o: &RunOutcome) -> Self {
+        let (ess, variance) = match o.degeneracy {
+            Degeneracy::Weights { ess_fraction_sum } => (Some(ess_fraction_sum.to_bits()), None),
+            Degeneracy::Spread { variance_sum } => (None, Some(variance_sum.to_bits())),
+        };
         OutcomeRecord {
             squared_error_bits: o.squared_error.iter().map(|e| e.to_bits()).collect(),
             steps: o.steps,
             diverged: o.diverged,
             resamples: o.resamples,
+            ess_fraction_sum_bits: ess,
+            variance_sum_bits: variance,
         }
     }
 }
@@ -117,6 +129,14 @@ impl From<OutcomeRecord> for RunOutcome {
             steps: o.steps,
             diverged: o.diverged,
             resamples: o.resamples,
+            degeneracy: match (o.variance_sum_bits, o.ess_fraction_sum_bits) {
+                (Some(v), _) => Degeneracy::Spread {
+                    variance_sum: f64::from_bits(v),
+                },
+                (None, e) => Degeneracy::Weights {
+                    ess_fraction_sum: e.map_or(f64::NAN, f64::from_bits),
+                },
+            },
         }
     }
 }

@@ -36,10 +36,12 @@ pub use error::{Error, Result, render_names};
 pub use eval::{EvalConfig, EvalDocument, Evaluation, evaluate};
 pub use greedy::{Comparison, GreedyConfig, GreedyDocument, GreedyOutcome, SetEtaRecord, StepRecord, greedy};
 pub use rank::{CorrelationRecord, MAX_SETS, RankConfig, RankDocument, RankOutcome, SetRecord, rank, rank_recalled};
-pub use records::{EtaRecord, GraphRecord, Timing, VERSION, sensor_labels, sensors_and_variables, to_json};
+pub use records::{
+    EtaRecord, GraphRecord, HealthRecord, Timing, VERSION, sensor_labels, sensors_and_variables, to_json,
+};
 pub use session::Session;
 pub use settings::{
-    DeltaoRequest, Dynamics, EvalRequest, FilterSettings, GraphInput, GreedyRequest, ModelSettings, Normalize,
-    PrecisionChoice, RacingSettings, RankRequest, Resample, WindowSettings,
+    DeltaoRequest, Dynamics, Estimator, EvalRequest, FilterSettings, GraphInput, GreedyRequest, ModelSettings,
+    Normalize, PrecisionChoice, RacingSettings, RankRequest, Resample, WindowSettings,
 };
 pub use simulate::{Simulation, simulate};

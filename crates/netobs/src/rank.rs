@@ -12,7 +12,7 @@ use serde::Serialize;
 
 use crate::error::{Error, Result, input, setting};
 use crate::journal::{Checkpoint, Header, ShardRecord};
-use crate::records::{EtaRecord, GraphRecord, Timing, VERSION};
+use crate::records::{EtaRecord, GraphRecord, Timing, VERSION, degeneracy_warning};
 use crate::session::Session;
 use crate::settings::RankRequest;
 use crate::setup::{
@@ -244,7 +244,13 @@ fn execute(request: &RankRequest, session: &Session<'_>, recall_only: bool) -> R
     if let Some(journal) = &journal {
         journal.finish()?;
     }
-    if let Some(warning) = divergence_warning(&ranking) {
+    let degeneracy = degeneracy_warning(
+        ranking.sets.iter().map(|s| &s.scored.eta),
+        filter.config.particles(),
+        layout.dim(),
+        "sets",
+    );
+    for warning in [divergence_warning(&ranking), degeneracy].into_iter().flatten() {
         (session.warn)(&warning);
     }
     let document = RankDocument {

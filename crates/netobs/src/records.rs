@@ -3,11 +3,11 @@
 use std::collections::BTreeMap;
 
 use netobs_dynamics::{SensorSet, StateLayout};
-use netobs_filter::EtaScore;
+use netobs_filter::{EtaScore, OVERCONFIDENT_SPREAD_RATIO};
 use netobs_topology::Graph;
 use serde::Serialize;
 
-use crate::error::Result;
+use crate::error::{Result, setting};
 
 /// A document as the JSON every front end writes: pretty, with a final newline.
 pub fn to_json<T: Serialize>(document: &T) -> Result<String> {
@@ -80,6 +80,78 @@ pub struct EtaRecord {
     pub eta_variables: BTreeMap<String, f64>,
     pub runs: usize,
     pub diverged: usize,
+    #[serde(flatten)]
+    pub health: HealthRecord,
+}
+
+/// How well the filter's sample represented the posterior: the particle filter's
+/// median over runs of the mean N_eff / N_p, or the EnKF's median spread-to-error
+/// ratio.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct HealthRecord {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ess_fraction: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub spread_ratio: Option<f64>,
+}
+
+impl HealthRecord {
+    pub fn of(score: &EtaScore) -> Self {
+        HealthRecord {
+            ess_fraction: score.ess_fraction,
+            spread_ratio: score.spread_ratio,
+        }
+    }
+}
+
+/// A warning when the filter degenerated on some of `scores` (`what` names
+/// them, e.g. "sets"): η there measures the filter's failure more than the
+/// sensors. `particles` is N_p and `states` the state dimension.
+pub fn degeneracy_warning<'a>(
+    scores: impl IntoIterator<Item = &'a EtaScore>,
+    particles: usize,
+    states: usize,
+    what: &str,
+) -> Option<String> {
+    let scores: Vec<&EtaScore> = scores.into_iter().collect();
+    let of = |count: usize| {
+        if scores.len() == 1 {
+            String::new()
+        } else {
+            format!(" on {count} of {} {what}", scores.len())
+        }
+    };
+    let lowest = |values: Vec<f64>| values.into_iter().fold(f64::INFINITY, f64::min);
+    let collapsed: Vec<f64> = scores
+        .iter()
+        .filter(|s| s.collapsed(particles, states))
+        .filter_map(|s| s.ess_fraction)
+        .collect();
+    if !collapsed.is_empty() {
+        let fewest = lowest(collapsed.clone()) * particles as f64;
+        return Some(format!(
+            "the particle filter collapsed{}: median N_eff down to {fewest:.1} of {particles} particles, fewer than \
+             the {states} state variables, so η there measures the filter's failure more than the sensors; use more \
+             particles or the ensemble Kalman filter ({} enkf)",
+            of(collapsed.len()),
+            setting("filter")
+        ));
+    }
+    let overconfident: Vec<f64> = scores
+        .iter()
+        .filter(|s| s.overconfident())
+        .filter_map(|s| s.spread_ratio)
+        .collect();
+    (!overconfident.is_empty()).then(|| {
+        format!(
+            "the ensemble Kalman filter is overconfident{}: median spread/error down to {:.3} (below \
+             {OVERCONFIDENT_SPREAD_RATIO}), so it undervalues the measurements; localise ({}), or raise {}",
+            of(overconfident.len()),
+            lowest(overconfident.clone()),
+            setting("localize"),
+            setting("particles")
+        )
+    })
 }
 
 impl EtaRecord {
@@ -98,6 +170,7 @@ impl EtaRecord {
             eta_variables: score.variables.iter().cloned().collect(),
             runs: score.runs,
             diverged: score.diverged,
+            health: HealthRecord::of(score),
         }
     }
 }

@@ -44,6 +44,19 @@ pub enum PrecisionChoice {
     F32,
 }
 
+/// The estimator behind η.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+#[serde(rename_all = "kebab-case")]
+pub enum Estimator {
+    /// The bootstrap particle filter (the study's).
+    #[default]
+    Pf,
+    /// The stochastic ensemble Kalman filter (`particles` members), for networks
+    /// of hundreds of nodes.
+    Enkf,
+}
+
 /// The particle filter's resampling scheme.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
@@ -123,6 +136,7 @@ impl Default for ModelSettings {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct FilterSettings {
+    pub filter: Estimator,
     /// Variables measured at each sensor node (default: Kuramoto x, Rössler y, a model file's own).
     pub measure: Option<String>,
     pub particles: usize,
@@ -138,11 +152,16 @@ pub struct FilterSettings {
     /// Default per-node, or a model file's own.
     pub normalize: Option<Normalize>,
     pub precision: PrecisionChoice,
+    /// EnKF: Gaspari–Cohn localisation half-width in hops (`None`: global).
+    pub localize: Option<f64>,
+    /// EnKF: multiplicative inflation of the forecast spread (1: none).
+    pub inflation: f64,
 }
 
 impl Default for FilterSettings {
     fn default() -> Self {
         FilterSettings {
+            filter: Estimator::Pf,
             measure: None,
             particles: 500,
             runs: 100,
@@ -152,6 +171,8 @@ impl Default for FilterSettings {
             threshold: 0.5,
             normalize: None,
             precision: PrecisionChoice::Auto,
+            localize: None,
+            inflation: 1.0,
         }
     }
 }
@@ -258,6 +279,10 @@ pub struct GreedyRequest {
     pub score: String,
     /// Score only the M unused nodes that lower the total path length most.
     pub shortlist: Option<usize>,
+    /// η steps from the third on skip candidates whose CELF bound (the gain they
+    /// showed at an earlier step) cannot beat the best found (assumes gains only
+    /// shrink as the set grows).
+    pub lazy: bool,
     pub window: WindowSettings,
     pub racing: RacingSettings,
 }
@@ -270,6 +295,7 @@ impl Default for GreedyRequest {
             k: 1,
             score: "eta".into(),
             shortlist: None,
+            lazy: true,
             window: WindowSettings::default(),
             racing: RacingSettings::default(),
         }

@@ -10,8 +10,8 @@ use netobs_dynamics::{
     SensorSet, TimeGrid, VarMask,
 };
 use netobs_filter::{
-    COLLAPSED_NORM, Experiment, FilterConfig, FilterParams, Normalization, Precision, ProcessNoise, Resampler,
-    collapsed_norms,
+    COLLAPSED_NORM, Experiment, FilterConfig, FilterKind, FilterParams, HopDistances, Normalization, Precision,
+    ProcessNoise, Resampler, collapsed_norms,
 };
 use netobs_search::{Objective, ObservabilityScorer, Racing};
 use netobs_topology::{Graph, GraphFormat, GraphSpec, shown};
@@ -19,7 +19,8 @@ use serde::Serialize;
 
 use crate::error::{Error, Result, input, setting};
 use crate::settings::{
-    Dynamics, FilterSettings, GraphInput, ModelSettings, Normalize, PrecisionChoice, RacingSettings, Resample,
+    Dynamics, Estimator, FilterSettings, GraphInput, ModelSettings, Normalize, PrecisionChoice, RacingSettings,
+    Resample,
 };
 
 /// The text of a file the caller named (`what` says which: `model file`, `edge list`).
@@ -389,6 +390,7 @@ pub struct FilterSetup {
 /// Every filter setting actually used.
 #[derive(Debug, Clone, Serialize)]
 pub struct FilterRecord {
+    pub filter: &'static str,
     pub measure: String,
     pub particles: usize,
     pub runs: u64,
@@ -398,6 +400,12 @@ pub struct FilterRecord {
     pub threshold: f64,
     pub normalize: &'static str,
     pub precision: &'static str,
+    /// EnKF: the localisation half-width in hops (absent: global).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub localize: Option<f64>,
+    /// EnKF: the inflation factor.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inflation: Option<f64>,
 }
 
 fn precision(kind: PrecisionChoice) -> Precision {
@@ -481,7 +489,28 @@ impl FilterSetup {
             }),
         };
         let sigma_v = args.sigma_v.or(file_defaults.map(|d| d.sigma_v)).unwrap_or(0.1);
+        let kind = match args.filter {
+            Estimator::Pf => {
+                let ensemble_only = [
+                    ("localize", args.localize.is_some()),
+                    ("inflation", args.inflation != FilterSettings::default().inflation),
+                ];
+                if let Some((name, _)) = ensemble_only.iter().find(|(_, given)| *given) {
+                    return Err(input(format!(
+                        "{} applies only to the ensemble Kalman filter ({} set to enkf)",
+                        setting(name),
+                        setting("filter")
+                    )));
+                }
+                FilterKind::Particle
+            }
+            Estimator::Enkf => FilterKind::EnsembleKalman {
+                localize: args.localize,
+                inflation: args.inflation,
+            },
+        };
         let config = FilterParams {
+            kind,
             particles: args.particles,
             threshold: args.threshold,
             resampler,
@@ -490,7 +519,11 @@ impl FilterSetup {
             precision: precision(args.precision),
         }
         .check()?;
+        let ensemble = matches!(kind, FilterKind::EnsembleKalman { .. });
         let record = FilterRecord {
+            filter: kind.name(),
+            localize: args.localize,
+            inflation: ensemble.then_some(args.inflation),
             measure: measure.letters(&layout),
             particles: config.particles(),
             runs: args.runs,
@@ -523,6 +556,17 @@ pub fn experiment(model: &ModelSetup, filter: &mut FilterSetup, warn: &dyn Fn(&s
         filter.config,
         model.record.seed,
     )?;
+    let experiment = match filter.config.kind() {
+        FilterKind::EnsembleKalman { localize: Some(_), .. } => {
+            let distances = model.graph.shortest_paths();
+            let n = distances.n();
+            let hops = (0..n * n)
+                .map(|k| distances.get(k / n, k % n).unwrap_or(u32::MAX))
+                .collect();
+            experiment.with_hop_distances(HopDistances::new(n, hops))?
+        }
+        _ => experiment,
+    };
     filter.record.precision = experiment.precision().name();
     if let Some(warning) = collapsed_norm_warning(&experiment, filter.normalization) {
         warn(&warning);

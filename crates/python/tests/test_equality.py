@@ -24,6 +24,18 @@ def test_evaluate_equals_cli_eval_json() -> None:
     np.testing.assert_allclose(np.median(result.errors, axis=0), result.eta_nodes, rtol=1e-14)
 
 
+def test_enkf_evaluate_equals_cli() -> None:
+    settings = dict(filter="enkf", localize=2.0, inflation=1.001, **FAST)
+    result = netobs.evaluate("chain6", [2, 5], progress=False, **settings)
+    document = cli_json("eval", "--graph", "chain6", "--sensors", "2,5", "--filter", "enkf", "--localize", "2",
+                        "--inflation", "1.001", *FAST_FLAGS)
+    assert without_timing(json.loads(result.to_json())) == without_timing(document)
+    assert result.config["filter"] == "enkf" and result.config["localize"] == 2.0
+    assert result.spread_ratio is not None and result.spread_ratio > 0 and result.ess_fraction is None
+    pf = netobs.evaluate("chain6", [2, 5], progress=False, **FAST)
+    assert pf.ess_fraction is not None and 0 < pf.ess_fraction <= 1 and pf.spread_ratio is None
+
+
 def test_rank_to_json_equals_result_json(tmp_path) -> None:
     ranking = netobs.rank("chain5", k=2, bootstrap=50, progress=False, **FAST)
     cli("--graph", "chain5", "--k", "2", "--bootstrap", "50", *FAST_FLAGS, "--out", str(tmp_path), "--quiet")
@@ -63,6 +75,14 @@ def test_greedy_equals_cli() -> None:
     document = cli_json("greedy", "--graph", "chain6", "--k", "2", *FAST_FLAGS)
     assert without_timing(json.loads(search.to_json())) == without_timing(document)
     assert search.steps["sensors"].iloc[-1] == search.sensors
+
+
+def test_eager_greedy_equals_cli() -> None:
+    search = netobs.greedy("chain6", k=3, lazy=False, progress=False, **FAST)
+    document = cli_json("greedy", "--graph", "chain6", "--k", "3", "--no-lazy", *FAST_FLAGS)
+    assert without_timing(json.loads(search.to_json())) == without_timing(document)
+    assert document["config"]["lazy"] is False
+    assert all(step["skipped"] == 0 for step in document["steps"])
 
 
 def test_deltao_equals_cli() -> None:

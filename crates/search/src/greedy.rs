@@ -8,7 +8,7 @@
 //! greedy p-median (path length) and the top-k closeness nodes.
 
 use netobs_dynamics::{SensorSet, VarMask, VectorField};
-use netobs_filter::{EtaScore, Experiment, MonteCarlo, Normalization, Ranges};
+use netobs_filter::{EtaScore, Experiment, MonteCarlo, Normalization, Ranges, RunOutcome};
 use rayon::prelude::*;
 
 use crate::SearchError;
@@ -36,6 +36,8 @@ pub struct GreedySettings {
     /// lowers the total path length most (a topological pre-screen for large
     /// graphs; it leans toward the path-length conjecture). `None`: every node.
     pub shortlist: Option<usize>,
+    /// Lazy evaluation of η steps (CELF bounds, see [`LazyBounds`]).
+    pub lazy: bool,
 }
 
 impl GreedySettings {
@@ -86,6 +88,8 @@ pub struct GreedyStep {
     pub value: Option<f64>,
     /// Candidate sets scored at this step.
     pub candidates: usize,
+    /// Candidates lazy evaluation ruled out by their bound, unscored.
+    pub skipped: usize,
     /// Filter runs spent at this step (over all candidates, plus the chosen set's
     /// η when the objective is not η).
     pub runs: u64,
@@ -154,8 +158,89 @@ struct Pick<X> {
     candidates: usize,
 }
 
-/// A candidate's value and, for those that have it, η with the step's runs.
-type Candidate = (Option<f64>, Option<(EtaScore, u64)>);
+/// What one step cost: filter runs, candidates scored and candidates skipped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct StepCost {
+    runs: u64,
+    scored: usize,
+    skipped: usize,
+}
+
+/// A candidate's value and, for those that have it, η with the step's cost.
+type Candidate = (Option<f64>, Option<(EtaScore, StepCost)>);
+
+/// Candidates raced together in one batch of a lazy step.
+const LAZY_BATCH: usize = 4;
+
+/// CELF's bounds for lazy greedy η steps (Leskovec et al. 2007).
+///
+/// The gain of adding v to S is Δ_S(v) = η(S) − η(S ∪ {v}). Assumption
+/// (diminishing returns): gains only shrink as the set grows, Δ_T(v) ≤ Δ_S(v)
+/// for S ⊂ T, so the last measured gain of v bounds every later one and
+/// η(S ∪ {v}) ≥ η(S) − Δ_last(v). A lazy step takes the candidates in order of
+/// their bound (unmeasured first), races them in batches of [`LAZY_BATCH`], and
+/// stops once every remaining bound η(S) − Δ_last(v) is no lower than the best
+/// full-run η found: under the assumption the greedy choice is then the same
+/// as scoring every candidate. η is a Monte Carlo estimate and the assumption
+/// can fail (a sensor can matter more once another is placed), so the choice
+/// may differ from the exhaustive step's; `lazy: false` scores every
+/// candidate. Steps 1 and 2 score every candidate (gains need η(S) of a
+/// non-empty S); a gain from a set racing dropped early uses its partial η.
+#[derive(Debug, Default)]
+struct LazyBounds {
+    /// The set chosen at the last step and its η.
+    chosen: Option<(Vec<usize>, f64)>,
+    /// The last measured gain of each node (`None`: never measured).
+    gains: Vec<Option<f64>>,
+}
+
+impl LazyBounds {
+    fn new(n: usize) -> Self {
+        LazyBounds {
+            chosen: None,
+            gains: vec![None; n],
+        }
+    }
+
+    /// The node each candidate adds to the chosen set.
+    fn added(&self, candidates: &[Vec<usize>]) -> Vec<usize> {
+        let current: &[usize] = self.chosen.as_ref().map_or(&[], |(c, _)| c);
+        candidates
+            .iter()
+            .map(|c| {
+                *c.iter()
+                    .find(|v| !current.contains(v))
+                    .expect("a candidate adds one node")
+            })
+            .collect()
+    }
+
+    /// Whether the bounds can rule out candidates this step (some gain is known).
+    fn active(&self) -> bool {
+        self.chosen.is_some() && self.gains.iter().any(Option::is_some)
+    }
+
+    /// The lowest η that adding `v` can reach, under the assumption.
+    fn lower_bound(&self, v: usize) -> f64 {
+        match (&self.chosen, self.gains[v]) {
+            (Some((_, eta)), Some(gain)) => eta - gain,
+            _ => f64::NEG_INFINITY,
+        }
+    }
+
+    /// Records the step: the gains measured against the chosen set, then the
+    /// winner (`candidates[best]` with η `best_eta`) as the new chosen set.
+    fn record(&mut self, added: &[usize], etas: &[Option<f64>], winner: &[usize], best_eta: f64) {
+        if let Some((_, chosen_eta)) = self.chosen {
+            for (&v, eta) in added.iter().zip(etas) {
+                if let Some(eta) = eta {
+                    self.gains[v] = Some(chosen_eta - eta);
+                }
+            }
+        }
+        self.chosen = Some((winner.to_vec(), best_eta));
+    }
+}
 
 /// Forward selection of `k` out of `n` nodes. `screen` picks, from the current set
 /// and the unused nodes (ascending), the nodes worth scoring (ascending). `score`
@@ -277,35 +362,100 @@ pub fn greedy<F: VectorField>(
         None => unused,
     };
     progress.set_total(settings.items(n));
+    let mut lazy = LazyBounds::new(n);
     let raw = forward(n, settings.k, higher, screen, |candidates| {
         let sets: Vec<SensorSet> = candidates.iter().map(|c| make_set(c)).collect::<Result<_, _>>()?;
+        let after = (step + 1..settings.k).map(|s| settings.step_items(n, s)).sum();
         let sink = PartProgress {
             inner: progress,
             before: finished,
-            after: (step + 1..settings.k).map(|s| settings.step_items(n, s)).sum(),
+            after,
         };
         let step_control = control.with_progress(&sink);
         let scored: Vec<Candidate> = match objective {
             Objective::Eta => {
-                let outcomes = match settings.racing {
-                    Some(racing) => race(experiment, monte_carlo, &sets, runs, racing, &ranges, step_control)?,
-                    None => {
-                        sink.set_total(sets.len() as u64 * runs);
-                        evaluate(experiment, monte_carlo, &sets, 0..runs, step_control)?
+                let added = lazy.added(candidates);
+                let mut order: Vec<usize> = (0..sets.len()).collect();
+                let lazy_step = settings.lazy && lazy.active();
+                if lazy_step {
+                    // Highest bound on the gain (lowest η bound) first; ties by node.
+                    order.sort_by(|&a, &b| {
+                        lazy.lower_bound(added[a])
+                            .total_cmp(&lazy.lower_bound(added[b]))
+                            .then(a.cmp(&b))
+                    });
+                }
+                let batch_size = if lazy_step { LAZY_BATCH } else { sets.len() };
+                let mut outcomes: Vec<Option<Vec<RunOutcome>>> = vec![None; sets.len()];
+                let mut best: Option<f64> = None;
+                let mut pending = &order[..];
+                let mut spent = 0u64;
+                while !pending.is_empty() {
+                    // The rest have bounds no lower than the first's.
+                    if lazy_step && best.is_some_and(|best| lazy.lower_bound(added[pending[0]]) >= best) {
+                        break;
                     }
-                };
-                let spent: u64 = outcomes.iter().map(|o| o.len() as u64).sum();
+                    let (batch, rest) = pending.split_at(batch_size.min(pending.len()));
+                    pending = rest;
+                    let batch_sets: Vec<SensorSet> = batch.iter().map(|&i| sets[i].clone()).collect();
+                    let batch_sink = PartProgress {
+                        inner: progress,
+                        before: finished + spent,
+                        after: after + rest.len() as u64 * runs,
+                    };
+                    let batch_control = control.with_progress(&batch_sink);
+                    let batch_outcomes = match settings.racing {
+                        Some(racing) => race(
+                            experiment,
+                            monte_carlo,
+                            &batch_sets,
+                            runs,
+                            racing,
+                            &ranges,
+                            batch_control,
+                        )?,
+                        None => {
+                            batch_sink.set_total(batch_sets.len() as u64 * runs);
+                            evaluate(experiment, monte_carlo, &batch_sets, 0..runs, batch_control)?
+                        }
+                    };
+                    for (&i, o) in batch.iter().zip(batch_outcomes) {
+                        spent += o.len() as u64;
+                        let eta = EtaScore::from_runs(&o, layout, &ranges).eta;
+                        if o.len() as u64 == runs
+                            && let Some(eta) = eta
+                        {
+                            best = Some(best.map_or(eta, |b: f64| b.min(eta)));
+                        }
+                        outcomes[i] = Some(o);
+                    }
+                }
                 finished += spent;
-                outcomes
+                let scored_count = outcomes.iter().flatten().count();
+                let cost = StepCost {
+                    runs: spent,
+                    scored: scored_count,
+                    skipped: sets.len() - scored_count,
+                };
+                let scored: Vec<Candidate> = outcomes
                     .iter()
-                    .map(|o| {
-                        let eta = EtaScore::from_runs(o, layout, &ranges);
-                        // Only candidates with the full runs can win.
-                        let value = eta.eta.filter(|_| o.len() as u64 == runs);
-                        // The step's run count travels with every candidate.
-                        (value, Some((eta, spent)))
+                    .map(|o| match o {
+                        Some(o) => {
+                            let eta = EtaScore::from_runs(o, layout, &ranges);
+                            // Only candidates with the full runs can win.
+                            let value = eta.eta.filter(|_| o.len() as u64 == runs);
+                            (value, Some((eta, cost)))
+                        }
+                        None => (None, None),
                     })
-                    .collect()
+                    .collect();
+                let values: Vec<Option<f64>> = scored.iter().map(|(v, _)| *v).collect();
+                let winner = best_index(&values, false);
+                let partial: Vec<Option<f64>> = scored.iter().map(|(_, d)| d.as_ref().and_then(|d| d.0.eta)).collect();
+                if let Some(best_eta) = values[winner] {
+                    lazy.record(&added, &partial, &candidates[winner], best_eta);
+                }
+                scored
             }
             Objective::DeltaO | Objective::Gramian => {
                 let scorer = scorer.expect("checked above");
@@ -348,7 +498,12 @@ pub fn greedy<F: VectorField>(
             finished += runs;
             let eta = EtaScore::from_runs(&outcomes[0], layout, &ranges);
             let mut scored = scored;
-            scored[best].1 = Some((eta, runs));
+            let cost = StepCost {
+                runs,
+                scored: candidates.len(),
+                skipped: 0,
+            };
+            scored[best].1 = Some((eta, cost));
             scored
         };
         step += 1;
@@ -364,14 +519,16 @@ pub fn greedy<F: VectorField>(
                 data,
                 candidates,
             } = pick;
-            let (eta, runs) = data.expect("the chosen set always has η");
+            let (eta, cost) = data.expect("the chosen set always has η");
+            debug_assert_eq!(cost.scored + cost.skipped, candidates);
             Ok(GreedyStep {
                 added,
                 set: make_set(&nodes)?,
                 value: if objective == Objective::Eta { eta.eta } else { value },
                 eta,
-                candidates,
-                runs,
+                candidates: cost.scored,
+                skipped: cost.skipped,
+                runs: cost.runs,
             })
         })
         .collect::<Result<_, SearchError>>()?;
@@ -498,6 +655,7 @@ mod tests {
             racing: None,
             measure: VarMask::all(&layout),
             shortlist: Some(3),
+            lazy: false,
         };
         let g = run(&experiment, &h, settings, 1).unwrap();
         assert!(g.steps.iter().all(|s| s.candidates == 3));
@@ -521,6 +679,7 @@ mod tests {
             }),
             measure: VarMask::all(&layout),
             shortlist: None,
+            lazy: false,
         };
         let one = run(&experiment, &h, settings, 1).unwrap();
         let two = run(&experiment, &h, settings, 2).unwrap();
@@ -567,6 +726,7 @@ mod tests {
             racing: None,
             measure: VarMask::all(&layout),
             shortlist: None,
+            lazy: false,
         };
         let g = run(&experiment, &h, settings, 1).unwrap();
         assert_eq!(g.order(), vec![2, 0]);
@@ -576,5 +736,89 @@ mod tests {
         let bad = |k| run(&experiment, &h, GreedySettings { k, ..settings }, 1);
         assert!(bad(0).is_err());
         assert!(bad(6).is_err());
+    }
+
+    /// A lazy bound is the chosen set's η minus the node's last gain; nodes
+    /// never measured are unbounded, and gains are measured only against a
+    /// chosen set.
+    #[test]
+    fn lazy_bounds_follow_the_last_measured_gain() {
+        let mut lazy = LazyBounds::new(4);
+        assert!(!lazy.active());
+        // Step 1: no chosen set yet, so no gains.
+        lazy.record(&[0, 1, 2, 3], &[Some(0.5), Some(0.4), None, Some(0.6)], &[1], 0.4);
+        assert!(!lazy.active());
+        assert_eq!(lazy.added(&[vec![0, 1], vec![1, 3]]), vec![0, 3]);
+        // Step 2 against {1} (η 0.4): gains 0.1 for 0, 0.05 for 3; 2 unmeasured.
+        lazy.record(&[0, 2, 3], &[Some(0.3), None, Some(0.35)], &[0, 1], 0.3);
+        assert!(lazy.active());
+        assert!((lazy.lower_bound(0) - 0.2).abs() < 1e-12);
+        assert!((lazy.lower_bound(3) - 0.25).abs() < 1e-12);
+        assert_eq!(lazy.lower_bound(2), f64::NEG_INFINITY);
+    }
+
+    /// A lazy step skips only candidates whose bound rules them out: every
+    /// candidate v of step 3 either scores no better than the chosen set, or
+    /// has a bound η(S₂) − Δ_{S₁}(v) no lower than the chosen η (Δ from direct
+    /// evaluations with the same runs). Steps 1 and 2 are the eager search's,
+    /// bit for bit, and step 3 skips some candidates. (Whether the lazy choice
+    /// is the eager one depends on gains shrinking, which Monte Carlo noise
+    /// breaks on this small experiment.)
+    #[test]
+    fn lazy_greedy_skips_only_what_its_bounds_rule_out() {
+        let (experiment, h) = experiment("chain9");
+        let layout = experiment.layout().clone();
+        let settings = GreedySettings {
+            k: 3,
+            runs: 4,
+            normalization: Normalization::PerNode,
+            objective: Objective::Eta,
+            racing: None,
+            measure: VarMask::all(&layout),
+            shortlist: None,
+            lazy: true,
+        };
+        let lazy = run(&experiment, &h, settings, 2).unwrap();
+        let eager = run(
+            &experiment,
+            &h,
+            GreedySettings {
+                lazy: false,
+                ..settings
+            },
+            2,
+        )
+        .unwrap();
+        assert_eq!(lazy.steps[..2], eager.steps[..2]);
+        let step = &lazy.steps[2];
+        assert!(step.skipped > 0);
+        assert_eq!(step.candidates + step.skipped, 7);
+        assert_eq!(step.runs, step.candidates as u64 * 4);
+
+        let mc = MonteCarlo::new(2).unwrap();
+        let ranges = Ranges::of(experiment.truth(), &layout, Normalization::PerNode).unwrap();
+        let eta = |nodes: &[usize]| {
+            let set = SensorSet::new(nodes, VarMask::all(&layout), &layout).unwrap();
+            let outcomes = mc.evaluate(&experiment, &[set], 0..4, &|| {});
+            EtaScore::from_runs(&outcomes[0], &layout, &ranges).eta.unwrap()
+        };
+        let with = |set: &SensorSet, v: usize| {
+            let mut nodes = set.nodes();
+            nodes.push(v);
+            nodes.sort_unstable();
+            nodes
+        };
+        let (first, second) = (&lazy.steps[0], &lazy.steps[1]);
+        let chosen = step.eta.eta.unwrap();
+        assert_eq!(eta(&step.set.nodes()).to_bits(), chosen.to_bits());
+        for v in (0..9).filter(|v| !second.set.nodes().contains(v)) {
+            let gain = first.eta.eta.unwrap() - eta(&with(&first.set, v));
+            let bound = second.eta.eta.unwrap() - gain;
+            let scored = eta(&with(&second.set, v));
+            assert!(
+                scored >= chosen || bound >= chosen,
+                "node {v}: η {scored}, bound {bound}, chosen {chosen}"
+            );
+        }
     }
 }

@@ -268,6 +268,8 @@ mod tests {
             run_eta: Vec::new(),
             runs: 1,
             diverged: usize::from(median.is_none()),
+            ess_fraction: None,
+            spread_ratio: None,
         }
     }
 

@@ -24,6 +24,7 @@ pub fn experiment(graph: &str) -> (Experiment<Model>, Heuristics) {
         sigma_w: 0.1.into(),
         sigma_v: 0.1,
         precision: Precision::F64,
+        ..FilterParams::default()
     }
     .check()
     .unwrap();

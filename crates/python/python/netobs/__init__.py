@@ -339,6 +339,9 @@ class Evaluation:
         self.errors = errors
         self.runs: int = d["runs"]
         self.diverged: int = d["diverged"]
+        # The filter's health: the particle filter's median mean N_eff/N_p, or the EnKF's spread/error.
+        self.ess_fraction: float | None = d.get("ess_fraction")
+        self.spread_ratio: float | None = d.get("spread_ratio")
         self.config: dict[str, Any] = d["config"]
         self.warnings = warnings_
 
