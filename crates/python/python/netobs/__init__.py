@@ -366,10 +366,13 @@ class Evaluation:
         return f"Evaluation(sensors={self.sensors}, eta={self.eta}, runs={self.runs}, diverged={self.diverged})"
 
 
-_CSV_COLUMNS = [
-    "rank", "tie_group", "sensors", "variables", "eta", "eta_q1", "eta_q3", "runs", "diverged",
-    "path_length", "p_center", "dynamical_mismatch", "closeness", "degree", "delta_o", "gramian_lambda_min",
-]
+def _csv_columns(filter_: str) -> list[str]:
+    """result.csv's columns; the filter's health is ess_fraction (particle filter) or spread_ratio (EnKF)."""
+    health = "spread_ratio" if filter_ == "enkf" else "ess_fraction"
+    return [
+        "rank", "tie_group", "sensors", "variables", "eta", "eta_q1", "eta_q3", "runs", "diverged", health,
+        "path_length", "p_center", "dynamical_mismatch", "closeness", "degree", "delta_o", "gramian_lambda_min",
+    ]
 
 
 class Ranking:
@@ -395,13 +398,14 @@ class Ranking:
     def table(self) -> Any:
         """The columns of result.csv, one row per set; sensors as tuples of node labels."""
         pd = _pandas()
+        columns = _csv_columns(self.config["filter"])
         rows = []
         for record in self.sets:
-            row = {column: record.get(column) for column in _CSV_COLUMNS}
+            row = {column: record.get(column) for column in columns}
             row["sensors"] = self.sensors(record)
             row["variables"] = tuple(record["variables"])
             rows.append(row)
-        return pd.DataFrame(rows, columns=_CSV_COLUMNS)
+        return pd.DataFrame(rows, columns=columns)
 
     @property
     def correlations(self) -> Any:
