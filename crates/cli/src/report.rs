@@ -347,10 +347,20 @@ pub fn write_greedy(dir: &Path, doc: &Value) -> Result<()> {
 }
 
 /// `500 particles · up to 100 runs · horizon 500 s · seed 0` from a `config` record
-/// (`500 f32 particles` at f32; records from before `precision` existed are f64).
+/// (`500 f32 particles` at f32; records from before `precision` existed are f64;
+/// an EnKF's localisation and inflation follow its members).
 fn filter_settings(c: &Value) -> String {
+    let ensemble = match (&c["localize"], &c["inflation"]) {
+        (Value::Null, Value::Null) => String::new(),
+        (Value::Null, inflation) => format!(" (global, inflation {})", text(inflation)),
+        (localize, inflation) => format!(
+            " (localised over {} hops, inflation {})",
+            text(localize),
+            text(inflation)
+        ),
+    };
     format!(
-        "{} · up to {} runs · horizon {} s · seed {}",
+        "{}{ensemble} · up to {} runs · horizon {} s · seed {}",
         output::particles(
             text(&c["particles"]),
             c["precision"].as_str().unwrap_or("f64"),

@@ -206,3 +206,51 @@ fn enkf_settings_are_checked() {
     );
     assert!(check(enkf(Some(2.0), 1.05), 10).is_ok());
 }
+
+/// η of the EnKF and of the particle filter on a 3-node y-coupled Rössler chain
+/// measured at node 2's y, where 200 particles do not collapse (N_eff/N_p ≈ 0.7):
+/// 200 members, 16 runs, 50 s. Measured: η 0.0533 (EnKF) against 0.0707 (PF),
+/// a ratio of 0.75, N_eff/N_p 0.72, spread/error 1.67 (0.87 from `sensor-search
+/// eval --graph chain3 --dynamics rossler --sensors 2 --runs 10 --horizon 50
+/// --particles 200`, whose truth starts on the attractor); asserted within a
+/// factor 1.5.
+#[test]
+fn enkf_eta_is_near_the_particle_filters_where_that_works() {
+    use netobs_dynamics::{Model, RosslerParams, SensorSet, TimeGrid, VarMask};
+    use netobs_filter::{EtaScore, Experiment, MonteCarlo, Normalization, Ranges};
+    use netobs_topology::Graph;
+
+    let chain = Graph::from_spec_str("chain3").unwrap();
+    let model = Model::Rossler(RosslerParams::default().check(&chain).unwrap());
+    let layout = model.layout();
+    let eta = |kind| {
+        let config = FilterParams {
+            particles: 200,
+            sigma_w: 0.01.into(),
+            kind,
+            ..FilterParams::default()
+        }
+        .check()
+        .unwrap();
+        let grid = TimeGrid::new(50.0, 0.01).unwrap();
+        let experiment =
+            Experiment::new(model.clone(), layout.clone(), &model.initial_state(0), grid, config, 0).unwrap();
+        let set = SensorSet::parse("2", VarMask::single(1), &layout).unwrap();
+        let outcomes = MonteCarlo::new(2).unwrap().evaluate(&experiment, &[set], 0..16, &|| {});
+        let ranges = Ranges::of(experiment.truth(), &layout, Normalization::PerNode).unwrap();
+        let score = EtaScore::from_runs(&outcomes[0], &layout, &ranges);
+        (score.eta.unwrap(), score.ess_fraction, score.spread_ratio)
+    };
+    let (pf, ess, _) = eta(FilterKind::Particle);
+    let (enkf, _, spread) = eta(FilterKind::EnsembleKalman {
+        localize: None,
+        inflation: 1.0,
+    });
+    assert!(ess.unwrap() > 0.3, "the particle filter works here: N_eff/N_p {ess:?}");
+    assert!(spread.is_some());
+    let ratio = enkf / pf;
+    assert!(
+        (1.0 / 1.5..1.5).contains(&ratio),
+        "EnKF {enkf} against PF {pf}: {ratio}"
+    );
+}
