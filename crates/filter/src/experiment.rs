@@ -179,13 +179,6 @@ impl<F: VectorField> Experiment<F> {
         Ok(self)
     }
 
-    /// Whether a localised EnKF is asked for without the distances it needs.
-    pub fn lacks_hop_distances(&self) -> bool {
-        matches!(self.filter.kind(), FilterKind::EnsembleKalman { localize: Some(_), .. })
-            && self.hops.is_none()
-            && self.layout.nodes() > 1
-    }
-
     pub fn model(&self) -> &F {
         &self.model
     }
@@ -253,10 +246,6 @@ impl<F: VectorField> Experiment<F> {
     }
 
     fn run_ensemble(&self, set: &SensorSet, run: u64) -> RunOutcome {
-        assert!(
-            !self.lacks_hop_distances(),
-            "a localised EnKF needs Experiment::with_hop_distances"
-        );
         let measurement = self.measurement(set);
         let mut filter_rng = stream(self.seed, Purpose::Filter, &[set.key(), run]);
         let mut filter = EnsembleKalman::new(

@@ -121,14 +121,14 @@ pub fn degeneracy_warning<'a>(
             format!(" on {count} of {} {what}", scores.len())
         }
     };
-    let lowest = |values: Vec<f64>| values.into_iter().fold(f64::INFINITY, f64::min);
+    let lowest = |values: &[f64]| values.iter().copied().fold(f64::INFINITY, f64::min);
     let collapsed: Vec<f64> = scores
         .iter()
         .filter(|s| s.collapsed(particles, states))
         .filter_map(|s| s.ess_fraction)
         .collect();
     if !collapsed.is_empty() {
-        let fewest = lowest(collapsed.clone()) * particles as f64;
+        let fewest = lowest(&collapsed) * particles as f64;
         return Some(format!(
             "the particle filter collapsed{}: median N_eff down to {fewest:.1} of {particles} particles, fewer than \
              the {states} state variables, so η there measures the filter's failure more than the sensors; use more \
@@ -147,7 +147,7 @@ pub fn degeneracy_warning<'a>(
             "the ensemble Kalman filter is overconfident{}: median spread/error down to {:.3} (below \
              {OVERCONFIDENT_SPREAD_RATIO}), so it undervalues the measurements; localise ({}), or raise {}",
             of(overconfident.len()),
-            lowest(overconfident.clone()),
+            lowest(&overconfident),
             setting("localize"),
             setting("particles")
         )

@@ -8,7 +8,7 @@
 //! greedy p-median (path length) and the top-k closeness nodes.
 
 use netobs_dynamics::{SensorSet, VarMask, VectorField};
-use netobs_filter::{EtaScore, Experiment, MonteCarlo, Normalization, Ranges, RunOutcome};
+use netobs_filter::{EtaScore, Experiment, MonteCarlo, Normalization, Ranges};
 use rayon::prelude::*;
 
 use crate::SearchError;
@@ -386,7 +386,7 @@ pub fn greedy<F: VectorField>(
                     });
                 }
                 let batch_size = if lazy_step { LAZY_BATCH } else { sets.len() };
-                let mut outcomes: Vec<Option<Vec<RunOutcome>>> = vec![None; sets.len()];
+                let mut scores: Vec<Option<(Option<f64>, EtaScore)>> = vec![None; sets.len()];
                 let mut best: Option<f64> = None;
                 let mut pending = &order[..];
                 let mut spent = 0u64;
@@ -421,31 +421,26 @@ pub fn greedy<F: VectorField>(
                     };
                     for (&i, o) in batch.iter().zip(batch_outcomes) {
                         spent += o.len() as u64;
-                        let eta = EtaScore::from_runs(&o, layout, &ranges).eta;
-                        if o.len() as u64 == runs
-                            && let Some(eta) = eta
-                        {
-                            best = Some(best.map_or(eta, |b: f64| b.min(eta)));
+                        let eta = EtaScore::from_runs(&o, layout, &ranges);
+                        // Only candidates with the full runs can win.
+                        let value = eta.eta.filter(|_| o.len() as u64 == runs);
+                        if let Some(v) = value {
+                            best = Some(best.map_or(v, |b: f64| b.min(v)));
                         }
-                        outcomes[i] = Some(o);
+                        scores[i] = Some((value, eta));
                     }
                 }
                 finished += spent;
-                let scored_count = outcomes.iter().flatten().count();
+                let scored_count = scores.iter().flatten().count();
                 let cost = StepCost {
                     runs: spent,
                     scored: scored_count,
                     skipped: sets.len() - scored_count,
                 };
-                let scored: Vec<Candidate> = outcomes
-                    .iter()
-                    .map(|o| match o {
-                        Some(o) => {
-                            let eta = EtaScore::from_runs(o, layout, &ranges);
-                            // Only candidates with the full runs can win.
-                            let value = eta.eta.filter(|_| o.len() as u64 == runs);
-                            (value, Some((eta, cost)))
-                        }
+                let scored: Vec<Candidate> = scores
+                    .into_iter()
+                    .map(|score| match score {
+                        Some((value, eta)) => (value, Some((eta, cost))),
                         None => (None, None),
                     })
                     .collect();
