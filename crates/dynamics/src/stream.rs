@@ -26,6 +26,8 @@ pub enum Purpose {
     Probe = 6,
     /// A model file's per-node parameters drawn at random.
     Parameters = 7,
+    /// Racing's completions of the runs candidates have not had yet.
+    Racing = 8,
 }
 
 /// SplitMix64 finaliser: a bijective 64-bit mixer.

@@ -202,7 +202,7 @@ impl Default for WindowSettings {
 pub struct RacingSettings {
     /// The best this many candidates always get the full runs (default: rank 10, greedy 3).
     pub keep: Option<usize>,
-    /// A candidate is dropped once `keep` others each beat it in a paired test at level (1 − confidence)/keep.
+    /// A candidate is dropped once each of the `keep` leaders beats it over the full runs, each claim at level (1 − confidence)/keep.
     pub confidence: f64,
     /// Runs per round between decisions.
     pub round: u64,
@@ -215,7 +215,7 @@ impl Default for RacingSettings {
         RacingSettings {
             keep: None,
             confidence: 0.99,
-            round: 10,
+            round: 5,
             fixed_runs: false,
         }
     }

@@ -1,31 +1,47 @@
 //! Adaptive Monte Carlo by racing (SPEC §7): candidates get runs in rounds, and a
-//! candidate stops receiving runs once, at the stated confidence, at least `keep`
-//! others are better than it, so it cannot be among the best `keep`. Survivors
-//! always get the full number of runs.
+//! candidate stops receiving runs once, at the stated confidence, each of the
+//! current best `keep` would beat it over the full runs, so it cannot be among
+//! the best `keep` of a fixed-runs ranking. Survivors always get every run.
 //!
-//! "b is better than c" is a one-sided paired t-test on d_r = ln η_r(c) − ln η_r(b),
-//! η_r the run's mean NRMSE over nodes, over the runs both finished: common random
-//! numbers make run r of every set see the same truth and measurement noise, and
-//! the logarithm tames the heavy right tail of runs in which the filter briefly
-//! loses track. An elimination rests on `keep` such claims, so each is tested at
-//! level α = (1 − confidence)/keep and the `keep` hold jointly at the confidence
-//! (Bonferroni). Neither the choice of which `keep` nor the repeated looks over
-//! rounds is corrected for.
+//! The comparison is on η itself, the ranking's score (mean over nodes of the
+//! median over runs of NRMSE_{i,r}), and it asks the question the promise
+//! needs: after n of R runs, would c's η over all R runs lie above b's? The
+//! R − n runs not had yet are completed by a Pólya urn (the Bayesian
+//! bootstrap's predictive: each added run copies one drawn uniformly from those
+//! had or added so far), one completion for all candidates, so run r of c stays
+//! paired with run r of b as common random numbers pair them. Over
+//! [`COMPLETIONS`] completions, b beats c when the paired differences
+//! Δ = η_R(c) − η_R(b) have mean − z_{1−α}·sd > 0 (a normal approximation),
+//! with α = (1 − confidence)/keep, so the `keep` claims one drop rests on hold
+//! jointly at the confidence (Bonferroni). The n runs had are part of η_R, so
+//! the spread of Δ shrinks like (R − n)/(R·n) and late rounds decide closer calls
+//! than a test of the population means could.
+//!
+//! Assumptions: runs are exchangeable (they are independent given the truth);
+//! the urn only replays runs already seen, so at small n it understates the
+//! tails; neither the repeated looks over rounds nor the choice of the leaders
+//! is corrected for.
 
-use netobs_dynamics::{SensorSet, VectorField};
-use netobs_filter::{Experiment, MonteCarlo, Ranges, RunOutcome};
-use statrs::distribution::{ContinuousCDF, StudentsT};
+use netobs_dynamics::stream::{Purpose, stream};
+use netobs_dynamics::{SensorSet, StateLayout, VectorField};
+use netobs_filter::{Experiment, MonteCarlo, Ranges, RunOutcome, quantile_sorted};
+use rand::Rng;
+use rayon::prelude::*;
+use statrs::distribution::{ContinuousCDF, Normal};
 
 use crate::SearchError;
 use crate::evaluation::{Control, evaluate};
+
+/// Completions of the missing runs drawn at each decision.
+pub const COMPLETIONS: usize = 200;
 
 /// Racing settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Racing {
     /// How many of the best sets must keep receiving runs.
     pub keep: usize,
-    /// Joint confidence, in (0, 1), of the `keep` claims "b is better" that
-    /// drop a candidate: each paired test runs at (1 − confidence)/keep.
+    /// Joint confidence, in (0, 1), of the `keep` claims "b beats c over the
+    /// full runs" that drop a candidate c: each is judged at (1 − confidence)/keep.
     pub confidence: f64,
     /// Runs per round (the first decision comes after one round).
     pub round: u64,
@@ -54,23 +70,23 @@ impl Racing {
             return bad(
                 "round",
                 self.round.to_string(),
-                "a round needs at least 3 runs for a t-test",
+                "a round needs at least 3 runs to judge a median",
             );
         }
         Ok(self)
     }
 
-    /// Level of each paired test: (1 − confidence)/keep, so that the `keep`
-    /// claims one elimination rests on hold jointly at the confidence.
-    fn test_level(self) -> f64 {
+    /// Level of each claim: (1 − confidence)/keep, so that the `keep` claims
+    /// one drop rests on hold jointly at the confidence.
+    fn claim_level(self) -> f64 {
         (1.0 - self.confidence) / self.keep as f64
     }
 }
 
 /// Runs 0..`runs` on every set, racing them; returns each set's outcomes in run
 /// order (fewer than `runs` for dropped sets). Every round's blocks go through
-/// the journal, and the eliminations depend only on the outcomes, so a resumed
-/// race replays the same decisions.
+/// the journal, and the drops depend only on the outcomes and the seed's
+/// racing stream, so a resumed race replays the same decisions.
 pub fn race<F: VectorField>(
     experiment: &Experiment<F>,
     monte_carlo: &MonteCarlo,
@@ -96,11 +112,14 @@ pub fn race<F: VectorField>(
         finished_items += alive.len() as u64 * (next - done);
         done = next;
         if done < runs && alive.len() > racing.keep {
-            let etas: Vec<Vec<Option<f64>>> = alive
-                .iter()
-                .map(|&i| outcomes[i].iter().map(|o| o.eta(experiment.layout(), ranges)).collect())
-                .collect();
-            let keep = survivors(&etas, racing);
+            let completions = Completions::draw(experiment.seed(), done, runs);
+            let errors: Vec<NodeErrors> = monte_carlo.install(|| {
+                alive
+                    .par_iter()
+                    .map(|&i| NodeErrors::of(&outcomes[i], experiment.layout(), ranges))
+                    .collect()
+            });
+            let keep = survivors(&errors, &completions, racing, monte_carlo);
             alive = alive.iter().zip(&keep).filter(|(_, k)| **k).map(|(i, _)| *i).collect();
             progress.set_total(finished_items + alive.len() as u64 * (runs - done));
         }
@@ -108,106 +127,249 @@ pub fn race<F: VectorField>(
     Ok(outcomes)
 }
 
-/// Which candidates keep receiving runs: those that fewer than `keep` others
-/// beat, each by a test at the racing's test level.
-fn survivors(etas: &[Vec<Option<f64>>], racing: Racing) -> Vec<bool> {
-    (0..etas.len())
-        .map(|c| beaten_by(c, etas, racing.test_level()) < racing.keep)
+/// [`COMPLETIONS`] Pólya-urn completions of runs 0..n to R runs, as the number
+/// of copies of each run had: run j counts 1 + the times the urn drew it.
+struct Completions {
+    had: usize,
+    copies: Vec<u32>,
+}
+
+impl Completions {
+    /// The completions at a decision after `had` of `runs` runs, from the seed's
+    /// racing stream for (had, runs). Each draw is ⌊u·t/2⁶⁴⌋ of one 64-bit u.
+    fn draw(seed: u64, had: u64, runs: u64) -> Completions {
+        let mut rng = stream(seed, Purpose::Racing, &[had, runs]);
+        let n = had as usize;
+        let mut copies = vec![1u32; COMPLETIONS * n];
+        let mut urn: Vec<u32> = Vec::with_capacity(runs as usize);
+        for counts in copies.chunks_exact_mut(n) {
+            urn.clear();
+            urn.extend(0..n as u32);
+            for t in had..runs {
+                let pick = ((u128::from(rng.next_u64()) * u128::from(t)) >> 64) as usize;
+                let run = urn[pick];
+                counts[run as usize] += 1;
+                urn.push(run);
+            }
+        }
+        Completions { had: n, copies }
+    }
+
+    fn each(&self) -> impl Iterator<Item = &[u32]> {
+        self.copies.chunks_exact(self.had)
+    }
+}
+
+/// One candidate's NRMSE_{i,r} over its finished runs, sorted per node, with
+/// the run each value came from.
+struct NodeErrors {
+    nodes: Vec<Vec<(f64, u32)>>,
+}
+
+impl NodeErrors {
+    fn of(outcomes: &[RunOutcome], layout: &StateLayout, ranges: &Ranges) -> NodeErrors {
+        let vars = layout.vars_per_node();
+        let nodes = (0..layout.nodes())
+            .map(|i| {
+                let mut values: Vec<(f64, u32)> = outcomes
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, o)| !o.diverged)
+                    .map(|(r, o)| (o.node_nrmse(i, vars, ranges), r as u32))
+                    .collect();
+                values.sort_by(|a, b| a.0.total_cmp(&b.0));
+                values
+            })
+            .collect();
+        NodeErrors { nodes }
+    }
+
+    /// η over the runs had (as [`netobs_filter::EtaScore`] computes it);
+    /// +∞ when every run diverged.
+    fn eta(&self) -> f64 {
+        let mut sorted = Vec::new();
+        self.mean_over_nodes(|values| {
+            sorted.clear();
+            sorted.extend(values.iter().map(|v| v.0));
+            quantile_sorted(&sorted, 0.5)
+        })
+    }
+
+    /// η over one completion, each run weighted by its copies.
+    fn completed_eta(&self, copies: &[u32]) -> f64 {
+        self.mean_over_nodes(|values| weighted_median(values, copies))
+    }
+
+    fn mean_over_nodes(&self, mut median: impl FnMut(&[(f64, u32)]) -> f64) -> f64 {
+        if self.nodes.first().is_none_or(|v| v.is_empty()) {
+            return f64::INFINITY;
+        }
+        self.nodes.iter().map(|v| median(v)).sum::<f64>() / self.nodes.len() as f64
+    }
+}
+
+/// The median of sorted `values` with run r repeated `copies[r]` times,
+/// interpolated as [`quantile_sorted`] interpolates.
+fn weighted_median(values: &[(f64, u32)], copies: &[u32]) -> f64 {
+    let total: u64 = values.iter().map(|v| u64::from(copies[v.1 as usize])).sum();
+    let pos = 0.5 * (total - 1) as f64;
+    let (lo, hi) = (pos.floor() as u64, pos.ceil() as u64);
+    let at = |index: u64| {
+        let mut seen = 0u64;
+        values
+            .iter()
+            .find(|v| {
+                seen += u64::from(copies[v.1 as usize]);
+                seen > index
+            })
+            .map_or(f64::INFINITY, |v| v.0)
+    };
+    let (a, b) = (at(lo), at(hi));
+    a + (b - a) * (pos - lo as f64)
+}
+
+/// Which candidates keep receiving runs: all but those that each of the `keep`
+/// leaders (lowest η so far, itself excluded) beats over the completions.
+fn survivors(errors: &[NodeErrors], completions: &Completions, racing: Racing, monte_carlo: &MonteCarlo) -> Vec<bool> {
+    let estimates: Vec<f64> = errors.iter().map(NodeErrors::eta).collect();
+    let completed: Vec<Vec<f64>> = monte_carlo.install(|| {
+        errors
+            .par_iter()
+            .map(|e| completions.each().map(|c| e.completed_eta(c)).collect())
+            .collect()
+    });
+    let mut order: Vec<usize> = (0..errors.len()).collect();
+    order.sort_by(|&a, &b| estimates[a].total_cmp(&estimates[b]));
+    let leaders = &order[..racing.keep.min(order.len())];
+    let z = Normal::standard().inverse_cdf(1.0 - racing.claim_level());
+    (0..errors.len())
+        .map(|c| leaders.contains(&c) || !leaders.iter().all(|&b| beats(&completed[b], &completed[c], z)))
         .collect()
 }
 
-/// How many other candidates are, each by a test at level `alpha`, better than candidate `c`.
-fn beaten_by(c: usize, etas: &[Vec<Option<f64>>], alpha: f64) -> usize {
-    (0..etas.len())
-        .filter(|&b| b != c && significantly_lower(&etas[b], &etas[c], alpha))
-        .count()
-}
-
-/// One-sided paired t-test at level `alpha` that `better` has lower ln η_r than `worse`.
-fn significantly_lower(better: &[Option<f64>], worse: &[Option<f64>], alpha: f64) -> bool {
-    let log = |v: &Option<f64>| v.filter(|x| *x > 0.0).map(f64::ln);
-    let d: Vec<f64> = better
-        .iter()
-        .zip(worse)
-        .filter_map(|(b, w)| Some(log(w)? - log(b)?))
-        .collect();
-    if d.len() < 3 {
-        return false;
+/// Whether `better` beats `worse` over paired completions: the differences
+/// worse − better have mean − z·sd > 0. Non-finite differences (a candidate
+/// whose runs all diverged) count only when every one is +∞.
+fn beats(better: &[f64], worse: &[f64], z: f64) -> bool {
+    let d: Vec<f64> = worse.iter().zip(better).map(|(w, b)| w - b).collect();
+    if d.iter().any(|x| !x.is_finite()) {
+        return d.iter().all(|&x| x == f64::INFINITY);
     }
     let n = d.len() as f64;
     let mean = d.iter().sum::<f64>() / n;
     let var = d.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0);
-    if var == 0.0 {
-        return mean > 0.0;
-    }
-    let t = StudentsT::new(0.0, 1.0, n - 1.0).expect("n ≥ 3 gives a valid t distribution");
-    mean - t.inverse_cdf(1.0 - alpha) * (var / n).sqrt() > 0.0
+    mean - z * var.sqrt() > 0.0
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    #[test]
-    fn paired_test_sees_a_consistent_small_difference_that_the_noise_would_hide() {
-        // Large common noise, small consistent offset.
-        let noise: Vec<f64> = (0..20).map(|r| ((r * 7919) % 13) as f64).collect();
-        let better: Vec<Option<f64>> = noise.iter().map(|n| Some(n + 1.0)).collect();
-        let worse: Vec<Option<f64>> = noise
-            .iter()
-            .enumerate()
-            .map(|(r, n)| Some(n + 1.1 + 0.01 * (r % 3) as f64))
-            .collect();
-        assert!(significantly_lower(&better, &worse, 0.001));
-        assert!(!significantly_lower(&worse, &better, 0.001));
-        // Identical series: nobody is better.
-        assert!(!significantly_lower(&better, &better, 0.01));
-        // Too few common runs to decide.
-        let short = vec![Some(0.5), None, None, Some(0.5)];
-        assert!(!significantly_lower(&short, &[Some(1.0); 4], 0.01));
+    /// One node's errors, run r having error `per_run[r]`.
+    fn one_node(per_run: &[f64]) -> NodeErrors {
+        let mut values: Vec<(f64, u32)> = per_run.iter().enumerate().map(|(r, &v)| (v, r as u32)).collect();
+        values.sort_by(|a, b| a.0.total_cmp(&b.0));
+        NodeErrors { nodes: vec![values] }
+    }
+
+    /// `runs` errors spread evenly over [centre, centre + 0.09], in an order
+    /// that `phase` shifts, so two candidates' runs are not simply offset.
+    fn spread(centre: f64, runs: usize, phase: usize) -> Vec<f64> {
+        (0..runs)
+            .map(|r| centre + 0.01 * ((r * 7 + phase * 3) % 10) as f64)
+            .collect()
     }
 
     #[test]
-    fn a_candidate_is_dropped_only_when_keep_others_beat_it() {
-        let series = |offset: f64, phase: usize| -> Vec<Option<f64>> {
-            (0..10)
-                .map(|r| Some(offset + 0.001 * ((r + phase) % 4) as f64))
-                .collect()
+    fn a_weighted_median_is_the_median_of_the_runs_repeated() {
+        let values = [0.3, 0.1, 0.4, 0.2];
+        let errors = one_node(&values);
+        assert_eq!(weighted_median(&errors.nodes[0], &[1, 1, 1, 1]), 0.25);
+        assert_eq!(errors.eta(), 0.25);
+        for copies in [[2, 1, 1, 3], [1, 5, 1, 1], [4, 4, 1, 2]] {
+            let mut expanded: Vec<f64> = values
+                .iter()
+                .zip(copies)
+                .flat_map(|(&v, c)| std::iter::repeat_n(v, c as usize))
+                .collect();
+            expanded.sort_by(f64::total_cmp);
+            assert_eq!(
+                weighted_median(&errors.nodes[0], &copies),
+                quantile_sorted(&expanded, 0.5),
+                "copies {copies:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn each_completion_adds_the_missing_runs_as_copies_of_runs_had() {
+        let c = Completions::draw(7, 10, 100);
+        let mut mean_copies = [0.0; 10];
+        for copies in c.each() {
+            assert_eq!(copies.iter().sum::<u32>(), 100);
+            assert!(copies.iter().all(|&k| k >= 1));
+            for (m, &k) in mean_copies.iter_mut().zip(copies) {
+                *m += f64::from(k) / COMPLETIONS as f64;
+            }
+        }
+        // A Pólya urn treats the runs alike: 10 copies each on average, with a
+        // spread of about 9 per completion, so about 0.7 in the mean of 200.
+        assert!(mean_copies.iter().all(|m| (m - 10.0).abs() < 3.0), "{mean_copies:?}");
+        assert_eq!(c.copies, Completions::draw(7, 10, 100).copies, "one key, one draw");
+    }
+
+    #[test]
+    fn a_small_consistent_lead_decides_near_the_end_and_not_early() {
+        // c's median is 0.05 behind b's over 10 runs, against a run-to-run
+        // spread of 0.09: over 12 runs only two are missing and the lead stands,
+        // over 1000 runs the 990 missing ones could overturn it.
+        let b = one_node(&spread(1.0, 10, 0));
+        let c = one_node(&spread(1.05, 10, 1));
+        let z = Normal::standard().inverse_cdf(0.999);
+        let judged = |runs| {
+            let completions = Completions::draw(0, 10, runs);
+            let completed = |e: &NodeErrors| completions.each().map(|k| e.completed_eta(k)).collect::<Vec<_>>();
+            beats(&completed(&b), &completed(&c), z)
         };
-        let etas = vec![series(1.0, 0), series(2.0, 0), series(3.0, 0), series(3.0 + 1e-9, 1)];
-        assert_eq!(beaten_by(0, &etas, 0.01), 0);
-        assert_eq!(beaten_by(1, &etas, 0.01), 1);
-        assert_eq!(beaten_by(2, &etas, 0.01), 2);
+        assert!(judged(12));
+        assert!(!judged(1000));
+    }
+
+    #[test]
+    fn a_candidate_is_dropped_only_when_each_leader_beats_it() {
+        let monte_carlo = MonteCarlo::new(1).unwrap();
+        let racing = Racing {
+            keep: 2,
+            confidence: 0.9,
+            round: 10,
+        };
+        let completions = Completions::draw(3, 20, 40);
+        let errors: Vec<NodeErrors> = [1.0, 1.1, 1.105, 3.0]
+            .iter()
+            .enumerate()
+            .map(|(phase, &centre)| one_node(&spread(centre, 20, phase)))
+            .collect();
+        // Both leaders (1.0, 1.1) beat 3.0; 1.1 does not beat 1.105.
         assert_eq!(
-            beaten_by(3, &etas, 0.01),
-            2,
-            "a difference of 1e-9 within noise 1e-3 is not significant"
+            survivors(&errors, &completions, racing, &monte_carlo),
+            [true, true, true, false]
+        );
+        // With a single leader, 1.0 beats both 1.105 and 3.0.
+        let one = Racing { keep: 1, ..racing };
+        assert_eq!(
+            survivors(&errors, &completions, one, &monte_carlo),
+            [true, false, false, false]
         );
     }
 
     #[test]
-    fn each_claim_of_an_elimination_is_tested_at_the_confidence_shared_over_keep() {
-        // Ten equal leaders and one set behind them by ln-differences 1 ± 0.857:
-        // t ≈ 3.50 on 9 degrees of freedom, between the one-sided quantiles at
-        // 0.99 (2.82) and 0.999 (4.30).
-        let leader = vec![Some(1.0); 10];
-        let behind: Vec<Option<f64>> = (0..10)
-            .map(|r| Some(f64::exp(if r % 2 == 0 { 1.857 } else { 0.143 })))
-            .collect();
-        let mut etas = vec![leader; 10];
-        etas.push(behind);
-        let racing = |confidence| Racing {
-            keep: 10,
-            confidence,
-            round: 10,
+    fn runs_that_all_diverged_lose_to_any_finished_candidate() {
+        let diverged = NodeErrors {
+            nodes: vec![Vec::new()],
         };
-        assert!((racing(0.99).test_level() - 0.001).abs() < 1e-15);
-        // Each test at 0.001: no leader beats it, so it keeps its runs.
-        assert!(survivors(&etas, racing(0.99)).iter().all(|&k| k));
-        // Each test at 0.01 (confidence 0.9 over 10 claims): all ten beat it.
-        let at_90 = survivors(&etas, racing(0.9));
-        assert!(at_90[..10].iter().all(|&k| k));
-        assert!(!at_90[10]);
+        assert_eq!(diverged.eta(), f64::INFINITY);
+        assert!(beats(&[1.0, 2.0], &[f64::INFINITY, f64::INFINITY], 3.0));
+        assert!(!beats(&[f64::INFINITY, 2.0], &[f64::INFINITY, 3.0], 3.0));
     }
 
     #[test]
@@ -218,6 +380,7 @@ mod tests {
             round: 10,
         };
         assert!(ok.check().is_ok());
+        assert!((ok.claim_level() - 0.001).abs() < 1e-15);
         assert!(Racing { keep: 0, ..ok }.check().is_err());
         assert!(Racing { confidence: 1.0, ..ok }.check().is_err());
         assert!(Racing { round: 2, ..ok }.check().is_err());
