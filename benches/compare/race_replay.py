@@ -12,17 +12,21 @@ usual racing test for comparison, a paired t-test on the log of each run's mean
 error over nodes (a statistic η, a mean of per-node medians, does not rank by). With --racing it checks the replay against a real racing result
 (its per-set `runs`).
 
+The fixed-runs folder needs its journal, progress.jsonl or progress.jsonl.gz
+(results/chain15-k2-f32-fixed and results/chain15-k3-f32-fixed hold theirs).
 Needs NumPy. Usage (chain15, Kuramoto, one variable per node):
   sensor-search simulate --graph chain15 --csv truth.csv
-  sensor-search --graph chain15 --k 2 --fixed-runs --out fixed
-  python3 benches/compare/race_replay.py truth.csv fixed --racing racing/result.json
+  python3 benches/compare/race_replay.py truth.csv results/chain15-k2-f32-fixed \
+      --racing results/chain15-k2-f32/result.json
 """
 import argparse
 import csv
+import gzip
 import json
 import math
 import statistics
 import struct
+from pathlib import Path
 
 import numpy as np
 
@@ -85,7 +89,9 @@ def per_node_errors(truth_csv, fixed_dir, vars_per_node):
     norm = data if vars_per_node == 1 else np.sqrt((data.reshape(len(data), nodes, vars_per_node) ** 2).sum(-1))
     ranges = norm.max(0) - norm.min(0)
     errors, seed = {}, None
-    for line in open(f"{fixed_dir}/progress.jsonl"):
+    journal = Path(fixed_dir) / "progress.jsonl"
+    lines = open(journal) if journal.exists() else gzip.open(f"{journal}.gz", "rt")
+    for line in lines:
         block = json.loads(line)
         if "outcomes" not in block:
             seed = block["config"]["seed"] if "config" in block else seed
