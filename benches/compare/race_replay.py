@@ -111,11 +111,12 @@ def median_sorted(v):
     return v[lo] + (v[hi] - v[lo]) * (pos - lo)
 
 
-def mean_over_nodes(values):
+def plain_sum(values):
+    """Left-to-right float sum, as Rust's Iterator::sum (Python 3.12's sum() compensates)."""
     total = 0.0
     for v in values:
         total += v
-    return total / len(values)
+    return total
 
 
 def judged_etas(errors, copies):
@@ -124,8 +125,8 @@ def judged_etas(errors, copies):
     if not finished.any():
         return math.inf, np.full(len(copies), math.inf)
     estimate, completed = [], []
+    runs = np.nonzero(finished)[0]
     for i in range(errors.shape[1]):
-        runs = np.nonzero(finished)[0]
         order = runs[np.argsort(errors[runs, i], kind="stable")]
         values = errors[order, i]
         estimate.append(median_sorted(values))
@@ -138,15 +139,16 @@ def judged_etas(errors, copies):
         b = values[np.argmax(cum > hi[:, None], axis=1)]
         completed.append(a + (b - a) * (pos - lo))
     completed = np.array(completed)  # nodes x completions
-    return mean_over_nodes(estimate), np.array([mean_over_nodes(completed[:, j]) for j in range(len(copies))])
+    nodes = errors.shape[1]
+    return plain_sum(estimate) / nodes, np.array([plain_sum(completed[:, j]) / nodes for j in range(len(copies))])
 
 
 def beats(better, worse, z):
     d = [w - b for w, b in zip(worse.tolist(), better.tolist())]
     if any(not math.isfinite(x) for x in d):
         return all(x == math.inf for x in d)
-    mean = sum(d) / len(d)
-    var = sum((x - mean) * (x - mean) for x in d) / (len(d) - 1)
+    mean = plain_sum(d) / len(d)
+    var = plain_sum((x - mean) * (x - mean) for x in d) / (len(d) - 1)
     return mean - z * math.sqrt(var) > 0
 
 

@@ -24,7 +24,7 @@
 
 use netobs_dynamics::stream::{Purpose, stream};
 use netobs_dynamics::{SensorSet, StateLayout, VectorField};
-use netobs_filter::{Experiment, MonteCarlo, Ranges, RunOutcome, quantile_sorted};
+use netobs_filter::{Experiment, MonteCarlo, Ranges, RunOutcome};
 use rand::Rng;
 use rayon::prelude::*;
 use statrs::distribution::{ContinuousCDF, Normal};
@@ -33,7 +33,7 @@ use crate::SearchError;
 use crate::evaluation::{Control, evaluate};
 
 /// Completions of the missing runs drawn at each decision.
-pub const COMPLETIONS: usize = 200;
+const COMPLETIONS: usize = 200;
 
 /// Racing settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -163,6 +163,8 @@ impl Completions {
 /// One candidate's NRMSE_{i,r} over its finished runs, sorted per node, with
 /// the run each value came from.
 struct NodeErrors {
+    /// Runs had, finished or not.
+    runs: usize,
     nodes: Vec<Vec<(f64, u32)>>,
 }
 
@@ -181,51 +183,52 @@ impl NodeErrors {
                 values
             })
             .collect();
-        NodeErrors { nodes }
+        NodeErrors {
+            runs: outcomes.len(),
+            nodes,
+        }
     }
 
     /// η over the runs had (as [`netobs_filter::EtaScore`] computes it);
     /// +∞ when every run diverged.
     fn eta(&self) -> f64 {
-        let mut sorted = Vec::new();
-        self.mean_over_nodes(|values| {
-            sorted.clear();
-            sorted.extend(values.iter().map(|v| v.0));
-            quantile_sorted(&sorted, 0.5)
-        })
+        self.completed_eta(&vec![1; self.runs])
     }
 
-    /// η over one completion, each run weighted by its copies.
+    /// η over one completion, each run weighted by its copies; +∞ when every
+    /// run diverged.
     fn completed_eta(&self, copies: &[u32]) -> f64 {
-        self.mean_over_nodes(|values| weighted_median(values, copies))
-    }
-
-    fn mean_over_nodes(&self, mut median: impl FnMut(&[(f64, u32)]) -> f64) -> f64 {
-        if self.nodes.first().is_none_or(|v| v.is_empty()) {
+        // Every node has the same finished runs, so one total serves them all.
+        let Some(first) = self.nodes.first().filter(|v| !v.is_empty()) else {
             return f64::INFINITY;
-        }
-        self.nodes.iter().map(|v| median(v)).sum::<f64>() / self.nodes.len() as f64
+        };
+        let total: u64 = first.iter().map(|v| u64::from(copies[v.1 as usize])).sum();
+        self.nodes
+            .iter()
+            .map(|v| weighted_median(v, copies, total))
+            .sum::<f64>()
+            / self.nodes.len() as f64
     }
 }
 
-/// The median of sorted `values` with run r repeated `copies[r]` times,
-/// interpolated as [`quantile_sorted`] interpolates.
-fn weighted_median(values: &[(f64, u32)], copies: &[u32]) -> f64 {
-    let total: u64 = values.iter().map(|v| u64::from(copies[v.1 as usize])).sum();
+/// The median of sorted `values` with run r repeated `copies[r]` times
+/// (`total` copies in all), interpolated as [`netobs_filter::quantile_sorted`]
+/// interpolates, in one pass.
+fn weighted_median(values: &[(f64, u32)], copies: &[u32], total: u64) -> f64 {
     let pos = 0.5 * (total - 1) as f64;
     let (lo, hi) = (pos.floor() as u64, pos.ceil() as u64);
-    let at = |index: u64| {
-        let mut seen = 0u64;
-        values
-            .iter()
-            .find(|v| {
-                seen += u64::from(copies[v.1 as usize]);
-                seen > index
-            })
-            .map_or(f64::INFINITY, |v| v.0)
-    };
-    let (a, b) = (at(lo), at(hi));
-    a + (b - a) * (pos - lo as f64)
+    let mut seen = 0u64;
+    let mut at_lo = None;
+    for &(value, run) in values {
+        seen += u64::from(copies[run as usize]);
+        if seen > lo {
+            let a = *at_lo.get_or_insert(value);
+            if seen > hi {
+                return a + (value - a) * (pos - lo as f64);
+            }
+        }
+    }
+    f64::INFINITY
 }
 
 /// Which candidates keep receiving runs: all but those that each of the `keep`
@@ -263,13 +266,18 @@ fn beats(better: &[f64], worse: &[f64], z: f64) -> bool {
 
 #[cfg(test)]
 mod tests {
+    use netobs_filter::quantile_sorted;
+
     use super::*;
 
     /// One node's errors, run r having error `per_run[r]`.
     fn one_node(per_run: &[f64]) -> NodeErrors {
         let mut values: Vec<(f64, u32)> = per_run.iter().enumerate().map(|(r, &v)| (v, r as u32)).collect();
         values.sort_by(|a, b| a.0.total_cmp(&b.0));
-        NodeErrors { nodes: vec![values] }
+        NodeErrors {
+            runs: per_run.len(),
+            nodes: vec![values],
+        }
     }
 
     /// `runs` errors spread evenly over [centre, centre + 0.09], in an order
@@ -284,7 +292,7 @@ mod tests {
     fn a_weighted_median_is_the_median_of_the_runs_repeated() {
         let values = [0.3, 0.1, 0.4, 0.2];
         let errors = one_node(&values);
-        assert_eq!(weighted_median(&errors.nodes[0], &[1, 1, 1, 1]), 0.25);
+        assert_eq!(weighted_median(&errors.nodes[0], &[1, 1, 1, 1], 4), 0.25);
         assert_eq!(errors.eta(), 0.25);
         for copies in [[2, 1, 1, 3], [1, 5, 1, 1], [4, 4, 1, 2]] {
             let mut expanded: Vec<f64> = values
@@ -294,7 +302,7 @@ mod tests {
                 .collect();
             expanded.sort_by(f64::total_cmp);
             assert_eq!(
-                weighted_median(&errors.nodes[0], &copies),
+                weighted_median(&errors.nodes[0], &copies, copies.iter().map(|&c| u64::from(c)).sum()),
                 quantile_sorted(&expanded, 0.5),
                 "copies {copies:?}"
             );
@@ -365,6 +373,7 @@ mod tests {
     #[test]
     fn runs_that_all_diverged_lose_to_any_finished_candidate() {
         let diverged = NodeErrors {
+            runs: 3,
             nodes: vec![Vec::new()],
         };
         assert_eq!(diverged.eta(), f64::INFINITY);
