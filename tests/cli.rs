@@ -267,8 +267,26 @@ fn rank_writes_json_and_csv_into_the_output_directory() {
     let json: Value = serde_json::from_slice(&std::fs::read(out.join("result.json")).unwrap()).unwrap();
     assert_eq!(json["sets"].as_array().unwrap().len(), 5);
     let csv = std::fs::read_to_string(out.join("result.csv")).unwrap();
-    assert!(csv.starts_with("rank,tie_group,sensors,variables,eta"));
+    assert!(csv.starts_with(
+        "rank,tie_group,sensors,variables,eta,eta_q1,eta_q3,eta_ci_lo,eta_ci_hi,ratio_to_best,ratio_ci_lo,\
+         ratio_ci_hi,indistinguishable_from_best,runs"
+    ));
     assert_eq!(csv.lines().count(), 6);
+    // η's interval brackets it; the best set is its own match, and every other
+    // set's ratio to it is η over η's best over the same runs.
+    let sets = json["sets"].as_array().unwrap();
+    let best_eta = sets[0]["eta"].as_f64().unwrap();
+    assert_eq!(sets[0]["ratio_to_best"], 1.0);
+    assert_eq!(sets[0]["indistinguishable_from_best"], true);
+    for s in sets {
+        let (eta, ci) = (s["eta"].as_f64().unwrap(), &s["eta_ci"]);
+        assert!(ci[0].as_f64().unwrap() <= eta && eta <= ci[1].as_f64().unwrap(), "{s}");
+        let ratio = s["ratio_to_best"].as_f64().unwrap();
+        assert!((ratio - eta / best_eta).abs() < 1e-12 * ratio, "{s}");
+        let inside =
+            s["ratio_to_best_ci"][0].as_f64().unwrap() <= 1.0 && 1.0 <= s["ratio_to_best_ci"][1].as_f64().unwrap();
+        assert_eq!(s["indistinguishable_from_best"], inside);
+    }
 }
 
 #[test]

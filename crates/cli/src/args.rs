@@ -244,7 +244,8 @@ pub struct RankArgs {
     /// Set size: K, a range A..B, or all.
     #[arg(long, value_name = "K")]
     pub k: Option<String>,
-    /// Bootstrap replicates for the correlation confidence intervals.
+    /// Bootstrap replicates for the 95% intervals: the correlations', each set's η and its paired
+    /// comparison with the best set.
     #[arg(long, default_value_t = RankRequest::default().bootstrap)]
     pub bootstrap: usize,
     /// Order by: eta, deltao, gramian (λ_min), path-length or mismatch; η is always computed.

@@ -65,6 +65,10 @@ pub struct RankedPoint {
     pub eta: f64,
     pub q1: f64,
     pub q3: f64,
+    /// η's 95 % bootstrap interval.
+    pub ci: Option<(f64, f64)>,
+    /// Indistinguishable from the best set (paired, 95 %).
+    pub like_best: bool,
 }
 
 /// One point of [`eta_vs_count`]: `(k, eta, q1, q3)`.
@@ -262,7 +266,11 @@ pub fn ranked_sets(title: &str, sets: &[RankedPoint], log_y: bool) -> anyhow::Re
     let values = || {
         points
             .iter()
-            .flat_map(|(_, p)| [p.eta, p.q1, p.q3])
+            .flat_map(|(_, p)| {
+                [p.eta, p.q1, p.q3]
+                    .into_iter()
+                    .chain(p.ci.into_iter().flat_map(|(a, b)| [a, b]))
+            })
             .filter(|v| v.is_finite())
     };
     let n = sets.len();
@@ -391,21 +399,46 @@ where
                 .iter()
                 .map(|&(x, a, b)| PathElement::new(vec![(x, a), (x, b)], bar)),
         )?
-        .label("IQR (Q1–Q3)")
+        .label("IQR of the runs (ties as in the study)")
         .legend(move |(x, y)| PathElement::new(vec![(x + 8, y - 6), (x + 8, y + 6)], bar));
     if let Some(c) = cap {
         chart.draw_series(with_iqr.iter().flat_map(|&(x, a, b)| {
             [a, b].map(|v| EmptyElement::at((x, v)) + PathElement::new(vec![(-c, 0), (c, 0)], bar))
         }))?;
     }
+    let ci_bar = COLOURS[1].mix(0.8).stroke_width(3);
+    let with_ci: Vec<(f64, f64, f64)> = points
+        .iter()
+        .filter_map(|&(x, p)| p.ci.map(|(a, b)| (x, a, b)))
+        .filter(|&(_, a, b)| a.is_finite() && b.is_finite() && (!log || a > 0.0))
+        .collect();
+    if !with_ci.is_empty() {
+        chart
+            .draw_series(
+                with_ci
+                    .iter()
+                    .map(|&(x, a, b)| PathElement::new(vec![(x, a), (x, b)], ci_bar)),
+            )?
+            .label("η's 95% bootstrap interval")
+            .legend(move |(x, y)| PathElement::new(vec![(x + 8, y - 6), (x + 8, y + 6)], ci_bar));
+    }
     let radius = if n <= 40 { 4 } else { 3 };
+    let compared = points.iter().any(|(_, p)| p.like_best);
+    let like_best = if compared {
+        "η, filled: indistinguishable from the best (paired, 95%)"
+    } else {
+        "η"
+    };
     chart
-        .draw_series(
-            points
-                .iter()
-                .map(|&(x, p)| Circle::new((x, p.eta), radius, COLOURS[0].filled())),
-        )?
-        .label("η")
+        .draw_series(points.iter().map(|&(x, p)| {
+            let style = if p.like_best || !compared {
+                COLOURS[0].filled()
+            } else {
+                COLOURS[0].stroke_width(2)
+            };
+            Circle::new((x, p.eta), radius, style)
+        }))?
+        .label(like_best)
         .legend(move |(x, y)| Circle::new((x + 8, y), radius, COLOURS[0].filled()));
 
     if listed == 0 {
@@ -877,13 +910,23 @@ mod tests {
                     eta,
                     q1: eta * 0.8,
                     q3: eta * 1.3,
+                    ci: Some((eta * 0.95, eta * 1.05)),
+                    like_best: i < 10,
                 }
             })
             .collect();
         for log in [false, true] {
             let svg = ranked_sets("Ranked pairs", &sets, log).unwrap();
             well_formed(&svg);
-            for text in ["Ranked pairs", "rank", ETA_LABEL, "{1, 15}"] {
+            for text in [
+                "Ranked pairs",
+                "rank",
+                ETA_LABEL,
+                "{1, 15}",
+                "ties as in the study",
+                "bootstrap interval",
+                "indistinguishable from the best",
+            ] {
                 assert!(svg.contains(text), "missing {text} (log {log})");
             }
         }
@@ -996,6 +1039,8 @@ mod tests {
                     eta: 0.0,
                     q1: nan,
                     q3: 0.0,
+                    ci: Some((nan, 0.0)),
+                    like_best: true,
                 }],
                 true,
             )
@@ -1007,6 +1052,8 @@ mod tests {
                     eta: 2.0,
                     q1: 2.0,
                     q3: 2.0,
+                    ci: Some((2.0, 2.0)),
+                    like_best: true,
                 }],
                 true,
             )
@@ -1018,6 +1065,8 @@ mod tests {
                     eta: nan,
                     q1: 1.0,
                     q3: 2.0,
+                    ci: None,
+                    like_best: false,
                 }],
                 false,
             )

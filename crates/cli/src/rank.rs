@@ -85,6 +85,12 @@ fn write_plots(
                 eta: e.eta?,
                 q1: e.eta_q1?,
                 q3: e.eta_q3?,
+                ci: r.scored.uncertainty.map(|u| u.eta_ci),
+                like_best: r
+                    .scored
+                    .uncertainty
+                    .and_then(|u| u.vs_best)
+                    .is_some_and(|v| v.indistinguishable_from_best()),
             })
         })
         .collect();
@@ -145,6 +151,12 @@ fn ranking_csv(sets: &[SetRecord], filter: &str) -> Result<Vec<u8>> {
         "eta",
         "eta_q1",
         "eta_q3",
+        "eta_ci_lo",
+        "eta_ci_hi",
+        "ratio_to_best",
+        "ratio_ci_lo",
+        "ratio_ci_hi",
+        "indistinguishable_from_best",
         "runs",
         "diverged",
         health_column,
@@ -170,6 +182,13 @@ fn ranking_csv(sets: &[SetRecord], filter: &str) -> Result<Vec<u8>> {
                 csv_number(s.eta.eta),
                 csv_number(s.eta.eta_q1),
                 csv_number(s.eta.eta_q3),
+                csv_number(s.eta_ci.map(|c| c[0])),
+                csv_number(s.eta_ci.map(|c| c[1])),
+                csv_number(s.ratio_to_best),
+                csv_number(s.ratio_to_best_ci.map(|c| c[0])),
+                csv_number(s.ratio_to_best_ci.map(|c| c[1])),
+                s.indistinguishable_from_best
+                    .map_or_else(String::new, |b| b.to_string()),
                 s.eta.runs.to_string(),
                 s.eta.diverged.to_string(),
                 csv_number(output::health(&s.eta.health)),
@@ -217,12 +236,14 @@ fn table(ranking: &Ranking, layout: &StateLayout, graph: &Graph, doc: &RankDocum
     };
     let _ = writeln!(
         t,
-        "\nranked by {} (best first)\n{:>5}  {:>4}  {:<16} {:>9}  {:<21} {:>10} {:>11}  {:>8}{extra}",
+        "\nranked by {} (best first)\n{:>5}  {:>4}  {:<16} {:>9}  {:<21} {:<24} {:<21} {:>10} {:>11}  {:>8}{extra}",
         c.score,
         "rank",
         "tie",
         "sensors",
         "eta",
+        "95% CI",
+        "x best [95% CI]",
         "IQR",
         output::health_head(c.filter.filter),
         "path_length",
@@ -234,6 +255,19 @@ fn table(ranking: &Ranking, layout: &StateLayout, graph: &Graph, doc: &RankDocum
         let iqr = match (s.eta.eta_q1, s.eta.eta_q3) {
             (Some(a), Some(b)) => format!("[{a:.5}, {b:.5}]"),
             _ => "-".into(),
+        };
+        let ci = s
+            .uncertainty
+            .map_or_else(|| "-".into(), |u| format!("[{:.5}, {:.5}]", u.eta_ci.0, u.eta_ci.1));
+        let vs_best = match s.uncertainty.and_then(|u| u.vs_best) {
+            Some(v) => format!(
+                "{:.3} [{:.3}, {:.3}] {}",
+                v.ratio,
+                v.ratio_ci.0,
+                v.ratio_ci.1,
+                if v.indistinguishable_from_best() { "=" } else { " " }
+            ),
+            None => "-".into(),
         };
         let mut notes = Vec::new();
         if s.eta.runs < c.filter.runs as usize {
@@ -260,11 +294,13 @@ fn table(ranking: &Ranking, layout: &StateLayout, graph: &Graph, doc: &RankDocum
         };
         let _ = writeln!(
             t,
-            "{:>5}  {:>4}  {:<16} {:>9}  {:<21} {:>10} {:>11}  {:>8}{extra}{}",
+            "{:>5}  {:>4}  {:<16} {:>9}  {:<21} {:<24} {:<21} {:>10} {:>11}  {:>8}{extra}{}",
             ranked.rank,
             ranked.tie_group,
             label,
             cell(s.eta.eta, 5),
+            ci,
+            vs_best,
             iqr,
             cell(s.eta.ess_fraction.or(s.eta.spread_ratio), 3),
             cell(s.heuristics.path_length, 0),
@@ -294,7 +330,7 @@ fn table(ranking: &Ranking, layout: &StateLayout, graph: &Graph, doc: &RankDocum
     let runs_done: usize = ranking.sets.iter().map(|s| s.scored.eta.runs).sum();
     let racing = match &c.racing {
         Some(r) => format!(
-            " · racing kept the best {} at confidence {}: {} of {} runs",
+            "racing kept the best {} at confidence {}: {} of {} runs · ",
             r.keep,
             r.confidence,
             runs_done,
@@ -302,9 +338,20 @@ fn table(ranking: &Ranking, layout: &StateLayout, graph: &Graph, doc: &RankDocum
         ),
         None => String::new(),
     };
+    let like_best = |s: &&SetRecord| s.indistinguishable_from_best == Some(true);
     let _ = writeln!(
         t,
-        "\ntie = interquartile ranges overlap the group's best set{racing} · wall time {:.1} s on {} threads",
+        "\n= : {} of {} sets are indistinguishable from the best at 95%: the paired bootstrap interval of \
+         eta(set)/eta(best) over the runs both had (x best) contains 1\n\
+         tie: the study's criterion, interquartile ranges of the runs overlap the group's best set ({} sets in the \
+         best's group); 95% CI: bootstrap interval of eta over the set's runs",
+        doc.sets.iter().filter(like_best).count(),
+        doc.sets.len(),
+        doc.sets.iter().filter(|s| s.tie_group == 1).count()
+    );
+    let _ = writeln!(
+        t,
+        "{racing}wall time {:.1} s on {} threads",
         doc.timing.wall_seconds, doc.timing.threads
     );
     t

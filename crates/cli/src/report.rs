@@ -128,15 +128,31 @@ pub fn write(dir: &Path, doc: &Value) -> Result<()> {
     );
     let _ = writeln!(
         md,
-        "## Best sets\n\n| rank | sensors | η | IQR | runs | path length | mismatch |\n|---|---|---|---|---|---|---|"
+        "## Best sets\n\n| rank | sensors | η | η 95% CI | η / best η [95% CI] | IQR (the study's) | runs | path length | mismatch |\n|---|---|---|---|---|---|---|---|---|"
     );
     for s in sets.iter().take(10) {
+        let vs_best = if s["ratio_to_best"].is_null() {
+            "-".to_string()
+        } else {
+            let like = if s["indistinguishable_from_best"].as_bool() == Some(true) {
+                " ≈ best"
+            } else {
+                ""
+            };
+            format!(
+                "{:.3} [{:.3}, {:.3}]{like}",
+                s["ratio_to_best"].as_f64().unwrap_or(f64::NAN),
+                s["ratio_to_best_ci"][0].as_f64().unwrap_or(f64::NAN),
+                s["ratio_to_best_ci"][1].as_f64().unwrap_or(f64::NAN)
+            )
+        };
         let _ = writeln!(
             md,
-            "| {} | {} | {} | [{}, {}] | {} | {} | {} |",
+            "| {} | {} | {} | {} | {vs_best} | [{}, {}] | {} | {} | {} |",
             text(&s["rank"]),
             sensors(s),
             num(&s["eta"]),
+            interval(&s["eta_ci"]),
             num(&s["eta_q1"]),
             num(&s["eta_q3"]),
             text(&s["runs"]),
@@ -144,13 +160,29 @@ pub fn write(dir: &Path, doc: &Value) -> Result<()> {
             num(&s["dynamical_mismatch"]),
         );
     }
-    let groups: Vec<u64> = sets.iter().filter_map(|s| s["tie_group"].as_u64()).collect();
-    let tied_with_best = groups.iter().filter(|&&g| g == 1).count();
-    let _ = writeln!(
-        md,
-        "\n{tied_with_best} of {} sets have interquartile ranges overlapping the best set's: η does not tell them apart.\n",
-        sets.len()
-    );
+    let iqr_ties = sets.iter().filter(|s| s["tie_group"].as_u64() == Some(1)).count();
+    let paired = sets
+        .iter()
+        .filter(|s| s["indistinguishable_from_best"].as_bool() == Some(true))
+        .count();
+    let compared = sets.iter().any(|s| s["indistinguishable_from_best"].is_boolean());
+    let _ = if compared {
+        writeln!(
+            md,
+            "\n**{paired} of {} sets are indistinguishable from the best** at 95 %: the paired bootstrap interval \
+             of η(set)/η(best), over the runs both had with common random numbers, contains 1. By the study's \
+             criterion (interquartile ranges of the per-run errors overlapping the best set's) {iqr_ties} sets tie \
+             with it; that criterion measures the spread of single runs, not the uncertainty of η.\n",
+            sets.len()
+        )
+    } else {
+        writeln!(
+            md,
+            "\n{iqr_ties} of {} sets have interquartile ranges overlapping the best set's (the study's criterion; \
+             this result carries no paired comparison).\n",
+            sets.len()
+        )
+    };
 
     let _ = writeln!(
         md,
@@ -407,6 +439,14 @@ fn text(v: &Value) -> String {
         Value::String(s) => s.clone(),
         Value::Null => "-".into(),
         other => other.to_string(),
+    }
+}
+
+/// A `[lo, hi]` pair, or `-`.
+fn interval(v: &Value) -> String {
+    match (v[0].as_f64(), v[1].as_f64()) {
+        (Some(lo), Some(hi)) => format!("[{lo:.5}, {hi:.5}]"),
+        _ => "-".into(),
     }
 }
 

@@ -28,6 +28,9 @@ pub enum Purpose {
     Parameters = 7,
     /// Racing's completions of the runs candidates have not had yet.
     Racing = 8,
+    /// Bootstrap resamples of the Monte Carlo runs (η's intervals and the
+    /// paired comparisons with the best set).
+    RunBootstrap = 9,
 }
 
 /// SplitMix64 finaliser: a bijective 64-bit mixer.

@@ -187,8 +187,6 @@ pub struct EtaScore {
     pub nodes: Vec<Quartiles>,
     /// Per variable name (x, y, z): mean over nodes of the median per-variable NRMSE.
     pub variables: Vec<(String, f64)>,
-    /// Per finished run: mean over nodes of NRMSE_{i,r} (the run's own η).
-    pub run_eta: Vec<f64>,
     /// Runs evaluated, diverged included.
     pub runs: usize,
     pub diverged: usize,
@@ -261,19 +259,14 @@ impl EtaScore {
         let finished: Vec<&RunOutcome> = outcomes.iter().filter(|o| !o.diverged).collect();
         let mut node_nrmse = vec![Vec::with_capacity(finished.len()); nodes];
         let mut var_nrmse = vec![Vec::with_capacity(finished.len()); layout.dim()];
-        let mut run_eta = Vec::with_capacity(finished.len());
         for o in &finished {
             let k = o.steps.max(1) as f64;
-            let mut sum = 0.0;
             for (i, list) in node_nrmse.iter_mut().enumerate() {
-                let e = o.node_nrmse(i, vars, ranges);
-                list.push(e);
-                sum += e;
+                list.push(o.node_nrmse(i, vars, ranges));
             }
             for (v, list) in var_nrmse.iter_mut().enumerate() {
                 list.push((o.squared_error[v] / k).sqrt() / ranges.variable[v]);
             }
-            run_eta.push(sum / nodes as f64);
         }
         let node_q: Vec<Quartiles> = node_nrmse.iter_mut().filter_map(|v| Quartiles::of(v)).collect();
         let mean = |f: fn(&Quartiles) -> f64| {
@@ -303,7 +296,6 @@ impl EtaScore {
             eta_q3: mean(|q| q.q3),
             nodes: node_q,
             variables,
-            run_eta,
             runs: outcomes.len(),
             diverged: outcomes.len() - finished.len(),
         }
@@ -354,7 +346,6 @@ mod tests {
         assert_eq!(s.nodes[0].median, 2.0);
         assert_eq!(s.nodes[1].median, 1.0);
         assert_eq!(s.eta, Some(1.5));
-        assert_eq!(s.run_eta, vec![1.0, 2.0, 1.5]);
         let all_diverged = EtaScore::from_runs(&runs[3..], &layout, &ranges);
         assert_eq!(all_diverged.eta, None);
         assert_eq!(all_diverged.diverged, 1);

@@ -43,9 +43,20 @@ pub struct RankConfig {
 #[derive(Debug, Clone, Serialize)]
 pub struct SetRecord {
     pub rank: usize,
+    /// The study's ties: sets whose interquartile range overlaps that of their
+    /// group's best set share a group.
     pub tie_group: usize,
     #[serde(flatten)]
     pub eta: EtaRecord,
+    /// η's 95 % percentile-bootstrap interval over the set's runs.
+    pub eta_ci: Option<[f64; 2]>,
+    /// η(set)/η(best) over the runs both had, with its 95 % paired-bootstrap
+    /// interval ([`netobs_search::EtaUncertainty`]).
+    pub ratio_to_best: Option<f64>,
+    pub ratio_to_best_ci: Option<[f64; 2]>,
+    pub paired_runs: Option<usize>,
+    /// The ratio's interval contains 1.
+    pub indistinguishable_from_best: Option<bool>,
     pub path_length: Option<f64>,
     pub p_center: Option<f64>,
     pub dynamical_mismatch: Option<f64>,
@@ -110,10 +121,16 @@ fn set_record(ranked: &RankedSet, layout: &StateLayout, graph: &Graph) -> SetRec
     let s = &ranked.scored;
     let h = &s.heuristics;
     let o = s.observability.as_ref();
+    let vs_best = s.uncertainty.and_then(|u| u.vs_best);
     SetRecord {
         rank: ranked.rank,
         tie_group: ranked.tie_group,
         eta: EtaRecord::of(&s.set, &s.eta, layout, graph),
+        eta_ci: s.uncertainty.map(|u| [u.eta_ci.0, u.eta_ci.1]),
+        ratio_to_best: vs_best.map(|v| v.ratio),
+        ratio_to_best_ci: vs_best.map(|v| [v.ratio_ci.0, v.ratio_ci.1]),
+        paired_runs: vs_best.map(|v| v.runs),
+        indistinguishable_from_best: vs_best.map(|v| v.indistinguishable_from_best()),
         path_length: h.path_length,
         p_center: h.p_center,
         dynamical_mismatch: h.dynamical_mismatch,

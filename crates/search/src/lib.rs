@@ -8,11 +8,13 @@ mod error;
 mod evaluation;
 mod greedy;
 mod heuristics;
+mod node_errors;
 mod observability;
 mod racing;
 mod rank;
 #[cfg(test)]
 mod testing;
+mod uncertainty;
 
 pub use correlation::{RankCorrelation, kendall, rank_correlation, ranks, spearman};
 pub use enumerate::{Combinations, SizeRange, all_sets, binomial};
@@ -23,3 +25,4 @@ pub use heuristics::{HeuristicScores, Heuristics};
 pub use observability::{ObservabilityScorer, ObservabilityScores};
 pub use racing::{Racing, race};
 pub use rank::{MEASURES, Objective, RankSettings, RankedSet, Ranking, ScoredSet, rank_scored, rank_sets};
+pub use uncertainty::{CONFIDENCE, EtaUncertainty, VsBest, eta_uncertainties};

@@ -23,7 +23,7 @@
 //! is corrected for.
 
 use netobs_dynamics::stream::{Purpose, stream};
-use netobs_dynamics::{SensorSet, StateLayout, VectorField};
+use netobs_dynamics::{SensorSet, VectorField};
 use netobs_filter::{Experiment, MonteCarlo, Ranges, RunOutcome};
 use rand::Rng;
 use rayon::prelude::*;
@@ -31,6 +31,7 @@ use statrs::distribution::{ContinuousCDF, Normal};
 
 use crate::SearchError;
 use crate::evaluation::{Control, evaluate};
+use crate::node_errors::NodeErrors;
 
 /// Completions of the missing runs drawn at each decision.
 const COMPLETIONS: usize = 200;
@@ -160,77 +161,6 @@ impl Completions {
     }
 }
 
-/// One candidate's NRMSE_{i,r} over its finished runs, sorted per node, with
-/// the run each value came from.
-struct NodeErrors {
-    /// Runs had, finished or not.
-    runs: usize,
-    nodes: Vec<Vec<(f64, u32)>>,
-}
-
-impl NodeErrors {
-    fn of(outcomes: &[RunOutcome], layout: &StateLayout, ranges: &Ranges) -> NodeErrors {
-        let vars = layout.vars_per_node();
-        let nodes = (0..layout.nodes())
-            .map(|i| {
-                let mut values: Vec<(f64, u32)> = outcomes
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, o)| !o.diverged)
-                    .map(|(r, o)| (o.node_nrmse(i, vars, ranges), r as u32))
-                    .collect();
-                values.sort_by(|a, b| a.0.total_cmp(&b.0));
-                values
-            })
-            .collect();
-        NodeErrors {
-            runs: outcomes.len(),
-            nodes,
-        }
-    }
-
-    /// η over the runs had (as [`netobs_filter::EtaScore`] computes it);
-    /// +∞ when every run diverged.
-    fn eta(&self) -> f64 {
-        self.completed_eta(&vec![1; self.runs])
-    }
-
-    /// η over one completion, each run weighted by its copies; +∞ when every
-    /// run diverged.
-    fn completed_eta(&self, copies: &[u32]) -> f64 {
-        // Every node has the same finished runs, so one total serves them all.
-        let Some(first) = self.nodes.first().filter(|v| !v.is_empty()) else {
-            return f64::INFINITY;
-        };
-        let total: u64 = first.iter().map(|v| u64::from(copies[v.1 as usize])).sum();
-        self.nodes
-            .iter()
-            .map(|v| weighted_median(v, copies, total))
-            .sum::<f64>()
-            / self.nodes.len() as f64
-    }
-}
-
-/// The median of sorted `values` with run r repeated `copies[r]` times
-/// (`total` copies in all), interpolated as [`netobs_filter::quantile_sorted`]
-/// interpolates, in one pass.
-fn weighted_median(values: &[(f64, u32)], copies: &[u32], total: u64) -> f64 {
-    let pos = 0.5 * (total - 1) as f64;
-    let (lo, hi) = (pos.floor() as u64, pos.ceil() as u64);
-    let mut seen = 0u64;
-    let mut at_lo = None;
-    for &(value, run) in values {
-        seen += u64::from(copies[run as usize]);
-        if seen > lo {
-            let a = *at_lo.get_or_insert(value);
-            if seen > hi {
-                return a + (value - a) * (pos - lo as f64);
-            }
-        }
-    }
-    f64::INFINITY
-}
-
 /// Which candidates keep receiving runs: all but those that each of the `keep`
 /// leaders (lowest η so far, itself excluded) beats over the completions.
 fn survivors(errors: &[NodeErrors], completions: &Completions, racing: Racing, monte_carlo: &MonteCarlo) -> Vec<bool> {
@@ -238,7 +168,7 @@ fn survivors(errors: &[NodeErrors], completions: &Completions, racing: Racing, m
     let completed: Vec<Vec<f64>> = monte_carlo.install(|| {
         errors
             .par_iter()
-            .map(|e| completions.each().map(|c| e.completed_eta(c)).collect())
+            .map(|e| completions.each().map(|c| e.weighted_eta(c)).collect())
             .collect()
     });
     let mut order: Vec<usize> = (0..errors.len()).collect();
@@ -266,19 +196,8 @@ fn beats(better: &[f64], worse: &[f64], z: f64) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use netobs_filter::quantile_sorted;
-
     use super::*;
-
-    /// One node's errors, run r having error `per_run[r]`.
-    fn one_node(per_run: &[f64]) -> NodeErrors {
-        let mut values: Vec<(f64, u32)> = per_run.iter().enumerate().map(|(r, &v)| (v, r as u32)).collect();
-        values.sort_by(|a, b| a.0.total_cmp(&b.0));
-        NodeErrors {
-            runs: per_run.len(),
-            nodes: vec![values],
-        }
-    }
+    use crate::node_errors::tests::one_node;
 
     /// `runs` errors spread evenly over [centre, centre + 0.09], in an order
     /// that `phase` shifts, so two candidates' runs are not simply offset.
@@ -286,27 +205,6 @@ mod tests {
         (0..runs)
             .map(|r| centre + 0.01 * ((r * 7 + phase * 3) % 10) as f64)
             .collect()
-    }
-
-    #[test]
-    fn a_weighted_median_is_the_median_of_the_runs_repeated() {
-        let values = [0.3, 0.1, 0.4, 0.2];
-        let errors = one_node(&values);
-        assert_eq!(weighted_median(&errors.nodes[0], &[1, 1, 1, 1], 4), 0.25);
-        assert_eq!(errors.eta(), 0.25);
-        for copies in [[2, 1, 1, 3], [1, 5, 1, 1], [4, 4, 1, 2]] {
-            let mut expanded: Vec<f64> = values
-                .iter()
-                .zip(copies)
-                .flat_map(|(&v, c)| std::iter::repeat_n(v, c as usize))
-                .collect();
-            expanded.sort_by(f64::total_cmp);
-            assert_eq!(
-                weighted_median(&errors.nodes[0], &copies, copies.iter().map(|&c| u64::from(c)).sum()),
-                quantile_sorted(&expanded, 0.5),
-                "copies {copies:?}"
-            );
-        }
     }
 
     #[test]
@@ -336,7 +234,7 @@ mod tests {
         let z = Normal::standard().inverse_cdf(0.999);
         let judged = |runs| {
             let completions = Completions::draw(0, 10, runs);
-            let completed = |e: &NodeErrors| completions.each().map(|k| e.completed_eta(k)).collect::<Vec<_>>();
+            let completed = |e: &NodeErrors| completions.each().map(|k| e.weighted_eta(k)).collect::<Vec<_>>();
             beats(&completed(&b), &completed(&c), z)
         };
         assert!(judged(12));
@@ -372,11 +270,6 @@ mod tests {
 
     #[test]
     fn runs_that_all_diverged_lose_to_any_finished_candidate() {
-        let diverged = NodeErrors {
-            runs: 3,
-            nodes: vec![Vec::new()],
-        };
-        assert_eq!(diverged.eta(), f64::INFINITY);
         assert!(beats(&[1.0, 2.0], &[f64::INFINITY, f64::INFINITY], 3.0));
         assert!(!beats(&[f64::INFINITY, 2.0], &[f64::INFINITY, 3.0], 3.0));
     }

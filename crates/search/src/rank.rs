@@ -13,12 +13,16 @@ use crate::evaluation::{Control, evaluate};
 use crate::heuristics::{HeuristicScores, Heuristics};
 use crate::observability::{ObservabilityScorer, ObservabilityScores};
 use crate::racing::{Racing, race};
+use crate::uncertainty::{EtaUncertainty, eta_uncertainties};
 
 /// Everything measured about one candidate.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScoredSet {
     pub set: SensorSet,
     pub eta: EtaScore,
+    /// η's bootstrap interval and the paired comparison with the best set;
+    /// `None` without η.
+    pub uncertainty: Option<EtaUncertainty>,
     pub heuristics: HeuristicScores,
     /// Present when the ranking computes the observability measures.
     pub observability: Option<ObservabilityScores>,
@@ -145,7 +149,7 @@ pub struct Ranking {
 pub struct RankSettings {
     pub runs: u64,
     pub normalization: Normalization,
-    /// Bootstrap replicates for the correlation intervals.
+    /// Bootstrap replicates for the correlation intervals and η's uncertainty.
     pub bootstrap: usize,
     pub objective: Objective,
     /// Adaptive Monte Carlo; `None` gives every set the full runs.
@@ -177,12 +181,22 @@ pub fn rank_sets<F: VectorField>(
             evaluate(experiment, monte_carlo, &sets, 0..settings.runs, control)?
         }
     };
+    let uncertainties = eta_uncertainties(
+        &outcomes,
+        experiment.layout(),
+        &ranges,
+        settings.bootstrap,
+        experiment.seed(),
+        monte_carlo,
+    );
     let scored = sets
         .into_iter()
         .zip(outcomes)
+        .zip(uncertainties)
         .zip(observed)
-        .map(|((set, runs), observability)| ScoredSet {
+        .map(|(((set, runs), uncertainty), observability)| ScoredSet {
             eta: EtaScore::from_runs(&runs, experiment.layout(), &ranges),
+            uncertainty,
             heuristics: heuristics.score(&set.nodes()),
             set,
             observability,
@@ -265,7 +279,6 @@ mod tests {
                 })
                 .unwrap_or_default(),
             variables: Vec::new(),
-            run_eta: Vec::new(),
             runs: 1,
             diverged: usize::from(median.is_none()),
             ess_fraction: None,
@@ -300,6 +313,7 @@ mod tests {
         .map(|(i, (eta, heuristics))| ScoredSet {
             set: set(i),
             eta,
+            uncertainty: None,
             heuristics,
             observability: None,
         })

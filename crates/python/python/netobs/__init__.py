@@ -370,7 +370,9 @@ def _csv_columns(filter_: str) -> list[str]:
     """result.csv's columns; the filter's health is ess_fraction (particle filter) or spread_ratio (EnKF)."""
     health = "spread_ratio" if filter_ == "enkf" else "ess_fraction"
     return [
-        "rank", "tie_group", "sensors", "variables", "eta", "eta_q1", "eta_q3", "runs", "diverged", health,
+        "rank", "tie_group", "sensors", "variables", "eta", "eta_q1", "eta_q3",
+        "eta_ci_lo", "eta_ci_hi", "ratio_to_best", "ratio_ci_lo", "ratio_ci_hi", "indistinguishable_from_best",
+        "runs", "diverged", health,
         "path_length", "p_center", "dynamical_mismatch", "closeness", "degree", "delta_o", "gramian_lambda_min",
     ]
 
@@ -404,6 +406,9 @@ class Ranking:
             row = {column: record.get(column) for column in columns}
             row["sensors"] = self.sensors(record)
             row["variables"] = tuple(record["variables"])
+            for name, key in (("eta_ci", "eta_ci"), ("ratio_ci", "ratio_to_best_ci")):
+                interval = record.get(key)
+                row[f"{name}_lo"], row[f"{name}_hi"] = interval if interval is not None else (None, None)
             rows.append(row)
         return pd.DataFrame(rows, columns=columns)
 
