@@ -197,12 +197,12 @@ fn f32_precision_is_recorded_named_and_thread_independent() {
     assert_ne!(one["sets"], wide["sets"]);
     let auto = run_json(&[&SMALL[..], &["--k", "1"]].concat());
     assert_eq!(without_timing(auto), without_timing(one));
-    let out = sensor_search().args(&args).arg("--quiet").output().unwrap();
+    let out = sensor_search().args(&args).output().unwrap();
     let table = String::from_utf8_lossy(&out.stdout);
     assert!(table.contains("· 64 f32 particles ·"), "{table}");
     let out = sensor_search()
         .args(SMALL)
-        .args(["--k", "1", "--precision", "f64", "--quiet"])
+        .args(["--k", "1", "--precision", "f64"])
         .output()
         .unwrap();
     let table = String::from_utf8_lossy(&out.stdout);
@@ -376,7 +376,6 @@ fn graph_files_keep_their_labels_and_compute_the_specs_bits() {
         let out = sensor_search()
             .args(["eval", "--graph", path, "--sensors", "b"])
             .args(fast)
-            .arg("--quiet")
             .output()
             .unwrap();
         let table = String::from_utf8(out.stdout).unwrap();
@@ -705,7 +704,7 @@ fn greedy_extends_its_set_each_step_compares_heuristics_and_ignores_threads() {
 fn greedy_rejects_impossible_set_sizes_in_one_line() {
     for k in ["0", "8"] {
         let out = sensor_search()
-            .args(["greedy", "--graph", "chain7", "--k", k, "--quiet"])
+            .args(["greedy", "--graph", "chain7", "--k", k])
             .output()
             .unwrap();
         assert_eq!(out.status.code(), Some(2), "--k {k}");
@@ -720,7 +719,7 @@ fn greedy_by_path_length_writes_json_and_csv_into_the_output_directory() {
     let dir = std::env::temp_dir().join(format!("netobs-greedy-{}", std::process::id()));
     let out = sensor_search()
         .args(&GREEDY[..])
-        .args(["--score", "path-length", "--quiet", "--out"])
+        .args(["--score", "path-length", "--out"])
         .arg(&dir)
         .output()
         .unwrap();
@@ -914,4 +913,111 @@ fn a_device_given_as_output_is_written_in_place_not_replaced() {
     use std::os::unix::fs::FileTypeExt;
     let kind = std::fs::metadata("/dev/null").unwrap().file_type();
     assert!(kind.is_char_device(), "/dev/null is no longer a device");
+}
+
+/// Every command that writes a result takes --json, --csv and --out, writing
+/// the same bytes to each, and with --quiet prints nothing on stdout.
+#[test]
+fn every_result_command_takes_json_csv_and_out_and_quiet_prints_nothing() {
+    let fast = ["--horizon", "2", "--particles", "16", "--runs", "3"];
+    let commands: [(&str, Vec<&str>); 6] = [
+        (
+            "result",
+            [&["--graph", "chain4", "--k", "1", "--bootstrap", "10"][..], &fast].concat(),
+        ),
+        (
+            "result",
+            [&["eval", "--graph", "chain4", "--sensors", "1"][..], &fast].concat(),
+        ),
+        (
+            "greedy",
+            [&["greedy", "--graph", "chain4", "--k", "1"][..], &fast].concat(),
+        ),
+        (
+            "result",
+            vec!["deltao", "--graph", "chain4", "--sensors", "1", "--horizon", "5"],
+        ),
+        ("trajectory", vec!["simulate", "--graph", "chain4", "--horizon", "1"]),
+        (
+            "result",
+            vec![
+                "benchmarks",
+                "--system",
+                "rossler",
+                "--runs",
+                "2",
+                "--particles",
+                "16",
+                "--horizon",
+                "41",
+            ],
+        ),
+    ];
+    for (stem, args) in commands {
+        let dir = tempfile::tempdir().unwrap();
+        let (json, csv, out) = (
+            dir.path().join("a.json"),
+            dir.path().join("a.csv"),
+            dir.path().join("out"),
+        );
+        let run = sensor_search()
+            .args(&args)
+            .arg("--quiet")
+            .arg("--json")
+            .arg(&json)
+            .arg("--csv")
+            .arg(&csv)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(
+            run.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        assert!(
+            run.stdout.is_empty(),
+            "{args:?} printed {}",
+            String::from_utf8_lossy(&run.stdout)
+        );
+        let read = |p: &std::path::Path| std::fs::read(p).unwrap();
+        assert_eq!(read(&json), read(&out.join(format!("{stem}.json"))), "{args:?}");
+        assert_eq!(read(&csv), read(&out.join(format!("{stem}.csv"))), "{args:?}");
+        let doc: Value = serde_json::from_slice(&read(&json)).unwrap();
+        assert!(doc.get("version").is_some(), "{args:?}");
+        assert!(
+            read(&csv).split(|&b| b == b'\n').count() >= 3,
+            "{args:?}: a header and rows"
+        );
+    }
+}
+
+/// simulate --json carries the trajectory the CSV has, with the settings.
+#[test]
+fn simulate_json_is_the_csv_with_its_settings() {
+    let run = |flag: &str| {
+        let out = sensor_search()
+            .args(["simulate", "--graph", "chain3", "--horizon", "0.5", flag, "-"])
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let doc: Value = serde_json::from_str(&run("--json")).unwrap();
+    let csv = run("--csv");
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(doc["variables"], serde_json::json!(["x1", "x2", "x3"]));
+    assert_eq!(doc["config"]["horizon"], 0.5);
+    let states = doc["states"].as_array().unwrap();
+    assert_eq!(states.len(), rows.len());
+    for ((row, state), t) in rows.iter().zip(states).zip(doc["t"].as_array().unwrap()) {
+        assert!((row[0] - t.as_f64().unwrap()).abs() < 1e-12);
+        let state: Vec<f64> = state.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        assert_eq!(row[1..], state[..]);
+    }
 }

@@ -19,19 +19,10 @@ fn sensor_search() -> Command {
 }
 
 /// Settings that make any run that gets past the checks finish at once.
-const FAST: [&str; 8] = [
-    "--horizon",
-    "1",
-    "--particles",
-    "8",
-    "--runs",
-    "3",
-    "--quiet",
-    "--bootstrap",
-];
+const FAST: [&str; 7] = ["--horizon", "1", "--particles", "8", "--runs", "3", "--bootstrap"];
 const FAST_TAIL: &str = "10";
 /// The same for `eval` (which has no --bootstrap).
-const FAST_EVAL: [&str; 7] = ["--horizon", "1", "--particles", "8", "--runs", "3", "--quiet"];
+const FAST_EVAL: [&str; 6] = ["--horizon", "1", "--particles", "8", "--runs", "3"];
 
 /// A rank of single sensors on a 3-node chain with `extra` appended.
 fn rank(extra: &[&'static str]) -> Vec<&'static str> {
@@ -223,7 +214,7 @@ row!(node_link_directed: files [("g.json", b"{\"directed\": true, \"nodes\": [],
     rank_on("g.json", &["--k", "1"]) => 2, "graph `g.json`: a directed graph");
 row!(graph_file_missing: rank_on("nosuch.graphml", &["--k", "1"]) => 2, "graph file `nosuch.graphml` does not exist");
 row!(sensors_unknown_label: files [("g.json", b"{\"nodes\": [{\"id\": \"a\"}, {\"id\": \"b\"}], \"links\": [{\"source\": \"a\", \"target\": \"b\"}]}")]
-    ["eval", "--graph", "g.json", "--sensors", "a,q", "--horizon", "1", "--particles", "8", "--runs", "3", "--quiet"] => 2,
+    ["eval", "--graph", "g.json", "--sensors", "a,q", "--horizon", "1", "--particles", "8", "--runs", "3"] => 2,
     "sensors `a,q`: node `q` is not in the graph");
 row!(edges_not_utf8: files [("g.txt", b"\xff\xfe 1 2\n")] rank_on("g.txt", &["--k", "1"])
     => 2, "edge list `g.txt` is not UTF-8 text (invalid byte at offset 0)");
@@ -330,9 +321,9 @@ row!(runs_zero: rank(&["--runs", "0"]) => 2, "--runs = 0: need at least one Mont
 row!(runs_too_many: rank(&["--runs", "18446744073709551615", "--fixed-runs"])
     => 2, "--runs = 18446744073709551615: the limit is 1000000 Monte Carlo runs per set");
 row!(runs_above_limit: rank(&["--runs", "1000001"]) => 2, "--runs = 1000001: the limit is 1000000");
-row!(greedy_runs_too_many: ["greedy", "--graph", "chain3", "--k", "1", "--quiet", "--runs", "18446744073709551615"]
+row!(greedy_runs_too_many: ["greedy", "--graph", "chain3", "--k", "1", "--runs", "18446744073709551615"]
     => 2, "--runs = 18446744073709551615: the limit is 1000000");
-row!(benchmarks_runs_too_many: ["benchmarks", "--quiet", "--runs", "18446744073709551615"]
+row!(benchmarks_runs_too_many: ["benchmarks", "--runs", "18446744073709551615"]
     => 2, "--runs = 18446744073709551615: the limit is 1000000");
 row!(coupling_nan: rank(&["--coupling", "NaN"]) => 2, "coupling = NaN: must be finite");
 row!(coupling_inf: rank(&["--coupling", "inf"]) => 2, "coupling = inf: must be finite");
@@ -372,7 +363,7 @@ row!(particles_negative: rank(&["--particles", "-1"])
     => 2, "invalid value '-1' for '--particles <PARTICLES>': invalid digit found in string");
 row!(precision_unknown: rank(&["--precision", "f16"])
     => 2, "invalid value 'f16' for '--precision <PRECISION>' [possible values: auto, f64, f32]");
-row!(benchmarks_precision_auto: ["benchmarks", "--quiet", "--precision", "auto"]
+row!(benchmarks_precision_auto: ["benchmarks", "--precision", "auto"]
     => 2, "invalid value 'auto' for '--precision <PRECISION>' [possible values: f64, f32]");
 row!(particles_with_newline: rank(&["--particles", "1\n2"]) => 2, "invalid value '1\\n2' for '--particles");
 row!(runs_negative: rank(&["--runs", "-1"]) => 2, "invalid value '-1' for '--runs <RUNS>'");
@@ -400,7 +391,7 @@ row!(measure_not_in_model: rank(&["--measure", "y"]) => 2, "unknown variable `y`
 row!(measure_twice: rank(&["--dynamics", "rossler", "--measure", "yy"]) => 2, "measure `yy`: variable `y` given twice");
 row!(measure_empty: rank(&["--measure", ""]) => 2, "measure ``: no variable given");
 row!(score_unknown: rank(&["--score", "foo"]) => 2, "--score `foo`: expected one of");
-row!(system_unknown: ["eval", "--system", "foo", "--quiet"] => 2, "system = foo: expected one of rossler");
+row!(system_unknown: ["eval", "--system", "foo"] => 2, "system = foo: expected one of rossler");
 row!(graph_missing: ["eval", "--sensors", "1"] => 2, "--graph is required");
 
 // ---------------------------------------------------------------- model files (`--model FILE`)
@@ -672,9 +663,9 @@ row!(k_too_many_sets: rank_on("chain60", &["--k", "30"]) => 2, "1182645815648614
 row!(k_count_beyond_u128: rank_on("chain200", &["--k", "100"])
     => 2, "--k 100: more than 10^38 sensor sets on 200 nodes is too many to enumerate");
 row!(k_missing: rank_on("chain5", &[]) => 2, "--k is required");
-row!(greedy_k_zero: ["greedy", "--graph", "chain5", "--k", "0", "--quiet"] => 2, "--k 0: greedy search chooses 1..5 sensors");
-row!(greedy_k_above_nodes: ["greedy", "--graph", "chain5", "--k", "9", "--quiet"] => 2, "--k 9: greedy search chooses 1..5");
-row!(greedy_k_range: ["greedy", "--graph", "chain5", "--k", "1..2", "--quiet"]
+row!(greedy_k_zero: ["greedy", "--graph", "chain5", "--k", "0"] => 2, "--k 0: greedy search chooses 1..5 sensors");
+row!(greedy_k_above_nodes: ["greedy", "--graph", "chain5", "--k", "9"] => 2, "--k 9: greedy search chooses 1..5");
+row!(greedy_k_range: ["greedy", "--graph", "chain5", "--k", "1..2"]
     => 2, "invalid value '1..2' for '--k <K>': invalid digit found in string");
 
 // ---------------------------------------------------------------- output
@@ -701,6 +692,14 @@ row!(
 row!(eval_out_checked_before_the_work: ["eval", "--graph", "chain15", "--sensors", "1", "--quiet", "--out", "/proc/x"]
     => 1, "cannot create directory `/proc/x`");
 row!(json_is_a_directory: files [("adir/", b"")] rank(&["--json", "adir"]) => 2, "cannot write `adir`: it is a directory");
+row!(quiet_keeps_nothing: rank(&["--quiet"])
+    => 2, "--quiet prints nothing, so the result would be lost: add --json PATH, --csv PATH or --out DIR");
+row!(eval_quiet_keeps_nothing: ["eval", "--graph", "chain3", "--sensors", "1", "--quiet"]
+    => 2, "--quiet prints nothing, so the result would be lost: add --json PATH, --csv PATH or --out DIR");
+row!(deltao_quiet_keeps_nothing: ["deltao", "--system", "rossler", "--quiet"]
+    => 2, "--quiet prints nothing, so the result would be lost: add --json PATH, --csv PATH or --out DIR");
+row!(simulate_quiet_keeps_nothing: ["simulate", "--graph", "chain3", "--quiet"]
+    => 2, "--quiet prints nothing, so the result would be lost: add --json PATH, --csv PATH or --out DIR");
 
 // ---------------------------------------------------------------- checkpoints, shards, merge, slurm
 /// A journal's header line (crates/cli/src/checkpoint.rs) for a rank run whose
@@ -755,7 +754,7 @@ row!(merge_duplicate_shard: files [("s1/progress.jsonl", SHARD_1_OF_2), ("s1b/pr
     ["merge", "s1", "s1b", "--out", "m"] => 2, "s1 and s1b are both shard 1/2");
 row!(merge_unfinished_shard: files [("s1/progress.jsonl", SHARD_1_OF_2_UNFINISHED)] ["merge", "s1", "--out", "m"]
     => 2, "shard 1/2 in s1 is unfinished (0 blocks)");
-row!(merge_without_out: ["merge", "a"] => 2, "the following required arguments were not provided: --out <DIR>");
+row!(merge_without_out: ["merge", "a"] => 2, "merge needs --out DIR: the merged progress.jsonl and the results go there");
 row!(slurm_zero_shards: ["slurm", "--shards", "0", "--", "--graph", "chain3", "--k", "1"]
     => 2, "--shards 0: need at least one shard");
 row!(slurm_reserved_flag: ["slurm", "--shards", "2", "--", "--out", "x"]
@@ -770,7 +769,7 @@ stride = 10\nseed = 0\nthreshold = 0.5\nresample = \"systematic\"\n\
 [[row]]\nsystem = \"rossler\"\nvariable = \"z\"\nprocess_variance = 0.01\nmeasurement_variance = 0.5\n";
 row!(
     /// A config's `runs` has the same limit as `--runs` (it once overflowed rows × runs).
-    benchmarks_config_runs_too_many: files [("b.toml", BENCHMARKS_HUGE_RUNS)] ["benchmarks", "--config", "b.toml", "--quiet"]
+    benchmarks_config_runs_too_many: files [("b.toml", BENCHMARKS_HUGE_RUNS)] ["benchmarks", "--config", "b.toml"]
         => 2, "runs"
 );
 row!(benchmarks_resume: files [("r/", b"")] ["benchmarks", "--resume", "r"]
@@ -886,7 +885,7 @@ proptest! {
             proptest::sample::select(vec!["chain3", "ring4", "star3", "grid2x2"]).prop_map(String::from),
         ],
     ) {
-        let fast = ["--horizon", "0.2", "--particles", "8", "--runs", "3", "--quiet"];
+        let fast = ["--horizon", "0.2", "--particles", "8", "--runs", "3"];
         let mut eval = words(&["eval", "--graph", &graph, "--sensors", &sensors]);
         eval.extend(words(&fast));
         answers(&eval)?;

@@ -19,15 +19,9 @@ fn root() -> PathBuf {
 }
 
 fn run_json(args: &[&str]) -> Value {
-    let quiet = if args.first() == Some(&"deltao") {
-        None
-    } else {
-        Some("--quiet")
-    };
     let out = sensor_search()
         .args(args)
-        .args(["--json", "-"])
-        .args(quiet)
+        .args(["--json", "-", "--quiet"])
         .output()
         .unwrap();
     assert!(

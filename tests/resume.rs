@@ -263,6 +263,33 @@ fn merged_shards_equal_the_single_run_and_bad_shard_lists_are_refused() {
         cmd.arg("--out").arg(at(out)).arg("--quiet").output().unwrap()
     };
     ok(&merge(&["s3", "s1", "s4", "s2"], "merged"));
+    // --json and --csv as every command takes them.
+    let mut with_files = sensor_search();
+    with_files.arg("merge");
+    for d in ["s1", "s2", "s3", "s4"] {
+        with_files.arg(at(d));
+    }
+    let (json, csv) = (at("merged.json"), at("merged.csv"));
+    with_files
+        .arg("--out")
+        .arg(at("merged2"))
+        .arg("--json")
+        .arg(&json)
+        .arg("--csv")
+        .arg(&csv);
+    ok(&with_files.output().unwrap());
+    assert_eq!(
+        std::fs::read(&csv).unwrap(),
+        std::fs::read(at("single").join("result.csv")).unwrap()
+    );
+    let without_timing = |mut v: serde_json::Value| {
+        v.as_object_mut().unwrap().remove("timing");
+        v
+    };
+    assert_eq!(
+        without_timing(serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap()),
+        result_without_timing(&at("single"))
+    );
     assert_eq!(
         result_without_timing(&at("merged")),
         result_without_timing(&at("single"))
@@ -293,12 +320,13 @@ fn merged_shards_equal_the_single_run_and_bad_shard_lists_are_refused() {
     std::fs::write(at("cut4").join("progress.jsonl"), unfinished).unwrap();
     refused(&["s1", "s2", "s3", "cut4"], "unfinished");
 
-    let out = run(&["--graph", "chain6", "--k", "2", "--shard", "1/2", "--quiet"], &[]);
+    let out = run(&["--graph", "chain6", "--k", "2", "--shard", "1/2"], &[]);
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("--shard needs --fixed-runs"));
     for bad in ["0/2", "3/2", "2", "a/b"] {
-        let out = run(&SHORT, &["--shard", bad]);
+        let out = run(&SHORT, &["--shard", bad, "--json", "-"]);
         assert_eq!(out.status.code(), Some(2), "--shard {bad}");
+        assert!(stderr(&out).contains(&format!("--shard {bad}")), "{}", stderr(&out));
     }
 }
 

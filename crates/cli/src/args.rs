@@ -209,19 +209,8 @@ pub struct OutputArgs {
     /// Worker threads (0 = every core); results do not depend on it.
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
-    /// No progress bar.
-    #[arg(long)]
-    pub quiet: bool,
-    /// Write the JSON result here (`-` = stdout, and no table).
-    #[arg(long, value_name = "PATH")]
-    pub json: Option<PathBuf>,
-    /// Write the CSV table here (`-` = stdout, and no table).
-    #[arg(long, value_name = "PATH")]
-    pub csv: Option<PathBuf>,
-    /// Write result.json, result.csv, the plots, report.md and the checkpoint
-    /// progress.jsonl into this directory.
-    #[arg(long, value_name = "DIR")]
-    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub result: ResultArgs,
     /// Continue the interrupted run whose --out was DIR, with the same settings:
     /// what its progress.jsonl holds is not run again.
     #[arg(long, value_name = "DIR", conflicts_with = "out")]
@@ -231,7 +220,40 @@ pub struct OutputArgs {
 impl OutputArgs {
     /// The results directory: --out, or the --resume one.
     pub fn dir(&self) -> Option<&std::path::Path> {
-        self.out.as_deref().or(self.resume.as_deref())
+        self.result.out.as_deref().or(self.resume.as_deref())
+    }
+}
+
+/// Where a result goes; every command that writes one takes these.
+#[derive(Debug, Clone, Args)]
+pub struct ResultArgs {
+    /// Quiet: no progress bar and no printed table (warnings still go to
+    /// stderr); needs --json, --csv or --out to keep the result.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Write the JSON result here (`-` = stdout, and no table).
+    #[arg(long, value_name = "PATH")]
+    pub json: Option<PathBuf>,
+    /// Write the CSV table here (`-` = stdout, and no table).
+    #[arg(long, value_name = "PATH")]
+    pub csv: Option<PathBuf>,
+    /// Write the result files into this directory: result.json and result.csv
+    /// (greedy.json and greedy.csv for greedy, trajectory.* for simulate), with
+    /// the plots, report.md and the checkpoint progress.jsonl where the command
+    /// makes them.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+impl ResultArgs {
+    /// Whether the human-readable table goes to stdout: not with --quiet, and
+    /// not when --json - or --csv - takes stdout.
+    pub fn prints_table(&self) -> bool {
+        !self.quiet
+            && ![&self.json, &self.csv]
+                .into_iter()
+                .flatten()
+                .any(|p| crate::output::is_stdout(p))
     }
 }
 
@@ -287,9 +309,9 @@ pub struct EvalArgs {
 pub struct SimulateArgs {
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Write the trajectory CSV here (`-` = stdout, the default).
-    #[arg(long, value_name = "PATH", default_value = "-")]
-    pub csv: PathBuf,
+    // The trajectory goes to stdout as CSV unless --json, --csv or --out says where.
+    #[command(flatten)]
+    pub output: ResultArgs,
 }
 
 impl ModelArgs {

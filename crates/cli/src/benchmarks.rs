@@ -54,13 +54,13 @@ pub fn run(args: &BenchmarksArgs) -> Result<()> {
         system: args.system.clone(),
         precision: args.precision,
     };
-    let bar = output::Bar(output::progress_bar(0, args.output.quiet, "filter runs"));
+    let bar = output::Bar(output::progress_bar(0, args.output.result.quiet, "filter runs"));
     let document = netobs::benchmarks(&request, &setup::session(&args.output, &bar)).map_err(cli_error)?;
     bar.0.finish_and_clear();
     let json = netobs::to_json(&document)?;
     let csv = table_csv(&document.rows)?;
-    setup::write_results(&args.output, "result", json.as_bytes(), &csv)?;
-    if setup::stdout_taken(&args.output) {
+    setup::write_results(&args.output.result, args.output.dir(), "result", json.as_bytes(), &csv)?;
+    if !args.output.result.prints_table() {
         return Ok(());
     }
     output::print(&table(&document))

@@ -7,7 +7,7 @@ use anyhow::Result;
 use clap::Args;
 use netobs::{DeltaoOutcome, DeltaoRequest};
 
-use crate::args::{ModelArgs, WindowArgs};
+use crate::args::{ModelArgs, ResultArgs, WindowArgs};
 use crate::output;
 use crate::setup::{self, cli_error};
 
@@ -23,9 +23,8 @@ pub struct DeltaoArgs {
     pub sensors: Option<String>,
     #[command(flatten)]
     pub window: WindowArgs,
-    /// Write the JSON result here (`-` = stdout, and no table).
-    #[arg(long, value_name = "PATH")]
-    pub json: Option<std::path::PathBuf>,
+    #[command(flatten)]
+    pub output: ResultArgs,
 }
 
 pub fn run(args: &DeltaoArgs) -> Result<()> {
@@ -42,11 +41,16 @@ pub fn run(args: &DeltaoArgs) -> Result<()> {
         model,
     } = netobs::deltao(&request, &setup::plain_session()).map_err(cli_error)?;
     let json = netobs::to_json(&document)?;
-    if let Some(path) = &args.json {
-        output::write_to(path, json.as_bytes())?;
-        if output::is_stdout(path) {
-            return Ok(());
-        }
+    let csv = deltao_csv(&document)?;
+    setup::write_results(
+        &args.output,
+        args.output.out.as_deref(),
+        "result",
+        json.as_bytes(),
+        &csv,
+    )?;
+    if !args.output.prints_table() {
+        return Ok(());
     }
     let layout = model.model.layout();
     let dt = model.grid.dt();
@@ -107,4 +111,41 @@ pub fn run(args: &DeltaoArgs) -> Result<()> {
         document.minimum_sensors
     );
     output::print(&t)
+}
+
+/// result.csv: one row, the document's scores.
+fn deltao_csv(d: &netobs::DeltaoDocument) -> Result<Vec<u8>> {
+    let g = &d.gramian;
+    output::csv_bytes(
+        &[
+            "delta_o",
+            "delta_o_svd",
+            "resolvable",
+            "svd_resolvable",
+            "resolvable_fraction",
+            "samples",
+            "gramian_lambda_min",
+            "gramian_lambda_max",
+            "gramian_trace",
+            "gramian_log_det",
+            "gramian_ratio",
+            "structurally_observable",
+            "minimum_sensors",
+        ],
+        std::iter::once(vec![
+            output::csv_number(Some(d.delta_o)),
+            output::csv_number(Some(d.delta_o_svd)),
+            d.resolvable.to_string(),
+            d.svd_resolvable.to_string(),
+            output::csv_number(Some(d.resolvable_fraction)),
+            d.samples.to_string(),
+            output::csv_number(Some(g.lambda_min)),
+            output::csv_number(Some(g.lambda_max)),
+            output::csv_number(Some(g.trace)),
+            output::csv_number(g.log_det),
+            output::csv_number(Some(g.ratio)),
+            d.structurally_observable.to_string(),
+            d.minimum_sensors.to_string(),
+        ]),
+    )
 }

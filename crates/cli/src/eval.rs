@@ -10,7 +10,7 @@ use crate::plots;
 use crate::setup::{self, cli_error};
 
 pub fn run(args: &EvalArgs) -> Result<()> {
-    let bar = output::Bar(output::progress_bar(0, args.output.quiet, "filter runs"));
+    let bar = output::Bar(output::progress_bar(0, args.output.result.quiet, "filter runs"));
     let evaluation = netobs::evaluate(&args.request()?, &setup::session(&args.output, &bar)).map_err(cli_error)?;
     bar.0.finish_and_clear();
     let netobs::Evaluation {
@@ -37,7 +37,13 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     });
     let parameter_name = parameter.map_or("parameter", |p| p.name);
     let csv = output::csv_bytes(&["node", parameter_name, "eta", "q1", "q3", "measured"], rows)?;
-    setup::write_results(&args.output, "result", netobs::to_json(document)?.as_bytes(), &csv)?;
+    setup::write_results(
+        &args.output.result,
+        args.output.dir(),
+        "result",
+        netobs::to_json(document)?.as_bytes(),
+        &csv,
+    )?;
     if let Some(dir) = args.output.dir() {
         let boxes: Vec<plots::NodeBox> = score
             .nodes
@@ -68,7 +74,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         )?;
         output::write_to(&dir.join("boxplot.svg"), svg.as_bytes())?;
     }
-    if setup::stdout_taken(&args.output) {
+    if !args.output.result.prints_table() {
         return Ok(());
     }
     let mut t = String::new();

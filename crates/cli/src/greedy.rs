@@ -60,7 +60,7 @@ impl GreedyArgs {
 }
 
 pub fn run(args: &GreedyArgs) -> Result<()> {
-    let bar = output::Bar(output::progress_bar(0, args.output.quiet, "filter runs"));
+    let bar = output::Bar(output::progress_bar(0, args.output.result.quiet, "filter runs"));
     let outcome = netobs::greedy(&args.request()?, &setup::session(&args.output, &bar)).map_err(cli_error)?;
     bar.0.finish_and_clear();
     let GreedyOutcome {
@@ -70,7 +70,7 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
     } = &outcome;
     let json = netobs::to_json(document)?;
     let csv = greedy_csv(document)?;
-    setup::write_results(&args.output, "greedy", json.as_bytes(), &csv)?;
+    setup::write_results(&args.output.result, args.output.dir(), "greedy", json.as_bytes(), &csv)?;
     if let Some(dir) = args.output.dir() {
         let points: Vec<plots::CountPoint> = result
             .steps
@@ -89,7 +89,7 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
         )?;
         crate::report::write_greedy(dir, &serde_json::to_value(document)?)?;
     }
-    if !setup::stdout_taken(&args.output) {
+    if args.output.result.prints_table() {
         output::print(&table(document, &model.graph))?;
     }
     Ok(())

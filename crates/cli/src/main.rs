@@ -68,8 +68,14 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
             setup::check_output(&args.output)?;
             eval::run(&args)
         }
-        Some(Command::Simulate(args)) => simulate::run(&args),
-        Some(Command::Deltao(args)) => deltao::run(&args),
+        Some(Command::Simulate(args)) => {
+            setup::check_result(&args.output, false)?;
+            simulate::run(&args)
+        }
+        Some(Command::Deltao(args)) => {
+            setup::check_result(&args.output, false)?;
+            deltao::run(&args)
+        }
         Some(Command::Benchmarks(args)) => {
             if let Some(runs) = args.runs.filter(|&r| r > setup::MAX_RUNS) {
                 setup::check_runs(runs)?;

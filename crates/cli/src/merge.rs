@@ -15,6 +15,7 @@ use clap::Args;
 use netobs::RankRequest;
 use netobs::journal::{self as checkpoint, Header, Recorded};
 
+use crate::args::ResultArgs;
 use crate::setup::{cli_error, input_error};
 
 #[derive(Debug, Clone, Args)]
@@ -22,18 +23,21 @@ pub struct MergeArgs {
     /// The shards' --out directories.
     #[arg(required = true, value_name = "SHARD_DIR")]
     pub shards: Vec<PathBuf>,
-    /// Where the merged result.json, result.csv, plots and report.md go.
-    #[arg(long, value_name = "DIR")]
-    pub out: PathBuf,
     /// Worker threads for the correlations (0 = every core); results do not depend on it.
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
-    /// No progress bar.
-    #[arg(long)]
-    pub quiet: bool,
+    // --out DIR is required: the merged progress.jsonl goes there with the results.
+    #[command(flatten)]
+    pub output: ResultArgs,
 }
 
 pub fn run(args: &MergeArgs) -> Result<()> {
+    let Some(out) = &args.output.out else {
+        return Err(input_error(
+            "merge needs --out DIR: the merged progress.jsonl and the results go there",
+        ));
+    };
+    crate::setup::check_result(&args.output, false)?;
     let mut shards: Vec<(PathBuf, Recorded)> = Vec::with_capacity(args.shards.len());
     for dir in &args.shards {
         let path = dir.join(checkpoint::FILE);
@@ -115,16 +119,16 @@ pub fn run(args: &MergeArgs) -> Result<()> {
 
     let header = Header::new("rank", first.header.config.clone(), first.header.args.clone(), None);
     let recorded: Vec<Recorded> = shards.into_iter().map(|(_, r)| r).collect();
-    checkpoint::write_merged(&args.out, &header, &recorded).map_err(cli_error)?;
+    checkpoint::write_merged(out, &header, &recorded).map_err(cli_error)?;
     let request: RankRequest = serde_json::from_value(header.args.clone())
         .map_err(|e| input_error(format!("the shards' recorded arguments cannot be read: {e}")))?;
     let output = crate::args::OutputArgs {
         threads: args.threads,
-        quiet: args.quiet,
-        json: None,
-        csv: None,
-        out: None,
-        resume: Some(args.out.clone()),
+        result: ResultArgs {
+            out: None,
+            ..args.output.clone()
+        },
+        resume: Some(out.clone()),
     };
     crate::rank::run_recalled(&request, &output)
 }

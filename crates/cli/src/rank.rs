@@ -36,7 +36,7 @@ fn execute(
     log_scale: bool,
     ranker: Ranker,
 ) -> Result<()> {
-    let bar = output::Bar(output::progress_bar(0, output_args.quiet, "filter runs"));
+    let bar = output::Bar(output::progress_bar(0, output_args.result.quiet, "filter runs"));
     let outcome = ranker(request, &setup::session(output_args, &bar)).map_err(cli_error)?;
     bar.0.finish_and_clear();
     let RankOutcome {
@@ -47,7 +47,7 @@ fn execute(
     } = &outcome;
     let json = netobs::to_json(document)?;
     let csv = ranking_csv(&document.sets, document.config.filter.filter)?;
-    setup::write_results(output_args, "result", json.as_bytes(), &csv)?;
+    setup::write_results(&output_args.result, output_args.dir(), "result", json.as_bytes(), &csv)?;
     if let Some(dir) = output_args.dir() {
         write_plots(
             dir,
@@ -59,7 +59,7 @@ fn execute(
         )?;
         crate::report::write(dir, &serde_json::to_value(document)?)?;
     }
-    if !setup::stdout_taken(output_args) {
+    if output_args.result.prints_table() {
         output::print(&table(ranking, layout, &model.graph, document))?;
     }
     Ok(())

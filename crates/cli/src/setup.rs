@@ -91,10 +91,16 @@ pub fn plain_session() -> Session<'static> {
     }
 }
 
-/// Writes the JSON and CSV results where `--json`, `--csv` and `--out DIR` ask
-/// (DIR/STEM.json, DIR/STEM.csv).
-pub fn write_results(args: &crate::args::OutputArgs, stem: &str, json: &[u8], csv: &[u8]) -> Result<()> {
-    if let Some(dir) = args.dir() {
+/// Writes the JSON and CSV results where `--json`, `--csv` and the results
+/// directory `dir` (`--out` or `--resume`) ask (DIR/STEM.json, DIR/STEM.csv).
+pub fn write_results(
+    args: &crate::args::ResultArgs,
+    dir: Option<&Path>,
+    stem: &str,
+    json: &[u8],
+    csv: &[u8],
+) -> Result<()> {
+    if let Some(dir) = dir {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create directory `{}`", dir.display()))?;
         crate::output::write_to(&dir.join(format!("{stem}.json")), json)?;
         crate::output::write_to(&dir.join(format!("{stem}.csv")), csv)?;
@@ -108,14 +114,6 @@ pub fn write_results(args: &crate::args::OutputArgs, stem: &str, json: &[u8], cs
     Ok(())
 }
 
-/// True when `--json -` or `--csv -` claims stdout for machine output.
-pub fn stdout_taken(args: &crate::args::OutputArgs) -> bool {
-    [&args.json, &args.csv]
-        .into_iter()
-        .flatten()
-        .any(|p| crate::output::is_stdout(p))
-}
-
 /// The checks of `rank` that come before any work: the bootstrap count, then
 /// that every output can be written.
 pub fn preflight_rank(args: &crate::args::RankArgs) -> Result<()> {
@@ -123,15 +121,27 @@ pub fn preflight_rank(args: &crate::args::RankArgs) -> Result<()> {
     check_output(&args.output)
 }
 
-/// Finds an unwritable `--out`, `--json` or `--csv` before the work starts, not
-/// after it (when the results would be lost): creates the directory (or the
-/// file's), writes a probe file where the results will go and removes it. A
-/// `--resume` directory that does not exist is left to the command's own check.
+/// [`check_result`] of a command that may also `--resume DIR`; a resume
+/// directory that does not exist is left to the command's own check.
 pub fn check_output(args: &crate::args::OutputArgs) -> Result<()> {
-    if let Some(dir) = &args.out {
+    if let Some(dir) = args.resume.as_ref().filter(|d| d.is_dir()) {
         probe_dir(dir)?;
     }
-    if let Some(dir) = args.resume.as_ref().filter(|d| d.is_dir()) {
+    check_result(&args.result, args.resume.is_some())
+}
+
+/// Before the work starts, not after it (when the results would be lost):
+/// refuses `--quiet` with nowhere to keep the result (`kept_elsewhere`: a
+/// directory other than `--out` receives it), and finds an unwritable `--out`,
+/// `--json` or `--csv` by creating the directory (or the file's) and writing
+/// a probe file where the results will go.
+pub fn check_result(args: &crate::args::ResultArgs, kept_elsewhere: bool) -> Result<()> {
+    if args.quiet && args.json.is_none() && args.csv.is_none() && args.out.is_none() && !kept_elsewhere {
+        return Err(input_error(
+            "--quiet prints nothing, so the result would be lost: add --json PATH, --csv PATH or --out DIR",
+        ));
+    }
+    if let Some(dir) = &args.out {
         probe_dir(dir)?;
     }
     for path in [&args.json, &args.csv]

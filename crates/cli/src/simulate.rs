@@ -1,4 +1,5 @@
-//! `sensor-search simulate`: the RK4 truth trajectory as CSV.
+//! `sensor-search simulate`: the RK4 truth trajectory as CSV (on stdout unless
+//! `--json`, `--csv` or `--out` says where; the JSON adds the settings).
 
 use anyhow::Result;
 
@@ -17,7 +18,13 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         row.extend(x.iter().map(f64::to_string));
         row
     });
-    output::write_to(&args.csv, &output::csv_bytes(&header, rows)?)
+    let csv = output::csv_bytes(&header, rows)?;
+    let out = &args.output;
+    if out.json.is_none() && out.csv.is_none() && out.out.is_none() {
+        return output::write_to(std::path::Path::new("-"), &csv);
+    }
+    let json = netobs::to_json(&simulation)?;
+    setup::write_results(out, out.out.as_deref(), "trajectory", json.as_bytes(), &csv)
 }
 
 /// Decimals that print every multiple of `dt` exactly (0.1 → 1, 0.025 → 3).

@@ -1,20 +1,27 @@
 //! The RK4 truth trajectory of a model.
 
+use serde::Serialize;
+
 use crate::error::Result;
+use crate::records::VERSION;
 use crate::session::Session;
 use crate::settings::ModelSettings;
-use crate::setup::ModelSetup;
+use crate::setup::{ModelRecord, ModelSetup};
 
-/// A trajectory sampled every dt.
-#[derive(Debug, Clone)]
+/// A trajectory sampled every dt (the document `simulate --json` writes).
+#[derive(Debug, Clone, Serialize)]
 pub struct Simulation {
+    pub config: ModelRecord,
+    /// The state variables' names (`x1`, `y2`, …), in column order.
+    #[serde(rename = "variables")]
+    pub names: Vec<String>,
+    pub dt: f64,
     /// Sample times, t_0 = 0 first.
+    #[serde(rename = "t")]
     pub times: Vec<f64>,
     /// One row per sample, one column per state variable.
     pub states: Vec<Vec<f64>>,
-    /// The state variables' names (`x1`, `y2`, …), in column order.
-    pub names: Vec<String>,
-    pub dt: f64,
+    pub version: &'static str,
 }
 
 /// Simulates the truth `settings` describe.
@@ -23,6 +30,8 @@ pub fn simulate(settings: &ModelSettings, session: &Session<'_>) -> Result<Simul
     session.warn_all(&model.graph_warnings());
     let trajectory = netobs_dynamics::simulate(&model.model, &model.x0, model.grid);
     Ok(Simulation {
+        config: model.record.clone(),
+        version: VERSION,
         times: (0..trajectory.len()).map(|k| trajectory.time(k)).collect(),
         states: trajectory.states().map(<[f64]>::to_vec).collect(),
         names: model.model.layout().state_names(),

@@ -32,8 +32,7 @@ def cli(*args: str, check: bool = True) -> subprocess.CompletedProcess[str]:
 
 
 def cli_json(*args: str) -> dict:
-    quiet = [] if args[0] == "deltao" else ["--quiet"]  # deltao has no progress bar
-    return json.loads(cli(*args, "--json", "-", *quiet).stdout)
+    return json.loads(cli(*args, "--json", "-", "--quiet").stdout)
 
 
 def without_timing(document: dict) -> dict:
