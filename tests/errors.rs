@@ -794,6 +794,20 @@ row!(report_not_a_results_dir: files [("r/", b"")] ["report", "r"]
 row!(report_nonexistent_dir: ["report", "nosuch"] => 2, "`nosuch` does not exist");
 row!(report_a_file: files [("afile", b"")] ["report", "afile"] => 2, "`afile` is not a directory");
 
+// ---------------------------------------------------------------- sweep
+row!(sweep_one_draw: ["sweep", "--graph", "chain5", "--k", "1", "--draws", "1"]
+    => 2, "--draws 1: a sweep needs 2 to 10000 draws (default 20)");
+row!(sweep_vary_graph_of_a_chain: ["sweep", "--graph", "chain5", "--k", "1", "--vary", "graph"]
+    => 2, "--vary graph draws random graphs: give a family's spec without its seed (er:N:p, ba:N:m, ws:N:k:beta), not chain5");
+row!(sweep_vary_graph_with_a_seed: ["sweep", "--graph", "er:15:0.3:4", "--k", "1", "--vary", "graph"]
+    => 2, "--vary graph: `er:15:0.3:4` with the draw's seed appended is no graph");
+row!(sweep_neither_k_nor_sensors: ["sweep", "--graph", "chain5"]
+    => 2, "sweep needs --k K (a ranking in each draw) or --sensors S with --against NAME=VALUE");
+row!(sweep_against_unknown_setting: ["sweep", "--graph", "chain5", "--sensors", "1", "--against", "sensor=2"]
+    => 2, "--against sensor: not a setting of eval (e.g. sensors, omega, coupling, sigma_v)");
+row!(sweep_against_without_value: ["sweep", "--graph", "chain5", "--sensors", "1", "--against", "sensors"]
+    => 2, "--against sensors: expected NAME=VALUE, e.g. sensors=4,12");
+
 // ---------------------------------------------------------------- fuzzing through the binary
 
 /// Cases of each property below (docs/ERRORS.md adds them up). Each case runs the

@@ -64,6 +64,10 @@ pub enum Command {
     /// Greedy forward selection of k sensors for networks too large to enumerate.
     #[command(allow_negative_numbers = true)]
     Greedy(crate::greedy::GreedyArgs),
+    /// One experiment over independent draws: are a ranking's conjectures (--k) or an
+    /// intervention's effect (--sensors, --against) true beyond one draw?
+    #[command(allow_negative_numbers = true)]
+    Sweep(crate::sweep::SweepArgs),
     /// Join the --out directories of `rank --shard I/N` runs into the single-run result.
     Merge(crate::merge::MergeArgs),
     /// Write a Slurm job array (one `rank --shard` per task) and its merge step.

@@ -17,6 +17,7 @@ mod run;
 mod setup;
 mod simulate;
 mod slurm;
+mod sweep;
 
 use std::process::ExitCode;
 
@@ -86,6 +87,10 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Greedy(args)) => {
             setup::check_output(&args.output)?;
             greedy::run(&args)
+        }
+        Some(Command::Sweep(args)) => {
+            setup::check_output(&args.output)?;
+            sweep::run(&args)
         }
         Some(Command::Run(args)) => run::run(&args),
         Some(Command::Report(args)) => report::run(&args),

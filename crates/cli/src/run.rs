@@ -56,10 +56,11 @@ struct Part {
     settings: toml::Table,
 }
 
-const COMMANDS: [&str; 5] = ["rank", "eval", "greedy", "deltao", "benchmarks"];
+const COMMANDS: [&str; 6] = ["rank", "eval", "greedy", "deltao", "benchmarks", "sweep"];
 
-/// Commands that keep a checkpoint in their --out directory.
-const RESUMABLE: [&str; 3] = ["rank", "eval", "greedy"];
+/// Commands that keep a checkpoint in their --out directory (a sweep keeps
+/// one per draw, the first in draw-01/).
+const RESUMABLE: [&str; 4] = ["rank", "eval", "greedy", "sweep"];
 
 pub fn run(args: &RunArgs) -> Result<()> {
     let path = args.config.display().to_string();
@@ -128,7 +129,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
             })?;
             argv.extend(words);
         }
-        let resumable = RESUMABLE.contains(&file.command.as_str()) && out.join(netobs::journal::FILE).is_file();
+        let resumable = RESUMABLE.contains(&file.command.as_str())
+            && (out.join(netobs::journal::FILE).is_file() || out.join("draw-01").is_dir());
         argv.push(if args.resume && resumable { "--resume" } else { "--out" }.into());
         argv.push(out.display().to_string());
         argv.extend(args.overrides.iter().cloned());

@@ -27,6 +27,7 @@ mod session;
 mod settings;
 pub mod setup;
 mod simulate;
+mod sweep;
 
 pub use benchmarks::{
     BenchmarksDocument, BenchmarksRequest, ConfigRecord, RankingRecord, RowRecord, TablePrecision, benchmarks,
@@ -45,3 +46,7 @@ pub use settings::{
     Normalize, PrecisionChoice, RacingSettings, RankRequest, Resample, WindowSettings,
 };
 pub use simulate::{Simulation, simulate};
+pub use sweep::{
+    DEFAULT_DRAWS, InterventionDocument, InterventionDrawRecord, InterventionRequest, RankDrawRecord, SummaryRecord,
+    SweepConfig, SweepDocument, SweepRequest, Vary, intervention, sweep,
+};

@@ -79,6 +79,66 @@ pub fn kendall(a: &[f64], b: &[f64]) -> Option<f64> {
     (denom > 0.0).then(|| (concordant - discordant) as f64 / denom)
 }
 
+/// The partial Spearman correlation of a and b given c: the Pearson
+/// correlation of their mid-ranks once each is regressed on c's,
+/// (ρ_ab − ρ_ac·ρ_bc) / √((1 − ρ_ac²)(1 − ρ_bc²)). It asks whether b explains
+/// anything about a that c does not. `None` when a variable is constant or b or
+/// a is a function of c's ranks.
+pub fn partial_spearman(a: &[f64], b: &[f64], c: &[f64]) -> Option<f64> {
+    let (ab, ac, bc) = (spearman(a, b)?, spearman(a, c)?, spearman(b, c)?);
+    let denominator = ((1.0 - ac * ac) * (1.0 - bc * bc)).sqrt();
+    (denominator > 1e-12).then(|| ((ab - ac * bc) / denominator).clamp(-1.0, 1.0))
+}
+
+/// A statistic's values over independent draws, summarised.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DrawSummary {
+    /// Draws where the statistic is defined.
+    pub n: usize,
+    pub mean: f64,
+    /// 95 % percentile-bootstrap interval of the mean (draws resampled).
+    pub mean_ci: (f64, f64),
+    pub median: f64,
+    pub q1: f64,
+    pub q3: f64,
+    /// Draws where it is above zero.
+    pub positive: usize,
+}
+
+/// The mean of `values` over draws with `resamples` bootstrap replicates from
+/// stream (seed, Bootstrap, salt); `None` without values.
+pub fn summarize_draws(values: &[f64], resamples: usize, seed: u64, salt: u64) -> Option<DrawSummary> {
+    let n = values.len();
+    if n == 0 {
+        return None;
+    }
+    let mean = |v: &mut dyn Iterator<Item = f64>| v.sum::<f64>() / n as f64;
+    let mut rng = stream(seed, Purpose::Bootstrap, &[salt]);
+    let mut means: Vec<f64> = (0..resamples)
+        .map(|_| mean(&mut (0..n).map(|_| values[rng.random_range(0..n)])))
+        .collect();
+    means.sort_by(f64::total_cmp);
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let point = mean(&mut values.iter().copied());
+    Some(DrawSummary {
+        n,
+        mean: point,
+        mean_ci: if means.is_empty() {
+            (point, point)
+        } else {
+            (
+                netobs_filter::quantile_sorted(&means, 0.025),
+                netobs_filter::quantile_sorted(&means, 0.975),
+            )
+        },
+        median: netobs_filter::quantile_sorted(&sorted, 0.5),
+        q1: netobs_filter::quantile_sorted(&sorted, 0.25),
+        q3: netobs_filter::quantile_sorted(&sorted, 0.75),
+        positive: values.iter().filter(|&&v| v > 0.0).count(),
+    })
+}
+
 /// ρ and τ of the pairs where both values exist, with `resamples` bootstrap
 /// replicates (pairs drawn with replacement from stream (seed, Bootstrap, salt)).
 /// `None` with fewer than 3 pairs or a constant variable.
@@ -152,6 +212,41 @@ mod tests {
         let b = [3.0, 1.0, 2.0, 2.0, 5.0];
         assert!((kendall(&a, &b).unwrap() - 3.0 / 90f64.sqrt()).abs() < 1e-12);
         assert!((spearman(&a, &b).unwrap() - 3.5 / 95f64.sqrt()).abs() < 1e-12);
+    }
+
+    /// The partial correlation is the correlation of the rank residuals after
+    /// a least-squares fit on the conditioning ranks.
+    #[test]
+    fn partial_spearman_is_the_correlation_of_rank_residuals() {
+        let c: Vec<f64> = (0..30).map(|i| i as f64).collect();
+        let b: Vec<f64> = (0..30).map(|i| ((i * 17) % 30) as f64 + 0.3 * i as f64).collect();
+        let a: Vec<f64> = (0..30).map(|i| c[i] + 0.5 * b[i] + ((i * 7) % 5) as f64).collect();
+        let residuals = |x: &[f64]| {
+            let (rx, rc) = (ranks(x), ranks(&c));
+            let (mx, mc) = (rx.iter().sum::<f64>() / 30.0, rc.iter().sum::<f64>() / 30.0);
+            let slope = rx.iter().zip(&rc).map(|(x, c)| (x - mx) * (c - mc)).sum::<f64>()
+                / rc.iter().map(|c| (c - mc) * (c - mc)).sum::<f64>();
+            rx.iter()
+                .zip(&rc)
+                .map(|(x, c)| x - mx - slope * (c - mc))
+                .collect::<Vec<f64>>()
+        };
+        let expected = pearson(&residuals(&a), &residuals(&b)).unwrap();
+        let partial = partial_spearman(&a, &b, &c).unwrap();
+        assert!((partial - expected).abs() < 1e-12, "{partial} vs {expected}");
+        assert!(partial > 0.3, "b explains a beyond c: {partial}");
+        assert_eq!(partial_spearman(&a, &c, &c), None, "c given c explains nothing new");
+    }
+
+    #[test]
+    fn draw_summaries_bracket_the_mean_and_count_the_signs() {
+        let values = [0.5, 0.6, 0.4, 0.55, -0.1, 0.7, 0.45, 0.5];
+        let s = summarize_draws(&values, 2000, 3, 1).unwrap();
+        assert_eq!((s.n, s.positive), (8, 7));
+        assert!((s.mean - 0.45).abs() < 1e-12);
+        assert!(s.mean_ci.0 < s.mean && s.mean < s.mean_ci.1 && s.mean_ci.1 - s.mean_ci.0 < 0.4);
+        assert_eq!(s.median, 0.5);
+        assert_eq!(summarize_draws(&[], 100, 3, 1), None);
     }
 
     #[test]

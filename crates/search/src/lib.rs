@@ -16,7 +16,9 @@ mod rank;
 mod testing;
 mod uncertainty;
 
-pub use correlation::{RankCorrelation, kendall, rank_correlation, ranks, spearman};
+pub use correlation::{
+    DrawSummary, RankCorrelation, kendall, partial_spearman, rank_correlation, ranks, spearman, summarize_draws,
+};
 pub use enumerate::{Combinations, SizeRange, all_sets, binomial};
 pub use error::SearchError;
 pub use evaluation::{Control, Journal, NoJournal, PartProgress, Progress, Silent, evaluate};
