@@ -189,3 +189,48 @@ fn a_sweep_that_lost_a_draw_resumes_to_the_same_result() {
     );
     assert_eq!(sweep_json(&dir), whole);
 }
+
+#[test]
+fn shards_of_the_draws_join_into_the_whole_sweep() {
+    let tmp = tempfile::tempdir().unwrap();
+    let args = [
+        &["sweep", "--graph", "chain5", "--k", "1", "--draws", "3", "--fixed-runs"][..],
+        &FAST,
+    ]
+    .concat();
+    let run = |extra: &[&str], flag: &str, dir: &Path| {
+        let out = sensor_search()
+            .args(&args)
+            .args(extra)
+            .arg(flag)
+            .arg(dir)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8(out.stderr).unwrap()
+    };
+    let [whole, one, two, joined] = ["whole", "one", "two", "joined"].map(|n| tmp.path().join(n));
+    run(&[], "--out", &whole);
+    run(&["--shard", "1/2"], "--out", &one);
+    run(&["--shard", "2/2"], "--out", &two);
+    let shard = sweep_json(&two);
+    assert_eq!(shard["config"]["shard"]["index"], 2);
+    assert_eq!(shard["draws"].as_array().unwrap().len(), 2, "draws 2 and 3 of 3");
+    assert_eq!(shard["draws"][0]["draw"], 2);
+    std::fs::create_dir(&joined).unwrap();
+    for (from, draw) in [(&one, "draw-01"), (&two, "draw-02"), (&two, "draw-03")] {
+        std::fs::create_dir(joined.join(draw)).unwrap();
+        std::fs::copy(
+            from.join(draw).join("progress.jsonl"),
+            joined.join(draw).join("progress.jsonl"),
+        )
+        .unwrap();
+    }
+    let warnings = run(&[], "--resume", &joined);
+    assert_eq!(
+        warnings.matches("finished blocks are not run again").count(),
+        3,
+        "{warnings}"
+    );
+    assert_eq!(sweep_json(&joined), sweep_json(&whole));
+}

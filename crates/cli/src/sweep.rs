@@ -47,6 +47,10 @@ pub struct SweepArgs {
     pub bootstrap: usize,
     #[command(flatten)]
     pub racing: RacingArgs,
+    /// Run only slice I of N of the draws (1 ≤ I ≤ N); copying every shard's draw-NN/
+    /// directories into one DIR and rerunning with --resume DIR gives the whole sweep.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
     #[command(flatten)]
     pub output: OutputArgs,
 }
@@ -69,6 +73,7 @@ pub fn run(args: &SweepArgs) -> Result<()> {
                 },
                 draws: args.draws,
                 vary: args.vary,
+                shard: args.shard.clone(),
             };
             let doc = netobs::sweep(&request, &session).map_err(cli_error)?;
             bar.0.finish_and_clear();
@@ -91,6 +96,7 @@ pub fn run(args: &SweepArgs) -> Result<()> {
                 draws: args.draws,
                 vary: args.vary,
                 bootstrap: args.bootstrap,
+                shard: args.shard.clone(),
             };
             let doc = netobs::intervention(&request, &session).map_err(cli_error)?;
             bar.0.finish_and_clear();

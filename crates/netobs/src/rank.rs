@@ -315,7 +315,7 @@ fn divergence_warning(ranking: &Ranking) -> Option<String> {
 }
 
 /// `shard` `I/N` over `candidates` sets: the I-th of N contiguous slices.
-fn parse_shard(spec: &str, candidates: usize) -> Result<ShardRecord> {
+pub(crate) fn parse_shard(spec: &str, candidates: usize) -> Result<ShardRecord> {
     let bad = |why: &str| input(format!("{} {spec}: {why}", setting("shard")));
     let (i, n) = spec.split_once('/').ok_or_else(|| bad("expected I/N, e.g. 2/4"))?;
     let parse = |v: &str| {
@@ -335,7 +335,7 @@ fn parse_shard(spec: &str, candidates: usize) -> Result<ShardRecord> {
 }
 
 /// The shard's candidates: ⌊(I−1)·M/N⌋ .. ⌊I·M/N⌋ of M.
-fn shard_range(shard: ShardRecord) -> std::ops::Range<usize> {
+pub(crate) fn shard_range(shard: ShardRecord) -> std::ops::Range<usize> {
     let ShardRecord {
         index,
         count,

@@ -13,7 +13,9 @@
 //! random numbers. Each statistic is summarised over the draws by its mean
 //! with a 95 % bootstrap interval (draws resampled). Every draw journals its
 //! runs in `draw-NN/` of the session's directory, so an interrupted sweep
-//! resumes where it stopped.
+//! resumes where it stopped; `shard = "I/N"` runs only the I-th of N slices of
+//! the draws, and a directory holding every shard's `draw-NN/` resumes into
+//! the whole sweep without running anything.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -23,7 +25,8 @@ use netobs_search::{DrawSummary, PartProgress, partial_spearman, summarize_draws
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, input, setting};
-use crate::journal::FILE;
+use crate::journal::{FILE, ShardRecord};
+use crate::rank::{parse_shard, shard_range};
 use crate::records::{Timing, VERSION};
 use crate::session::Session;
 use crate::settings::{EvalRequest, GraphInput, RankRequest};
@@ -52,6 +55,8 @@ pub struct SweepRequest {
     pub rank: RankRequest,
     pub draws: usize,
     pub vary: Vary,
+    /// Run only slice I of N (`I/N`) of the draws.
+    pub shard: Option<String>,
 }
 
 impl Default for SweepRequest {
@@ -60,6 +65,7 @@ impl Default for SweepRequest {
             rank: RankRequest::default(),
             draws: DEFAULT_DRAWS,
             vary: Vary::Seed,
+            shard: None,
         }
     }
 }
@@ -77,6 +83,8 @@ pub struct InterventionRequest {
     pub vary: Vary,
     /// Bootstrap replicates for the intervals over draws.
     pub bootstrap: usize,
+    /// Run only slice I of N (`I/N`) of the draws.
+    pub shard: Option<String>,
 }
 
 impl Default for InterventionRequest {
@@ -87,6 +95,7 @@ impl Default for InterventionRequest {
             draws: DEFAULT_DRAWS,
             vary: Vary::Seed,
             bootstrap: RankRequest::default().bootstrap,
+            shard: None,
         }
     }
 }
@@ -155,6 +164,9 @@ pub struct SweepDocument {
 pub struct SweepConfig {
     pub draws: usize,
     pub vary: Vary,
+    /// The slice of the draws run, when sharded.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shard: Option<ShardRecord>,
     /// The graph spec (a family's without its seed under [`Vary::Graph`]).
     pub graph: String,
     pub first_draw: serde_json::Value,
@@ -213,6 +225,17 @@ fn draw_of(graph: &Option<GraphInput>, seed: u64, vary: Vary, d: usize) -> Resul
             let drawn = format!("{spec}:{}", d + 1);
             Ok((Some(GraphInput::Spec(drawn.clone())), seed, drawn))
         }
+    }
+}
+
+/// The draws to run (0-based): all, or the shard's slice.
+fn draws_to_run(draws: usize, shard: Option<&str>) -> Result<(std::ops::Range<usize>, Option<ShardRecord>)> {
+    match shard {
+        Some(spec) => {
+            let shard = parse_shard(spec, draws)?;
+            Ok((shard_range(shard), Some(shard)))
+        }
+        None => Ok((0..draws, None)),
     }
 }
 
@@ -281,11 +304,18 @@ pub fn sweep(request: &SweepRequest, session: &Session<'_>) -> Result<SweepDocum
     let started = Instant::now();
     check_draws(request.draws, request.vary, &request.rank.model.graph)?;
     crate::setup::check_bootstrap(request.rank.bootstrap)?;
-    let mut draws = Vec::with_capacity(request.draws);
+    if request.rank.shard.is_some() {
+        return Err(input(format!(
+            "a sweep's {} slices its draws; the ranking of each draw is not sharded",
+            setting("shard")
+        )));
+    }
+    let (to_run, shard) = draws_to_run(request.draws, request.shard.as_deref())?;
+    let mut draws = Vec::with_capacity(to_run.len());
     let mut first_draw = serde_json::Value::Null;
     let mut per_draw = 0u64;
     let mut threads = 0;
-    for d in 0..request.draws {
+    for d in to_run.clone() {
         let (graph, seed, graph_name) = draw_of(&request.rank.model.graph, request.rank.model.seed, request.vary, d)?;
         let mut rank = request.rank.clone();
         rank.model.graph = graph;
@@ -293,15 +323,15 @@ pub fn sweep(request: &SweepRequest, session: &Session<'_>) -> Result<SweepDocum
         let dir = draw_dir(session, d, None);
         let progress = PartProgress {
             inner: session.progress,
-            before: per_draw * d as u64,
-            after: per_draw * (request.draws - d - 1) as u64,
+            before: per_draw * (d - to_run.start) as u64,
+            after: per_draw * (to_run.end - d - 1) as u64,
         };
         let warn = |w: &str| (session.warn)(&format!("draw {}: {w}", d + 1));
         let outcome = crate::rank(&rank, &draw_session(session, &dir, &progress, &warn))?;
         let doc = &outcome.document;
         per_draw = (doc.sets.len() as u64).saturating_mul(doc.config.filter.runs);
         threads = doc.timing.threads;
-        if d == 0 {
+        if d == to_run.start {
             first_draw = serde_json::to_value(&doc.config)?;
         }
         let sets = &outcome.ranking.sets;
@@ -363,6 +393,7 @@ pub fn sweep(request: &SweepRequest, session: &Session<'_>) -> Result<SweepDocum
         config: SweepConfig {
             draws: request.draws,
             vary: request.vary,
+            shard,
             graph: graph_spec(&request.rank.model.graph),
             first_draw,
         },
@@ -477,11 +508,12 @@ pub fn intervention(request: &InterventionRequest, session: &Session<'_>) -> Res
         )));
     }
     let after = changed(&request.eval, &request.against)?;
+    let (to_run, shard) = draws_to_run(request.draws, request.shard.as_deref())?;
     let runs = request.eval.filter.runs;
-    let mut draws = Vec::with_capacity(request.draws);
+    let mut draws = Vec::with_capacity(to_run.len());
     let mut first_draw = serde_json::Value::Null;
     let mut threads = 0;
-    for d in 0..request.draws {
+    for d in to_run.clone() {
         let (graph, seed, graph_name) = draw_of(&request.eval.model.graph, request.eval.model.seed, request.vary, d)?;
         let mut etas = [None, None];
         for (part, (name, base)) in [("before", &request.eval), ("after", &after)].into_iter().enumerate() {
@@ -489,15 +521,15 @@ pub fn intervention(request: &InterventionRequest, session: &Session<'_>) -> Res
             eval.model.graph = graph.clone();
             eval.model.seed = seed;
             let dir = draw_dir(session, d, Some(name));
-            let item = (2 * d + part) as u64;
+            let item = (2 * (d - to_run.start) + part) as u64;
             let progress = PartProgress {
                 inner: session.progress,
                 before: runs * item,
-                after: runs * (2 * request.draws as u64 - item - 1),
+                after: runs * (2 * to_run.len() as u64 - item - 1),
             };
             let warn = |w: &str| (session.warn)(&format!("draw {} ({name}): {w}", d + 1));
             let evaluation = crate::evaluate(&eval, &draw_session(session, &dir, &progress, &warn))?;
-            if d == 0 && part == 0 {
+            if d == to_run.start && part == 0 {
                 first_draw = serde_json::to_value(&evaluation.document.config)?;
             }
             etas[part] = evaluation.document.eta.eta;
@@ -555,6 +587,7 @@ pub fn intervention(request: &InterventionRequest, session: &Session<'_>) -> Res
         config: SweepConfig {
             draws: request.draws,
             vary: request.vary,
+            shard,
             graph: graph_spec(&request.eval.model.graph),
             first_draw,
         },

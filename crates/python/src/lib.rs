@@ -179,7 +179,8 @@ impl<'py> Supervision<'py> {
     }
 }
 
-/// The default request of `kind` (`eval`, `rank`, `greedy`, `deltao`, `simulate`, `benchmarks`)
+/// The default request of `kind` (`eval`, `rank`, `greedy`, `deltao`, `simulate`, `benchmarks`,
+/// `sweep`, `intervention`)
 /// as JSON: the settings a caller may give and their defaults.
 #[pyfunction]
 fn defaults(kind: &str) -> PyResult<String> {
@@ -190,6 +191,8 @@ fn defaults(kind: &str) -> PyResult<String> {
         "deltao" => serde_json::to_string(&netobs::DeltaoRequest::default()),
         "simulate" => serde_json::to_string(&netobs::ModelSettings::default()),
         "benchmarks" => serde_json::to_string(&netobs::BenchmarksRequest::default()),
+        "sweep" => serde_json::to_string(&netobs::SweepRequest::default()),
+        "intervention" => serde_json::to_string(&netobs::InterventionRequest::default()),
         other => return Err(PyValueError::new_err(format!("no request kind `{other}`"))),
     };
     value.map_err(|e| PyRuntimeError::new_err(e.to_string()))
@@ -259,6 +262,36 @@ fn greedy<'py>(
     document(supervision, request_json, netobs::greedy, |o| &o.document)
 }
 
+/// `sweep`: (document JSON, warnings); a ranking in each draw.
+#[pyfunction]
+#[pyo3(signature = (request_json, threads=0, journal=None, resume=false, progress=None))]
+fn sweep<'py>(
+    py: Python<'py>,
+    request_json: &str,
+    threads: usize,
+    journal: Option<PathBuf>,
+    resume: bool,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<Document> {
+    let supervision = Supervision::new(py, threads, journal, resume, progress);
+    document(supervision, request_json, netobs::sweep, |d| d)
+}
+
+/// `intervention`: (document JSON, warnings); one set before and after a change, in each draw.
+#[pyfunction]
+#[pyo3(signature = (request_json, threads=0, journal=None, resume=false, progress=None))]
+fn intervention<'py>(
+    py: Python<'py>,
+    request_json: &str,
+    threads: usize,
+    journal: Option<PathBuf>,
+    resume: bool,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<Document> {
+    let supervision = Supervision::new(py, threads, journal, resume, progress);
+    document(supervision, request_json, netobs::intervention, |d| d)
+}
+
 /// `deltao`: (document JSON, warnings).
 #[pyfunction]
 fn deltao(py: Python<'_>, request_json: &str) -> PyResult<Document> {
@@ -306,5 +339,7 @@ fn _netobs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(deltao, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(benchmarks, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(intervention, m)?)?;
     Ok(())
 }

@@ -116,3 +116,25 @@ def netobs_root():
     from conftest import ROOT
 
     return ROOT
+
+
+def test_sweep_equals_cli() -> None:
+    result = netobs.sweep("chain5", k=1, draws=2, omega="random", bootstrap=50, progress=False, **FAST)
+    document = cli_json("sweep", "--graph", "chain5", "--k", "1", "--draws", "2", "--omega", "random",
+                        "--bootstrap", "50", *FAST_FLAGS)
+    assert without_timing(json.loads(result.to_json())) == without_timing(document)
+    assert list(result.draws.index) == [1, 2]
+    assert result.draws.loc[2, "seed"] == 1
+    assert result.summary.loc["spearman_path_length", "n"] == 2
+    assert result.verdicts == document["verdicts"]
+
+
+def test_intervention_equals_cli() -> None:
+    result = netobs.sweep("chain5", sensors=[2], against={"sensors": [4]}, draws=2, bootstrap=50,
+                          progress=False, **FAST)
+    document = cli_json("sweep", "--graph", "chain5", "--sensors", "2", "--against", "sensors=4", "--draws", "2",
+                        "--bootstrap", "50", *FAST_FLAGS)
+    assert without_timing(json.loads(result.to_json())) == without_timing(document)
+    ratios = result.draws["eta_after"] / result.draws["eta_before"]
+    np.testing.assert_array_equal(ratios.to_numpy(), result.draws["ratio"].to_numpy())
+    assert list(result.summary.index) == ["log_ratio"]

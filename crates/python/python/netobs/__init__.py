@@ -47,8 +47,10 @@ __all__ = [
     "evaluate",
     "greedy",
     "rank",
+    "Sweep",
     "settings",
     "simulate",
+    "sweep",
 ]
 
 Progress = bool | Callable[[int, int], Any]
@@ -487,6 +489,54 @@ class GreedySearch:
         return f"GreedySearch(k={self.config['k']}, sensors={self.sensors})"
 
 
+class Sweep:
+    """One experiment over independent draws: a row per draw, and each statistic over the draws."""
+
+    def __init__(self, document_json: str, warnings_: list[str]) -> None:
+        self._json = document_json
+        self.document: dict[str, Any] = json.loads(document_json)
+        self.config: dict[str, Any] = self.document["config"]
+        self.verdicts: list[str] = self.document["verdicts"]
+        self.warnings = warnings_
+
+    @property
+    def draws(self) -> Any:
+        """One row per draw (sweep.csv's values): a ranking's rho per heuristic, or an intervention's etas."""
+        pd = _pandas()
+        rows = []
+        for d in self.document["draws"]:
+            row = {k: v for k, v in d.items() if k != "spearman"}
+            for name, rho in d.get("spearman", {}).items():
+                row[f"spearman_{name}"] = rho
+            if "best" in row:
+                row["best"] = tuple(row["best"])
+            rows.append(row)
+        return pd.DataFrame(rows).set_index("draw")
+
+    @property
+    def summary(self) -> Any:
+        """Each statistic over the draws: mean with its 95% bootstrap interval, median, quartiles, draws above 0."""
+        pd = _pandas()
+        records = self.document.get("summary") or {"log_ratio": self.document.get("log_ratio")}
+        rows = {}
+        for name, s in records.items():
+            if s is None:
+                rows[name] = dict.fromkeys(["n", "mean", "mean_lo", "mean_hi", "median", "q1", "q3", "positive"])
+            else:
+                rows[name] = {k: v for k, v in s.items() if k != "mean_ci"}
+                rows[name]["mean_lo"], rows[name]["mean_hi"] = s["mean_ci"]
+        frame = pd.DataFrame.from_dict(rows, orient="index")
+        frame.index.name = "statistic"
+        return frame
+
+    def to_json(self) -> str:
+        """The result document, byte for byte the CLI's sweep.json apart from ``timing``."""
+        return self._json
+
+    def __repr__(self) -> str:
+        return f"Sweep(draws={self.config['draws']}, graph={self.config['graph']!r}, verdicts={len(self.verdicts)})"
+
+
 class Benchmarks:
     """The study's table of the five chaotic systems: delta_o and eta quartiles per measured variable."""
 
@@ -573,6 +623,38 @@ def greedy(graph: Any = None, k: int = 1, *, threads: int = 0, out: Any = None, 
     document, warnings_ = _supervised(_netobs.greedy, request, threads, out, resume, progress, "filter runs")
     _warn(warnings_)
     return GreedySearch(document, g, warnings_)
+
+
+def sweep(graph: Any = None, k: Any = None, *, sensors: Any = None, against: Mapping[str, Any] | None = None,
+          draws: int = 20, vary: str = "seed", threads: int = 0, out: Any = None, resume: Any = None,
+          progress: Progress = True, **settings: Any) -> Sweep:
+    """The experiment over ``draws`` independent draws (``sensor-search sweep``): draw d runs with seed
+    ``seed + d - 1`` (``vary="graph"`` also draws a random family's member d, e.g. ``"er:15:0.3"``).
+    With ``k``: a ranking per draw, rho of eta with each heuristic and the partial rho of eta with the
+    mismatch given path length. With ``sensors`` and ``against`` (settings and their new values, e.g.
+    ``{"sensors": [4, 12]}``): eta before and after the change in each draw, paired."""
+    g = _graph(graph)
+    if k is not None and sensors is None and against is None:
+        request: dict[str, Any] = {"rank": _request("rank", g, dict(settings, k=k)), "draws": int(draws), "vary": vary}
+        call = _netobs.sweep
+    elif k is None and sensors is not None and against:
+        bootstrap = settings.pop("bootstrap", _DEFAULTS["rank"]["bootstrap"])
+        before = _request("eval", g, settings)
+        before["sensors"] = _sensors(g, sensors)
+        changes = {}
+        for name, value in dict(against).items():
+            if name == "sensors":
+                value = _sensors(g, value)
+            elif name == "omega" and not isinstance(value, str):
+                value = ",".join(repr(float(v)) for v in value)
+            changes[name] = value
+        request = {"eval": before, "against": changes, "draws": int(draws), "vary": vary, "bootstrap": bootstrap}
+        call = _netobs.intervention
+    else:
+        raise ValueError("sweep() needs k= (a ranking in each draw) or sensors= with against= (an intervention)")
+    document, warnings_ = _supervised(call, request, threads, out, resume, progress, "filter runs")
+    _warn(warnings_)
+    return Sweep(document, warnings_)
 
 
 def deltao(graph: Any = None, sensors: Any = None, **settings: Any) -> DeltaO:

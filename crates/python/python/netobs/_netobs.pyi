@@ -6,7 +6,18 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["__version__", "benchmarks", "defaults", "deltao", "evaluate", "greedy", "rank", "simulate"]
+__all__ = [
+    "__version__",
+    "benchmarks",
+    "defaults",
+    "deltao",
+    "evaluate",
+    "greedy",
+    "intervention",
+    "rank",
+    "simulate",
+    "sweep",
+]
 __version__: str
 
 _Callback = Callable[[int, int], Any] | None
@@ -40,5 +51,19 @@ def simulate(
 def benchmarks(
     request_json: str,
     threads: int = 0,
+    progress: _Callback = None,
+) -> tuple[str, list[str]]: ...
+def sweep(
+    request_json: str,
+    threads: int = 0,
+    journal: str | None = None,
+    resume: bool = False,
+    progress: _Callback = None,
+) -> tuple[str, list[str]]: ...
+def intervention(
+    request_json: str,
+    threads: int = 0,
+    journal: str | None = None,
+    resume: bool = False,
     progress: _Callback = None,
 ) -> tuple[str, list[str]]: ...
