@@ -484,10 +484,44 @@ fn benchmarks_report_delta_o_eta_quartiles_and_rankings() {
         assert!(q[0] <= q[1] && q[1] <= q[2], "quartiles {q:?}");
         assert_eq!(r["runs"], 3);
     }
-    for measure in ["delta_o", "eta"] {
+    for measure in ["delta_o", "eta", "eta_per_variable"] {
         let order = json["rankings"]["rossler"][measure].as_str().unwrap();
         assert!(order.contains('x') && order.contains('y'), "{measure}: {order}");
     }
+    // Each normalisation is eval's of the same experiment.
+    for r in rows {
+        let variable = r["variable"].as_str().unwrap();
+        for (normalize, key) in [("per-node", "eta"), ("per-variable", "eta_per_variable")] {
+            let doc = run_json(&[
+                "eval",
+                "--system",
+                "rossler",
+                "--measure",
+                variable,
+                "--particles",
+                "32",
+                "--runs",
+                "3",
+                "--horizon",
+                "20",
+                "--sigma-w",
+                "0.1",
+                "--sigma-v",
+                &0.5f64.sqrt().to_string(),
+                "--precision",
+                "f64",
+                "--normalize",
+                normalize,
+            ]);
+            assert_eq!(doc["eta"], r[key], "{variable} {normalize}");
+        }
+    }
+    // The truth on the attractor, and scaled noise, are recorded and change η.
+    let moved = run("2", &["--start".as_ref(), "attractor".as_ref(), "--noise-scale".as_ref(), "4".as_ref()]);
+    assert_eq!(moved["config"]["start"], "attractor");
+    assert_eq!(moved["config"]["noise_scale"], 4.0);
+    assert!((moved["rows"][0]["sigma_w"].as_f64().unwrap() - 0.2).abs() < 1e-15);
+    assert_ne!(moved["rows"][0]["eta"], rows[0]["eta"]);
     let csv = std::fs::read_to_string(out_dir.join("result.csv")).unwrap();
     assert!(csv.starts_with("system,variable,process_variance,measurement_variance,delta_o"));
     assert_eq!(csv.lines().count(), 3);

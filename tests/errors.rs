@@ -363,6 +363,8 @@ row!(particles_negative: rank(&["--particles", "-1"])
     => 2, "invalid value '-1' for '--particles <PARTICLES>': invalid digit found in string");
 row!(precision_unknown: rank(&["--precision", "f16"])
     => 2, "invalid value 'f16' for '--precision <PRECISION>' [possible values: auto, f64, f32]");
+row!(benchmarks_noise_scale_zero: ["benchmarks", "--noise-scale", "0"]
+    => 2, "--noise-scale = 0: must be a positive finite factor");
 row!(benchmarks_precision_auto: ["benchmarks", "--precision", "auto"]
     => 2, "invalid value 'auto' for '--precision <PRECISION>' [possible values: f64, f32]");
 row!(particles_with_newline: rank(&["--particles", "1\n2"]) => 2, "invalid value '1\\n2' for '--particles");

@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use anyhow::Result;
-use netobs::{BenchmarksDocument, BenchmarksRequest, RowRecord, TablePrecision};
+use netobs::{BenchmarksDocument, BenchmarksRequest, RowRecord, TablePrecision, TruthStart};
 
 use crate::args::OutputArgs;
 use crate::output::{self, cell, csv_number};
@@ -35,6 +35,13 @@ pub struct BenchmarksArgs {
     /// Precision of the particle states (weights, truth and errors stay f64).
     #[arg(long, value_enum, default_value_t = TablePrecision::F64)]
     pub precision: TablePrecision,
+    /// Where the truth starts: gaussian (x(0) ~ N(0, I), with the transient towards the attractor
+    /// inside η), or attractor (that draw integrated for 100 s first).
+    #[arg(long, value_enum, default_value_t = TruthStart::Gaussian)]
+    pub start: TruthStart,
+    /// Multiply both noise variances of every row by this factor (default 1).
+    #[arg(long, value_name = "FACTOR")]
+    pub noise_scale: Option<f64>,
     #[command(flatten)]
     pub output: OutputArgs,
 }
@@ -53,6 +60,8 @@ pub fn run(args: &BenchmarksArgs) -> Result<()> {
         seed: args.seed,
         system: args.system.clone(),
         precision: args.precision,
+        start: args.start,
+        noise_scale: args.noise_scale,
     };
     let bar = output::Bar(output::progress_bar(0, args.output.result.quiet, "filter runs"));
     let document = netobs::benchmarks(&request, &setup::session(&args.output, &bar)).map_err(cli_error)?;
@@ -79,6 +88,9 @@ fn table_csv(rows: &[RowRecord]) -> Result<Vec<u8>> {
             "eta_q1",
             "eta",
             "eta_q3",
+            "eta_per_variable_q1",
+            "eta_per_variable",
+            "eta_per_variable_q3",
             "runs",
             "diverged",
         ],
@@ -94,6 +106,9 @@ fn table_csv(rows: &[RowRecord]) -> Result<Vec<u8>> {
                 csv_number(r.eta_q1),
                 csv_number(r.eta),
                 csv_number(r.eta_q3),
+                csv_number(r.eta_per_variable_q1),
+                csv_number(r.eta_per_variable),
+                csv_number(r.eta_per_variable_q3),
                 r.runs.to_string(),
                 r.diverged.to_string(),
             ]
@@ -106,27 +121,48 @@ fn table(doc: &BenchmarksDocument) -> String {
     let mut t = String::new();
     let _ = writeln!(
         t,
-        "chaotic benchmarks from {} · {} · {} runs · horizon {} s · seed {}",
+        "chaotic benchmarks from {} · {} · {} runs · horizon {} s · seed {} · truth starts {} · noise variances ×{}",
         c.source,
         output::particles(c.particles, c.precision, "pf"),
         c.runs,
         c.horizon,
-        c.seed
+        c.seed,
+        if c.start == "attractor" {
+            "on the attractor"
+        } else {
+            "from N(0, I)"
+        },
+        c.noise_scale
     );
     let _ = writeln!(
         t,
-        "δ_o: mean after {} s, sampled every {} steps · η: Q1, Q2, Q3 of node 1 over the runs (Euler filter, RK4 truth)\n",
+        "δ_o: mean after {} s, sampled every {} steps · η: Q1, Q2, Q3 of node 1 over the runs (Euler filter, RK4 \
+         truth), normalised by the range of the state's norm (as the study's scripts) and, per variable, by each \
+         variable's own range (the mean over x, y, z)\n",
         c.transient, c.stride
     );
     let _ = writeln!(
         t,
-        "{:<9} {:>3} {:>7} {:>7}  {:>10} {:>11} {:>10}  {:>8} {:>8} {:>8}  {:>8}",
-        "system", "var", "Σ_w", "Σ_v", "delta_o", "delta_o_svd", "resolvable", "eta_q1", "eta_q2", "eta_q3", "diverged"
+        "{:<9} {:>3} {:>7} {:>7}  {:>10} {:>11} {:>10}  {:>8} {:>8} {:>8}  {:>8} {:>8} {:>8}  {:>8}",
+        "system",
+        "var",
+        "Σ_w",
+        "Σ_v",
+        "delta_o",
+        "delta_o_svd",
+        "resolvable",
+        "eta_q1",
+        "eta_q2",
+        "eta_q3",
+        "var_q1",
+        "var_q2",
+        "var_q3",
+        "diverged"
     );
     for r in &doc.rows {
         let _ = writeln!(
             t,
-            "{:<9} {:>3} {:>7} {:>7}  {:>10.3e} {:>11.3e} {:>10}  {:>8} {:>8} {:>8}  {:>8}",
+            "{:<9} {:>3} {:>7} {:>7}  {:>10.3e} {:>11.3e} {:>10}  {:>8} {:>8} {:>8}  {:>8} {:>8} {:>8}  {:>8}",
             r.system,
             r.variable,
             r.process_variance,
@@ -137,12 +173,16 @@ fn table(doc: &BenchmarksDocument) -> String {
             cell(r.eta_q1, 5),
             cell(r.eta, 5),
             cell(r.eta_q3, 5),
+            cell(r.eta_per_variable_q1, 5),
+            cell(r.eta_per_variable, 5),
+            cell(r.eta_per_variable_q3, 5),
             r.diverged
         );
     }
     let _ = writeln!(
         t,
-        "\nvariable ranking implied by each measure (delta_o: larger first; eta: smaller error first)"
+        "\nvariable ranking implied by each measure (delta_o: larger first; eta: smaller error first; eta/var: per \
+         variable)"
     );
     let mut seen = Vec::new();
     for r in &doc.rows {
@@ -153,11 +193,13 @@ fn table(doc: &BenchmarksDocument) -> String {
         let k = &doc.rankings[r.system];
         let _ = writeln!(
             t,
-            "{:<9} delta_o: {:<9}   eta: {:<9}   {}",
+            "{:<9} delta_o: {:<9}   eta: {:<9} {:<8}   eta/var: {:<9} {}",
             r.system,
             k.delta_o,
             k.eta,
-            if k.agree { "agree" } else { "disagree" }
+            if k.agree { "agree" } else { "disagree" },
+            k.eta_per_variable,
+            if k.agree_per_variable { "agree" } else { "disagree" }
         );
     }
     let _ = writeln!(

@@ -1,6 +1,7 @@
 //! The study's table of the five 3-D chaotic systems. Per (system, measured
-//! variable): δ_o along the truth and the quartiles of the filter's η, then the
-//! variable ranking each measure implies.
+//! variable): δ_o along the truth and the quartiles of the filter's η under both
+//! normalisations (SPEC §4: the norm's range, as the study's scripts, and each
+//! variable's own range), then the variable ranking each measure implies.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -39,6 +40,35 @@ pub struct BenchmarksRequest {
     /// f64 (the default, like the study) or f32 for the whole table; no `auto`,
     /// which could resolve differently row by row.
     pub precision: TablePrecision,
+    /// Where the truth starts.
+    pub start: TruthStart,
+    /// Both noise variances of every row multiplied by this (default 1).
+    pub noise_scale: Option<f64>,
+}
+
+/// Where a benchmark's truth starts (the filter starts there too, x̂(0) = x(0)).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+#[serde(rename_all = "kebab-case")]
+pub enum TruthStart {
+    /// x(0) ~ N(0, I) from the seed: the first seconds are a transient towards
+    /// the attractor, inside η and the ranges that normalise it.
+    #[default]
+    Gaussian,
+    /// The N(0, I) draw integrated for [`BURN_IN`] seconds first: x(0) is on the attractor.
+    Attractor,
+}
+
+/// Seconds integrated from the N(0, I) draw before an on-attractor truth starts.
+pub const BURN_IN: f64 = 100.0;
+
+impl TruthStart {
+    fn name(self) -> &'static str {
+        match self {
+            TruthStart::Gaussian => "gaussian",
+            TruthStart::Attractor => "attractor",
+        }
+    }
 }
 
 /// One precision for the whole table.
@@ -91,6 +121,8 @@ pub struct ConfigRecord {
     pub normalize: &'static str,
     pub precision: &'static str,
     pub truth: &'static str,
+    pub start: &'static str,
+    pub noise_scale: f64,
     pub filter_model: &'static str,
     pub system: Option<&'static str>,
 }
@@ -122,9 +154,14 @@ pub struct RowRecord {
     pub svd_resolvable: bool,
     pub resolvable_fraction: f64,
     pub delta_o_samples: usize,
+    /// η normalised by the range of the state's norm (the study's scripts).
     pub eta_q1: Option<f64>,
     pub eta: Option<f64>,
     pub eta_q3: Option<f64>,
+    /// η as the mean over x, y, z of each variable's RMSE over its own range.
+    pub eta_per_variable_q1: Option<f64>,
+    pub eta_per_variable: Option<f64>,
+    pub eta_per_variable_q3: Option<f64>,
     pub runs: usize,
     pub diverged: usize,
 }
@@ -134,6 +171,8 @@ pub struct RankingRecord {
     pub delta_o: String,
     pub eta: String,
     pub agree: bool,
+    pub eta_per_variable: String,
+    pub agree_per_variable: bool,
 }
 
 /// The result document of the benchmarks table.
@@ -211,6 +250,13 @@ fn plan(args: &BenchmarksRequest, source: String, text: &str) -> Result<(ConfigR
     let horizon = args.horizon.unwrap_or(file.horizon);
     let seed = args.seed.unwrap_or(file.seed);
     let (transient, stride, threshold) = (file.transient, file.stride, file.threshold);
+    let noise_scale = args.noise_scale.unwrap_or(1.0);
+    if !(noise_scale.is_finite() && noise_scale > 0.0) {
+        return Err(input(format!(
+            "{} = {noise_scale}: must be a positive finite factor",
+            setting("noise_scale")
+        )));
+    }
     if particles == 0 {
         return Err(input(format!("{} = 0: need at least one particle", name("particles"))));
     }
@@ -282,8 +328,8 @@ fn plan(args: &BenchmarksRequest, source: String, text: &str) -> Result<(ConfigR
             particles,
             threshold,
             resampler,
-            sigma_w: spec.process_variance.sqrt().into(),
-            sigma_v: spec.measurement_variance.sqrt(),
+            sigma_w: (spec.process_variance * noise_scale).sqrt().into(),
+            sigma_v: (spec.measurement_variance * noise_scale).sqrt(),
             precision,
             ..FilterParams::default()
         }
@@ -291,8 +337,8 @@ fn plan(args: &BenchmarksRequest, source: String, text: &str) -> Result<(ConfigR
         rows.push(Row {
             system,
             variable,
-            process_variance: spec.process_variance,
-            measurement_variance: spec.measurement_variance,
+            process_variance: spec.process_variance * noise_scale,
+            measurement_variance: spec.measurement_variance * noise_scale,
             grid,
             filter,
         });
@@ -321,9 +367,11 @@ fn plan(args: &BenchmarksRequest, source: String, text: &str) -> Result<(ConfigR
         seed,
         threshold,
         resample: resampler.name(),
-        normalize: Normalization::PerNode.name(),
+        normalize: "per-node and per-variable",
         precision: precision.name(),
         truth: "rk4",
+        start: args.start.name(),
+        noise_scale,
         filter_model: "euler",
         system: only,
     };
@@ -334,12 +382,23 @@ fn plan(args: &BenchmarksRequest, source: String, text: &str) -> Result<(ConfigR
 fn evaluate(row: &Row, config: &ConfigRecord, monte_carlo: &MonteCarlo, done: &(dyn Fn() + Sync)) -> Result<RowRecord> {
     let model = Model::Chaotic(row.system);
     let layout = model.layout();
-    let x0 = model.initial_state(config.seed);
+    let drawn = model.initial_state(config.seed);
+    let x0 = match config.start {
+        "attractor" => {
+            let burn_in = TimeGrid::new(BURN_IN, row.grid.dt()).map_err(|e| input(e.to_string()))?;
+            let path = netobs_dynamics::simulate(&model, &drawn, burn_in);
+            path.state(path.len() - 1).to_vec()
+        }
+        _ => drawn,
+    };
     let experiment = Experiment::new(model, layout.clone(), &x0, row.grid, row.filter, config.seed)?;
     let set = SensorSet::new(&[0], VarMask::single(row.variable), &layout)?;
-    let ranges = Ranges::of(experiment.truth(), &layout, Normalization::PerNode)?;
     let outcomes = monte_carlo.evaluate(&experiment, std::slice::from_ref(&set), 0..config.runs, done);
-    let score = EtaScore::from_runs(&outcomes[0], &layout, &ranges);
+    let score = |normalization| -> Result<EtaScore> {
+        let ranges = Ranges::of(experiment.truth(), &layout, normalization)?;
+        Ok(EtaScore::from_runs(&outcomes[0], &layout, &ranges))
+    };
+    let (score, per_variable) = (score(Normalization::PerNode)?, score(Normalization::PerVariable)?);
     let dt = row.grid.dt();
     let transient_steps = (config.transient / dt).round() as usize;
     let delta = monte_carlo.install(|| {
@@ -351,7 +410,7 @@ fn evaluate(row: &Row, config: &ConfigRecord, monte_carlo: &MonteCarlo, done: &(
             config.stride,
         )
     })?;
-    let node = score.nodes.first();
+    let (node, node_per_variable) = (score.nodes.first(), per_variable.nodes.first());
     Ok(RowRecord {
         system: row.system.name(),
         variable: VARIABLES[row.variable],
@@ -370,6 +429,9 @@ fn evaluate(row: &Row, config: &ConfigRecord, monte_carlo: &MonteCarlo, done: &(
         eta_q1: node.map(|q| q.q1),
         eta: node.map(|q| q.median),
         eta_q3: node.map(|q| q.q3),
+        eta_per_variable_q1: node_per_variable.map(|q| q.q1),
+        eta_per_variable: node_per_variable.map(|q| q.median),
+        eta_per_variable_q3: node_per_variable.map(|q| q.q3),
         runs: score.runs,
         diverged: score.diverged,
     })
@@ -408,9 +470,17 @@ fn rankings(rows: &[RowRecord]) -> BTreeMap<&'static str, RankingRecord> {
                 .map(|r| (r.variable, r.resolvable.then_some(r.delta_o)))
                 .collect();
             let eta: Vec<_> = rows.iter().map(|r| (r.variable, r.eta)).collect();
-            let (delta_o, eta) = (order(&delta, true), order(&eta, false));
-            let agree = delta_o == eta;
-            (system, RankingRecord { delta_o, eta, agree })
+            let per_variable: Vec<_> = rows.iter().map(|r| (r.variable, r.eta_per_variable)).collect();
+            let (delta_o, eta, eta_per_variable) =
+                (order(&delta, true), order(&eta, false), order(&per_variable, false));
+            let record = RankingRecord {
+                agree: delta_o == eta,
+                agree_per_variable: delta_o == eta_per_variable,
+                delta_o,
+                eta,
+                eta_per_variable,
+            };
+            (system, record)
         })
         .collect()
 }

@@ -30,7 +30,8 @@ mod simulate;
 mod sweep;
 
 pub use benchmarks::{
-    BenchmarksDocument, BenchmarksRequest, ConfigRecord, RankingRecord, RowRecord, TablePrecision, benchmarks,
+    BURN_IN, BenchmarksDocument, BenchmarksRequest, ConfigRecord, RankingRecord, RowRecord, TablePrecision, TruthStart,
+    benchmarks,
 };
 pub use deltao::{DeltaoConfig, DeltaoDocument, DeltaoOutcome, GramianRecord, deltao};
 pub use error::{Error, Result, render_names};

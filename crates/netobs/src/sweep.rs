@@ -78,7 +78,7 @@ pub struct InterventionRequest {
     pub eval: EvalRequest,
     /// The change: settings by name (`sensors`, `omega`, `coupling`, …) with
     /// their new values.
-    pub against: BTreeMap<String, serde_json::Value>,
+    pub against: Change,
     pub draws: usize,
     pub vary: Vary,
     /// Bootstrap replicates for the intervals over draws.
@@ -190,7 +190,8 @@ pub struct InterventionDocument {
     pub config: SweepConfig,
     /// The set evaluated before the change.
     pub sensors: String,
-    pub against: BTreeMap<String, serde_json::Value>,
+    /// The change as applied (a number given to a text setting becomes text).
+    pub against: Change,
     pub draws: Vec<InterventionDrawRecord>,
     /// Of ln η(after)/η(before) over the draws.
     pub log_ratio: Option<SummaryRecord>,
@@ -468,10 +469,14 @@ fn rank_verdicts(summary: &BTreeMap<String, Option<SummaryRecord>>, draws: usize
     verdicts
 }
 
+/// Settings by name with their new values.
+pub type Change = BTreeMap<String, serde_json::Value>;
+
 /// `eval` with the settings of `against` replaced (by name, in the request
-/// itself, its model or its filter settings).
-fn changed(eval: &EvalRequest, against: &BTreeMap<String, serde_json::Value>) -> Result<EvalRequest> {
+/// itself, its model or its filter settings), and the change as applied.
+fn changed(eval: &EvalRequest, against: &Change) -> Result<(EvalRequest, Change)> {
     let mut value = serde_json::to_value(eval)?;
+    let mut applied = Change::new();
     for (name, new) in against {
         let section = ["model", "filter"].into_iter().find(|section| {
             value
@@ -490,9 +495,17 @@ fn changed(eval: &EvalRequest, against: &BTreeMap<String, serde_json::Value>) ->
                 setting("against")
             )));
         };
+        // A text setting (sensors, omega) given a bare number keeps it as text.
+        let text = name == "sensors" || object.get(name.as_str()).is_some_and(serde_json::Value::is_string);
+        let new = match new {
+            serde_json::Value::Number(n) if text => serde_json::Value::String(n.to_string()),
+            _ => new.clone(),
+        };
         object.insert(name.clone(), new.clone());
+        applied.insert(name.clone(), new);
     }
-    serde_json::from_value(value).map_err(|e| input(format!("{}: {e}", setting("against"))))
+    let request = serde_json::from_value(value).map_err(|e| input(format!("{}: {e}", setting("against"))))?;
+    Ok((request, applied))
 }
 
 /// One set before and after `request.against` in each draw: the ratio
@@ -507,7 +520,7 @@ pub fn intervention(request: &InterventionRequest, session: &Session<'_>) -> Res
             setting("against")
         )));
     }
-    let after = changed(&request.eval, &request.against)?;
+    let (after, against) = changed(&request.eval, &request.against)?;
     let (to_run, shard) = draws_to_run(request.draws, request.shard.as_deref())?;
     let runs = request.eval.filter.runs;
     let mut draws = Vec::with_capacity(to_run.len());
@@ -550,8 +563,7 @@ pub fn intervention(request: &InterventionRequest, session: &Session<'_>) -> Res
     }
     let logs: Vec<f64> = draws.iter().filter_map(|d| d.ratio.map(f64::ln)).collect();
     let log_ratio = summarize_draws(&logs, request.bootstrap, request.eval.model.seed, 2000).map(SummaryRecord::from);
-    let changes: Vec<String> = request
-        .against
+    let changes: Vec<String> = against
         .iter()
         .map(|(k, v)| match v {
             serde_json::Value::String(text) => format!("{k} = {text}"),
@@ -592,7 +604,7 @@ pub fn intervention(request: &InterventionRequest, session: &Session<'_>) -> Res
             first_draw,
         },
         sensors: request.eval.sensors.clone().unwrap_or_default(),
-        against: request.against.clone(),
+        against,
         ratio: log_ratio.as_ref().map(|s| s.mean.exp()),
         ratio_ci: log_ratio.as_ref().map(|s| [s.mean_ci[0].exp(), s.mean_ci[1].exp()]),
         log_ratio,

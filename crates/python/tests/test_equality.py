@@ -49,7 +49,7 @@ def test_rank_to_json_equals_result_json(tmp_path) -> None:
         assert " ".join(map(str, row["sensors"])) == written_row["sensors"]
         assert repr(row["eta"]) == written_row["eta"] or str(row["eta"]) == written_row["eta"]
         for column in ("eta_ci_lo", "ratio_to_best", "ratio_ci_hi"):
-            assert repr(row[column]) == written_row[column] or str(row[column]) == written_row[column]
+            assert row[column] == float(written_row[column])
         assert str(row["indistinguishable_from_best"]).lower() == written_row["indistinguishable_from_best"]
 
 

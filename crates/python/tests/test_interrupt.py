@@ -17,8 +17,12 @@ import netobs
 # Long enough to be interrupted mid-run: 45 sets × 40 runs of a 10-node chain.
 SETTINGS = dict(k=2, horizon=100.0, particles=200, runs=40, fixed_runs=True, bootstrap=20, threads=1)
 
+# A shell that starts the tests in the background (`cmd &`) makes SIGINT ignored
+# in every child, and Python then installs no KeyboardInterrupt handler; the
+# script restores it, as an interactive session has it.
 SCRIPT = """
-import json, sys, time, netobs
+import json, signal, sys, time, netobs
+signal.signal(signal.SIGINT, signal.default_int_handler)
 settings = json.loads(sys.argv[2])
 print("started", flush=True)
 try:
