@@ -517,13 +517,23 @@ fn benchmarks_report_delta_o_eta_quartiles_and_rankings() {
         }
     }
     // The truth on the attractor, and scaled noise, are recorded and change η.
-    let moved = run("2", &["--start".as_ref(), "attractor".as_ref(), "--noise-scale".as_ref(), "4".as_ref()]);
+    let moved = run(
+        "2",
+        &[
+            "--start".as_ref(),
+            "attractor".as_ref(),
+            "--noise-scale".as_ref(),
+            "4".as_ref(),
+        ],
+    );
     assert_eq!(moved["config"]["start"], "attractor");
     assert_eq!(moved["config"]["noise_scale"], 4.0);
     assert!((moved["rows"][0]["sigma_w"].as_f64().unwrap() - 0.2).abs() < 1e-15);
     assert_ne!(moved["rows"][0]["eta"], rows[0]["eta"]);
     let csv = std::fs::read_to_string(out_dir.join("result.csv")).unwrap();
-    assert!(csv.starts_with("system,variable,process_variance,measurement_variance,delta_o"));
+    assert!(
+        csv.starts_with("system,variable,process_variance,measurement_variance,filter_measurement_variance,delta_o")
+    );
     assert_eq!(csv.lines().count(), 3);
 
     let bad = dir.path().join("bad.toml");
@@ -537,6 +547,121 @@ fn benchmarks_report_delta_o_eta_quartiles_and_rankings() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert_eq!(err.lines().count(), 1, "not one line: {err}");
     assert!(err.contains("particls"), "{err}");
+}
+
+/// `tune` on a tiny config: innovation tests per candidate, the proposal the
+/// smallest misfit per degree of freedom, and a tuned config whose benchmarks
+/// table reproduces the proposal's η bit for bit (same truth, sensors and
+/// filter) while the sensors' noise and the untuned row stay as they were; a
+/// filter that assumes 100 × the sensors' noise variance fails the variance test.
+#[test]
+fn tune_proposes_noise_levels_and_writes_a_config_that_reproduces_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let row = |v: &str| {
+        format!(
+            "\n[[row]]\nsystem = \"rossler\"\nvariable = \"{v}\"\nprocess_variance = 0.01\nmeasurement_variance = 0.5\n"
+        )
+    };
+    let config = dir.path().join("tiny.toml");
+    std::fs::write(
+        &config,
+        format!(
+            "particles = 32\nruns = 3\nhorizon = 20.0\ntransient = 5.0\nstride = 10\nseed = 0\nthreshold = 0.5\n\
+             resample = \"systematic\"\n{}{}",
+            row("x"),
+            row("y")
+        ),
+    )
+    .unwrap();
+    let out_dir = dir.path().join("tuned");
+    let out = sensor_search()
+        .args([
+            "tune",
+            "--quiet",
+            "--json",
+            "-",
+            "--measure",
+            "x",
+            "--runs",
+            "3",
+            "--lags",
+            "5",
+            "--window",
+            "50",
+        ])
+        .args([
+            "--process-factors",
+            "0.0001,1",
+            "--measurement-factors",
+            "1,100",
+            "--config",
+        ])
+        .arg(&config)
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+    let doc: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = doc["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 1);
+    let candidates = rows[0]["candidates"].as_array().unwrap();
+    assert_eq!(candidates.len(), 4);
+    let ratio = |c: &Value| c["misfit"].as_f64().unwrap() / c["degrees_of_freedom"].as_f64().unwrap();
+    for c in candidates {
+        assert_eq!(c["degrees_of_freedom"], 3 * 7);
+        assert!(
+            c["nis"].as_f64().unwrap() > 0.0 && c["p_value"].as_f64().is_some(),
+            "{c}"
+        );
+    }
+    let best = (0..4)
+        .min_by(|&a, &b| ratio(&candidates[a]).total_cmp(&ratio(&candidates[b])))
+        .unwrap();
+    assert_eq!(rows[0]["proposed"], best);
+    for (i, c) in candidates.iter().enumerate() {
+        let assumed = c["filter_measurement_variance"].as_f64().unwrap();
+        if i % 2 == 1 {
+            // The filter assumes 100 × the sensors' variance: its innovations are far too small.
+            assert!(
+                (assumed / 50.0 - 1.0).abs() < 1e-12 && c["nis"].as_f64().unwrap() < 0.2,
+                "{c}"
+            );
+            assert!(c["p_value"].as_f64().unwrap() < 1e-6, "{c}");
+        }
+    }
+    let tuned = out_dir.join("tuned.toml");
+    let out = sensor_search()
+        .args(["benchmarks", "--quiet", "--json", "-", "--config"])
+        .arg(&tuned)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+    let table: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (x, y) = (&table["rows"][0], &table["rows"][1]);
+    let proposal = &candidates[best];
+    assert_eq!(x["process_variance"], proposal["process_variance"]);
+    assert_eq!(
+        x["filter_measurement_variance"],
+        proposal["filter_measurement_variance"]
+    );
+    assert_eq!(x["measurement_variance"], 0.5);
+    assert_eq!(x["eta"], proposal["eta"]);
+    assert_eq!(x["eta_per_variable"], proposal["eta_per_variable"]);
+    assert_eq!(
+        (
+            y["process_variance"].as_f64(),
+            y["filter_measurement_variance"].as_f64()
+        ),
+        (Some(0.01), Some(0.5))
+    );
+    assert!(
+        std::fs::read_to_string(out_dir.join("result.csv"))
+            .unwrap()
+            .lines()
+            .count()
+            == 5
+    );
 }
 
 #[test]

@@ -810,6 +810,23 @@ row!(sweep_against_unknown_setting: ["sweep", "--graph", "chain5", "--sensors", 
 row!(sweep_against_without_value: ["sweep", "--graph", "chain5", "--sensors", "1", "--against", "sensors"]
     => 2, "--against sensors: expected NAME=VALUE, e.g. sensors=4,12");
 
+row!(tune_unknown_variable: ["tune", "--system", "cord", "--measure", "w"]
+    => 2, "--measure w: expected one of x, y, z");
+row!(tune_zero_factor: ["tune", "--system", "cord", "--process-factors", "1,0"]
+    => 2, "--process-factors 0: factors must be positive finite numbers");
+row!(tune_no_lags: ["tune", "--system", "cord", "--lags", "0"]
+    => 2, "--lags 0: test at least one lag");
+row!(tune_window_longer_than_the_run: ["tune", "--system", "rossler", "--measure", "x", "--horizon", "0.5", "--window", "100"]
+    => 2, "rossler x has 50 steps: need more than --lags = 20 and at least --window = 100");
+row!(tune_resume: files [("r/", b"")] ["tune", "--resume", "r"]
+    => 2, "tune cannot --resume (it keeps no checkpoint)");
+row!(benchmarks_filter_variance_negative: files [("b.toml", BENCHMARKS_FILTER_VARIANCE)] ["benchmarks", "--config", "b.toml"]
+    => 2, "row 1 (rossler x): filter_measurement_variance = -1: must be a positive finite number");
+
+/// A benchmarks config whose one row gives the filter a negative measurement variance.
+const BENCHMARKS_FILTER_VARIANCE: &[u8] = b"particles = 8\nruns = 2\nhorizon = 1.0\ntransient = 0.5\nstride = 1\nseed = 0\nthreshold = 0.5\nresample = \"systematic\"\n\
+[[row]]\nsystem = \"rossler\"\nvariable = \"x\"\nprocess_variance = 0.01\nmeasurement_variance = 0.5\nfilter_measurement_variance = -1\n";
+
 // ---------------------------------------------------------------- fuzzing through the binary
 
 /// Cases of each property below (docs/ERRORS.md adds them up). Each case runs the

@@ -57,6 +57,10 @@ pub enum Command {
     /// The study's table of the five chaotic benchmarks: δ_o and η quartiles per measured variable.
     #[command(allow_negative_numbers = true)]
     Benchmarks(crate::benchmarks::BenchmarksArgs),
+    /// Propose a chaotic benchmark's noise levels σ_w, σ_v from the filter's innovations
+    /// (zero mean, unit variance, whiteness), and write the benchmarks config that uses them.
+    #[command(allow_negative_numbers = true)]
+    Tune(crate::tune::TuneArgs),
     /// Write report.md for a results directory of rank or greedy (their --out writes it too).
     Report(crate::report::ReportArgs),
     /// Run an experiment file from configs/ (TOML); flags after `--` override its values.

@@ -82,6 +82,7 @@ fn table_csv(rows: &[RowRecord]) -> Result<Vec<u8>> {
             "variable",
             "process_variance",
             "measurement_variance",
+            "filter_measurement_variance",
             "delta_o",
             "delta_o_svd",
             "resolvable",
@@ -100,6 +101,7 @@ fn table_csv(rows: &[RowRecord]) -> Result<Vec<u8>> {
                 r.variable.to_string(),
                 csv_number(Some(r.process_variance)),
                 csv_number(Some(r.measurement_variance)),
+                csv_number(Some(r.filter_measurement_variance)),
                 csv_number(Some(r.delta_o)),
                 csv_number(Some(r.delta_o_svd)),
                 r.resolvable.to_string(),
@@ -136,18 +138,20 @@ fn table(doc: &BenchmarksDocument) -> String {
     );
     let _ = writeln!(
         t,
-        "δ_o: mean after {} s, sampled every {} steps · η: Q1, Q2, Q3 of node 1 over the runs (Euler filter, RK4 \
+        "Σ_w: the filter's process variance · Σ_v: the sensors' noise variance, filter Σ_v what the filter assumes\n\
+         δ_o: mean after {} s, sampled every {} steps · η: Q1, Q2, Q3 of node 1 over the runs (Euler filter, RK4 \
          truth), normalised by the range of the state's norm (as the study's scripts) and, per variable, by each \
          variable's own range (the mean over x, y, z)\n",
         c.transient, c.stride
     );
     let _ = writeln!(
         t,
-        "{:<9} {:>3} {:>7} {:>7}  {:>10} {:>11} {:>10}  {:>8} {:>8} {:>8}  {:>8} {:>8} {:>8}  {:>8}",
+        "{:<9} {:>3} {:>9} {:>7} {:>9}  {:>10} {:>11} {:>10}  {:>8} {:>8} {:>8}  {:>8} {:>8} {:>8}  {:>8}",
         "system",
         "var",
         "Σ_w",
         "Σ_v",
+        "filter Σ_v",
         "delta_o",
         "delta_o_svd",
         "resolvable",
@@ -162,11 +166,12 @@ fn table(doc: &BenchmarksDocument) -> String {
     for r in &doc.rows {
         let _ = writeln!(
             t,
-            "{:<9} {:>3} {:>7} {:>7}  {:>10.3e} {:>11.3e} {:>10}  {:>8} {:>8} {:>8}  {:>8} {:>8} {:>8}  {:>8}",
+            "{:<9} {:>3} {:>9} {:>7} {:>9}  {:>10.3e} {:>11.3e} {:>10}  {:>8} {:>8} {:>8}  {:>8} {:>8} {:>8}  {:>8}",
             r.system,
             r.variable,
-            r.process_variance,
+            format!("{:.3e}", r.process_variance),
             r.measurement_variance,
+            format!("{:.3e}", r.filter_measurement_variance),
             r.delta_o,
             r.delta_o_svd,
             if r.resolvable { "yes" } else { "no" },

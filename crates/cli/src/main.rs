@@ -18,6 +18,7 @@ mod setup;
 mod simulate;
 mod slurm;
 mod sweep;
+mod tune;
 
 use std::process::ExitCode;
 
@@ -83,6 +84,13 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
             }
             setup::check_output(&args.output)?;
             benchmarks::run(&args)
+        }
+        Some(Command::Tune(args)) => {
+            if let Some(runs) = args.runs.filter(|&r| r > setup::MAX_RUNS) {
+                setup::check_runs(runs)?;
+            }
+            setup::check_output(&args.output)?;
+            tune::run(&args)
         }
         Some(Command::Greedy(args)) => {
             setup::check_output(&args.output)?;

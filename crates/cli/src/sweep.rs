@@ -197,7 +197,7 @@ fn rank_csv(doc: &SweepDocument) -> Result<Vec<u8>> {
 
 fn short_name(statistic: &str) -> String {
     match statistic {
-        "partial_mismatch_given_path_length" => "mismatch | path length (partial)".into(),
+        "partial_mismatch_given_path_length" => "mismatch given path length (partial)".into(),
         s => s.trim_start_matches("spearman_").replace('_', " "),
     }
 }

@@ -81,6 +81,8 @@ pub struct Experiment<F> {
     seed: u64,
     /// What a localised EnKF measures distance in.
     hops: Option<Arc<HopDistances>>,
+    /// σ_v of the simulated sensors (the filter's own σ_v unless set apart).
+    sensor_sigma_v: f64,
 }
 
 /// f32 particles are refused (and `Auto` picks f64) when the truth reaches values
@@ -162,7 +164,22 @@ impl<F: VectorField> Experiment<F> {
             precision,
             seed,
             hops: None,
+            sensor_sigma_v: filter.sigma_v(),
         })
+    }
+
+    /// Simulates the measurements with noise σ_v = `sigma_v` while the filter
+    /// keeps its own σ_v (a filter tuned to noise levels other than the data's).
+    pub fn with_sensor_noise(mut self, sigma_v: f64) -> Result<Self, FilterError> {
+        if !(sigma_v.is_finite() && sigma_v > 0.0) {
+            return Err(FilterError::parameter(
+                "sensor sigma_v",
+                sigma_v,
+                "must be a positive finite number",
+            ));
+        }
+        self.sensor_sigma_v = sigma_v;
+        Ok(self)
     }
 
     /// The graph's hop distances, which a localised EnKF needs (one row per node
@@ -203,16 +220,41 @@ impl<F: VectorField> Experiment<F> {
     pub fn run(&self, set: &SensorSet, run: u64) -> RunOutcome {
         match (self.filter.kind(), self.precision) {
             (FilterKind::EnsembleKalman { .. }, _) => self.run_ensemble(set, run),
-            (FilterKind::Particle, Precision::F32) => self.run_particles::<Lanes32>(set, run),
-            (FilterKind::Particle, Precision::F64 | Precision::Auto) => self.run_particles::<Lanes>(set, run),
+            (FilterKind::Particle, Precision::F32) => self.run_particles::<Lanes32>(set, run, None),
+            (FilterKind::Particle, Precision::F64 | Precision::Auto) => self.run_particles::<Lanes>(set, run, None),
         }
     }
 
-    fn measurement(&self, set: &SensorSet) -> Measurement {
-        Measurement::new(set, &self.layout, self.filter.sigma_v()).expect("sigma_v is checked by FilterConfig")
+    /// Particle filter run `run` on `set` (the same run as [`Self::run`]), also
+    /// returning its normalised innovations ε_k = (y_k − ŷ_{k|k−1})/√S_k, step by
+    /// step and, within a step, one per measured output (see
+    /// [`crate::Prediction`]).
+    pub fn run_with_innovations(&self, set: &SensorSet, run: u64) -> Result<(RunOutcome, Vec<f64>), FilterError> {
+        let mut innovations = Vec::with_capacity((self.truth.len() - 1) * set.measured_states(&self.layout).len());
+        let outcome = match (self.filter.kind(), self.precision) {
+            (FilterKind::EnsembleKalman { .. }, _) => {
+                return Err(FilterError::parameter(
+                    "filter",
+                    "enkf",
+                    "innovations are taken from the particle filter's predictive distribution; use the particle filter",
+                ));
+            }
+            (FilterKind::Particle, Precision::F32) => self.run_particles::<Lanes32>(set, run, Some(&mut innovations)),
+            (FilterKind::Particle, Precision::F64 | Precision::Auto) => {
+                self.run_particles::<Lanes>(set, run, Some(&mut innovations))
+            }
+        };
+        Ok((outcome, innovations))
     }
 
-    fn run_particles<B: Batch>(&self, set: &SensorSet, run: u64) -> RunOutcome {
+    /// The sensors' measurement of `set` (σ_v of the data, not the filter's).
+    fn measurement(&self, set: &SensorSet) -> Measurement {
+        Measurement::new(set, &self.layout, self.sensor_sigma_v).expect("the sensors' sigma_v is checked")
+    }
+
+    /// One particle filter run; with `innovations`, each step's normalised
+    /// innovations are appended to it.
+    fn run_particles<B: Batch>(&self, set: &SensorSet, run: u64, mut innovations: Option<&mut Vec<f64>>) -> RunOutcome {
         let measurement = self.measurement(set);
         let mut filter_rng = stream(self.seed, Purpose::Filter, &[set.key(), run]);
         let mut filter = ParticleFilter::<F, B>::new(
@@ -223,6 +265,9 @@ impl<F: VectorField> Experiment<F> {
             measurement.rows(),
             &mut filter_rng,
         );
+        if innovations.is_some() {
+            filter.record_predictions();
+        }
         let n = self.filter.particles() as f64;
         let mut resamples = 0;
         let mut ess_fraction_sum = 0.0;
@@ -233,6 +278,9 @@ impl<F: VectorField> Experiment<F> {
                     resamples += usize::from(resampled);
                     ess_fraction_sum += ess / n;
                     estimate.copy_from_slice(filter.estimate());
+                    if let (Some(out), Some(predictions)) = (innovations.as_deref_mut(), filter.predictions()) {
+                        out.extend(predictions.iter().zip(y).map(|(p, &yj)| p.normalised_innovation(yj)));
+                    }
                     true
                 }
             });

@@ -18,6 +18,22 @@ pub enum StepOutcome {
     Diverged,
 }
 
+/// The one-step predictive distribution of one measured output, p(y_k | y_1..k−1),
+/// as its first two moments: ŷ = Σ_p w⁻_p x_p and S = Σ_p w⁻_p (x_p − ŷ)² + σ_v²,
+/// with w⁻ the weights the propagated particles carry before y_k is used.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Prediction {
+    pub mean: f64,
+    pub variance: f64,
+}
+
+impl Prediction {
+    /// The normalised innovation ε = (y − ŷ)/√S, N(0, 1) for a consistent filter.
+    pub fn normalised_innovation(&self, y: f64) -> f64 {
+        (y - self.mean) / self.variance.sqrt()
+    }
+}
+
 /// A bootstrap filter with its buffers; nothing is allocated per step.
 ///
 /// Per step k: propagate through the Euler model with process noise, add the
@@ -46,6 +62,8 @@ pub struct ParticleFilter<'m, F, B: Batch = Lanes> {
     estimate: Vec<f64>,
     /// σ_w of every state variable.
     sigma_w: Vec<f64>,
+    /// Each measured output's [`Prediction`] of the last step, when recorded.
+    predictions: Option<Vec<Prediction>>,
 }
 
 impl<'m, F: VectorField, B: Batch> ParticleFilter<'m, F, B> {
@@ -68,7 +86,24 @@ impl<'m, F: VectorField, B: Batch> ParticleFilter<'m, F, B> {
             scratch: aligned(2 * n, 0.0),
             estimate: x0.to_vec(),
             sigma_w: (0..x0.len()).map(|v| config.sigma_w().of_state(v)).collect(),
+            predictions: None,
         }
+    }
+
+    /// From the next step on, also computes each step's [`Prediction`]s (the
+    /// innovations' distribution, for consistency tests); the estimates are
+    /// unchanged.
+    pub fn record_predictions(&mut self) {
+        let unknown = Prediction {
+            mean: f64::NAN,
+            variance: f64::NAN,
+        };
+        self.predictions = Some(vec![unknown; self.rows.len()]);
+    }
+
+    /// The last step's predictions, one per measured row, if recorded.
+    pub fn predictions(&self) -> Option<&[Prediction]> {
+        self.predictions.as_deref()
     }
 
     /// x̂ of the last step (x0 before the first).
@@ -98,8 +133,20 @@ impl<'m, F: VectorField, B: Batch> ParticleFilter<'m, F, B> {
         let cfg = self.config;
         let n = cfg.particles();
         let selection = std::mem::take(&mut self.selection_pending).then_some(&self.ancestors[..]);
+        let uniform_prior = selection.is_some();
         self.particles
             .propagate(selection, self.model, self.dt, &self.sigma_w, &mut self.normals);
+        if let Some(predictions) = &mut self.predictions {
+            let prior = (!uniform_prior).then_some(&self.weights[..]);
+            for (prediction, &row) in predictions.iter_mut().zip(&self.rows) {
+                *prediction = predict(
+                    self.particles.variable(row),
+                    prior,
+                    self.particles.finiteness(),
+                    cfg.sigma_v(),
+                );
+            }
+        }
 
         let inv_two_var = 0.5 / (cfg.sigma_v() * cfg.sigma_v());
         for (&row, &yj) in self.rows.iter().zip(y) {
@@ -135,6 +182,38 @@ impl<'m, F: VectorField, B: Batch> ParticleFilter<'m, F, B> {
             }
         }
         StepOutcome::Updated { ess, resampled }
+    }
+}
+
+/// The [`Prediction`] of one output from its particle values `x`, weighted by
+/// `prior` (uniform for `None`: the last step resampled); particles whose state
+/// turned non-finite are left out and the rest renormalised.
+fn predict<E: Copy + Into<f64>>(x: &[E], prior: Option<&[f64]>, finiteness: &[f64], sigma_v: f64) -> Prediction {
+    let weight = |p: usize| {
+        if finiteness[p].is_finite() {
+            prior.map_or(1.0, |w| w[p])
+        } else {
+            0.0
+        }
+    };
+    let (mut total, mut sum) = (0.0, 0.0);
+    for (p, &xp) in x.iter().enumerate() {
+        let w = weight(p);
+        total += w;
+        sum += w * xp.into();
+    }
+    let mean = sum / total;
+    let mut spread = 0.0;
+    for (p, &xp) in x.iter().enumerate() {
+        let w = weight(p);
+        if w > 0.0 {
+            let d = xp.into() - mean;
+            spread += w * d * d;
+        }
+    }
+    Prediction {
+        mean,
+        variance: spread / total + sigma_v * sigma_v,
     }
 }
 

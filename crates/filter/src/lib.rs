@@ -5,6 +5,8 @@
 //! the weights by a localised Kalman update. [`ParticleFilter`] runs one filter over structure-of-arrays [`Particles`] whose
 //! propagation evaluates the model's generic `f` on [`Lanes`] batches (f64, or
 //! [`Lanes32`] at [`Precision::F32`]).
+//! [`InnovationTests`] check a filter's noise levels against the data on its
+//! innovations.
 //! [`Experiment`] pairs a model with its truth and keys every run's noise by the
 //! seed; [`MonteCarlo`] runs many (set, run) items on its own rayon pool; and
 //! [`EtaScore`] turns the runs into η_i, quartiles and η.
@@ -16,6 +18,7 @@ mod error;
 mod experiment;
 mod filter;
 mod gather;
+mod innovations;
 pub mod lanes;
 mod lanes32;
 mod montecarlo;
@@ -30,7 +33,8 @@ pub use config::{FilterConfig, FilterKind, FilterParams, ProcessNoise};
 pub use ensemble::{EnsembleKalman, HopDistances, gaspari_cohn};
 pub use error::FilterError;
 pub use experiment::{Degeneracy, Experiment, RunOutcome};
-pub use filter::{ParticleFilter, StepOutcome};
+pub use filter::{ParticleFilter, Prediction, StepOutcome};
+pub use innovations::{InnovationTests, chi_squared_p_value};
 pub use lanes::{Lanes, Lanes32};
 pub use montecarlo::{MonteCarlo, Watch};
 pub use particles::Particles;

@@ -4,8 +4,8 @@
 use netobs_dynamics::stream::seeded;
 use netobs_dynamics::{KuramotoParams, Model, Scalar, SensorSet, TimeGrid, VarMask, VectorField};
 use netobs_filter::{
-    Batch, EtaScore, Experiment, FilterParams, Lanes, Lanes32, MonteCarlo, Normalization, ParticleFilter, Precision,
-    Ranges, Resampler, StepOutcome,
+    Batch, EtaScore, Experiment, FilterParams, InnovationTests, Lanes, Lanes32, MonteCarlo, Normalization,
+    ParticleFilter, Precision, Ranges, Resampler, StepOutcome, chi_squared_p_value,
 };
 use netobs_topology::Graph;
 use rand_distr::{Distribution, Normal};
@@ -292,4 +292,90 @@ fn f32_is_refused_and_auto_falls_back_where_its_rounding_rivals_the_process_nois
         fallback.run(&set, 3),
         experiment(Precision::F64, 1e-6).unwrap().run(&set, 3)
     );
+}
+
+/// The particle filter's one-step predictions of y_k on the linear-Gaussian model
+/// against the exact Kalman ones, ŷ = φ m_{k−1} and S = φ² P_{k−1} + σ_w² + σ_v²
+/// (mean over 200 steps of the relative differences, ≤ 5 % with 4000 particles:
+/// the Monte Carlo error of a variance is ~ √(2/N_eff)); then the normalised
+/// innovations of a filter whose σ_w fits the data pass the consistency tests,
+/// and those of one whose σ_w is ten times too small fail them.
+#[test]
+fn predictions_match_the_kalman_filter_and_innovations_test_the_noise_levels() {
+    let (a, dt, sw, sv) = (-0.5, 0.1, 0.3, 0.2);
+    let phi = 1.0 + a * dt;
+    let innovations_with = |filter_sw: f64, steps: usize, check_kalman: bool| {
+        let mut rng = seeded(3);
+        let (w, v) = (Normal::new(0.0, sw).unwrap(), Normal::new(0.0, sv).unwrap());
+        let config = FilterParams {
+            particles: 4000,
+            sigma_w: filter_sw.into(),
+            sigma_v: sv,
+            ..FilterParams::default()
+        }
+        .check()
+        .unwrap();
+        let model = Linear(a);
+        let mut pf_rng = seeded(4);
+        let mut pf = ParticleFilter::<_, Lanes>::new(&model, config, dt, &[1.0], &[0], &mut pf_rng);
+        pf.record_predictions();
+        let (mut x, mut m, mut p) = (1.0, 1.0, 0.0);
+        let (mut mean_gap, mut variance_gap) = (0.0, 0.0);
+        let mut innovations = Vec::with_capacity(steps);
+        for _ in 0..steps {
+            x = phi * x + w.sample(&mut rng);
+            let y = x + v.sample(&mut rng);
+            m *= phi;
+            p = phi * phi * p + sw * sw;
+            let s = p + sv * sv;
+            assert!(matches!(pf.step(&[y], &mut pf_rng), StepOutcome::Updated { .. }));
+            let prediction = pf.predictions().unwrap()[0];
+            mean_gap += (prediction.mean - m).abs() / s.sqrt();
+            variance_gap += (prediction.variance / s - 1.0).abs();
+            innovations.push(prediction.normalised_innovation(y));
+            let gain = p / s;
+            m += gain * (y - m);
+            p *= 1.0 - gain;
+        }
+        if check_kalman {
+            let (mean_gap, variance_gap) = (mean_gap / steps as f64, variance_gap / steps as f64);
+            assert!(
+                mean_gap < 0.05 && variance_gap < 0.05,
+                "ŷ off by {mean_gap} sd, S by {variance_gap}"
+            );
+        }
+        InnovationTests::of(&innovations, 10, 50).unwrap()
+    };
+    innovations_with(sw, 200, true);
+    let fits = innovations_with(sw, 2000, false);
+    assert!(
+        chi_squared_p_value(fits.misfit(), fits.degrees_of_freedom()) > 0.01,
+        "{fits:?}"
+    );
+    let too_small = innovations_with(sw / 10.0, 2000, false);
+    assert!(too_small.nis > 2.0 && too_small.wssr_exceeded > 0.5, "{too_small:?}");
+    assert!(chi_squared_p_value(too_small.misfit(), too_small.degrees_of_freedom()) < 1e-6);
+}
+
+/// Recording innovations leaves the run's bits alone, and sensors noisier than
+/// the filter assumes change the data, not the filter.
+#[test]
+fn innovations_ride_along_and_sensor_noise_is_the_data_s() {
+    let exp = chain_experiment(9);
+    let layout = exp.layout().clone();
+    let set = SensorSet::parse("1,15", VarMask::all(&layout), &layout).unwrap();
+    let (outcome, innovations) = exp.run_with_innovations(&set, 2).unwrap();
+    assert_eq!(outcome, exp.run(&set, 2));
+    assert_eq!(innovations.len(), 2 * (exp.truth().len() - 1));
+    assert!(innovations.iter().all(|e| e.is_finite()));
+    let noisier = chain_experiment(9).with_sensor_noise(0.3).unwrap();
+    let (_, noisier_innovations) = noisier.run_with_innovations(&set, 2).unwrap();
+    let nis = |e: &[f64]| e.iter().map(|e| e * e).sum::<f64>() / e.len() as f64;
+    assert!(
+        nis(&noisier_innovations) > 3.0 * nis(&innovations),
+        "{} vs {}",
+        nis(&noisier_innovations),
+        nis(&innovations)
+    );
+    assert!(chain_experiment(9).with_sensor_noise(-1.0).is_err());
 }

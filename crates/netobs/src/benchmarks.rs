@@ -82,28 +82,32 @@ pub enum TablePrecision {
 }
 
 /// The config file as written.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct ConfigFile {
-    particles: usize,
-    runs: u64,
-    horizon: f64,
-    transient: f64,
-    stride: usize,
-    seed: u64,
-    threshold: f64,
-    resample: String,
+pub(crate) struct ConfigFile {
+    pub particles: usize,
+    pub runs: u64,
+    pub horizon: f64,
+    pub transient: f64,
+    pub stride: usize,
+    pub seed: u64,
+    pub threshold: f64,
+    pub resample: String,
     #[serde(rename = "row")]
-    rows: Vec<RowSpec>,
+    pub rows: Vec<RowSpec>,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RowSpec {
-    system: String,
-    variable: String,
-    process_variance: f64,
-    measurement_variance: f64,
+pub(crate) struct RowSpec {
+    pub system: String,
+    pub variable: String,
+    pub process_variance: f64,
+    /// The sensors' noise variance, which the filter assumes too unless
+    /// `filter_measurement_variance` is given.
+    pub measurement_variance: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub filter_measurement_variance: Option<f64>,
 }
 
 /// Every setting actually used.
@@ -129,13 +133,16 @@ pub struct ConfigRecord {
 
 /// One checked row of the table.
 #[derive(Debug)]
-struct Row {
-    system: ChaoticSystem,
-    variable: usize,
-    process_variance: f64,
-    measurement_variance: f64,
-    grid: TimeGrid,
-    filter: FilterConfig,
+pub(crate) struct Row {
+    pub system: ChaoticSystem,
+    pub variable: usize,
+    pub process_variance: f64,
+    /// The sensors' noise variance.
+    pub measurement_variance: f64,
+    /// What the filter assumes it is.
+    pub filter_measurement_variance: f64,
+    pub grid: TimeGrid,
+    pub filter: FilterConfig,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -143,7 +150,10 @@ pub struct RowRecord {
     pub system: &'static str,
     pub variable: &'static str,
     pub process_variance: f64,
+    /// The sensors' noise variance.
     pub measurement_variance: f64,
+    /// The measurement noise variance the filter assumes.
+    pub filter_measurement_variance: f64,
     pub sigma_w: f64,
     pub sigma_v: f64,
     pub dt: f64,
@@ -188,18 +198,17 @@ pub struct BenchmarksDocument {
 /// Computes the table: every row's δ_o and η quartiles, then the rankings.
 pub fn benchmarks(request: &BenchmarksRequest, session: &Session<'_>) -> Result<BenchmarksDocument> {
     let started = Instant::now();
-    let (source, text) = match &request.config {
-        Some(path) => (path.display().to_string(), read_input(path, "config")?),
-        None => (DEFAULT_SOURCE.to_string(), DEFAULT_CONFIG.to_string()),
-    };
-    let (config, rows) = plan(request, source, &text)?;
+    let (source, text) = config_text(request.config.as_deref())?;
+    let (config, rows) = plan(request, source, &text, true)?.checked;
     let monte_carlo = MonteCarlo::new(session.threads)?;
     session
         .progress
         .set_total((rows.len() as u64).saturating_mul(config.runs));
     let mut records = Vec::with_capacity(rows.len());
     for row in &rows {
-        records.push(evaluate(row, &config, &monte_carlo, &|| session.progress.advance())?);
+        records.push(evaluate(row, &config, request.start, &monte_carlo, &|| {
+            session.progress.advance()
+        })?);
         let last = records.last().expect("just pushed");
         if last.diverged > 0 {
             (session.warn)(&format!(
@@ -220,8 +229,24 @@ pub fn benchmarks(request: &BenchmarksRequest, session: &Session<'_>) -> Result<
     })
 }
 
-/// Parses and checks the config with the command-line overrides, before any work.
-fn plan(args: &BenchmarksRequest, source: String, text: &str) -> Result<(ConfigRecord, Vec<Row>)> {
+/// A config as parsed, and checked with the request's overrides.
+#[derive(Debug)]
+pub(crate) struct Plan {
+    pub file: ConfigFile,
+    pub checked: (ConfigRecord, Vec<Row>),
+}
+
+/// The config `source` of a request: the file it names, or the built-in table.
+pub(crate) fn config_text(config: Option<&std::path::Path>) -> Result<(String, String)> {
+    Ok(match config {
+        Some(path) => (path.display().to_string(), read_input(path, "config")?),
+        None => (DEFAULT_SOURCE.to_string(), DEFAULT_CONFIG.to_string()),
+    })
+}
+
+/// Parses and checks the config with the command-line overrides, before any
+/// work; `transient` and `stride` only where δ_o is computed (`delta_o`).
+pub(crate) fn plan(args: &BenchmarksRequest, source: String, text: &str, delta_o: bool) -> Result<Plan> {
     let file: ConfigFile = toml::from_str(text).map_err(|e| {
         let line = e.span().map_or(String::new(), |s| {
             format!("line {}: ", text[..s.start].matches('\n').count() + 1)
@@ -273,13 +298,13 @@ fn plan(args: &BenchmarksRequest, source: String, text: &str) -> Result<(ConfigR
             name("horizon")
         )));
     }
-    if !(transient.is_finite() && (0.0..horizon).contains(&transient)) {
+    if delta_o && !(transient.is_finite() && (0.0..horizon).contains(&transient)) {
         return Err(input(format!(
             "{} = {transient}: must be at least 0 and shorter than the horizon ({horizon} s)",
             name("transient")
         )));
     }
-    if stride == 0 {
+    if delta_o && stride == 0 {
         return Err(input(format!("{} = 0: must be at least 1", name("stride"))));
     }
     if !(0.0..=1.0).contains(&threshold) {
@@ -310,9 +335,11 @@ fn plan(args: &BenchmarksRequest, source: String, text: &str) -> Result<(ConfigR
             ))
         })?;
         let at = format!("{at} ({} {})", system.name(), spec.variable);
+        let filter_measurement_variance = spec.filter_measurement_variance.unwrap_or(spec.measurement_variance);
         for (key, v) in [
             ("process_variance", spec.process_variance),
             ("measurement_variance", spec.measurement_variance),
+            ("filter_measurement_variance", filter_measurement_variance),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(input(format!("{at}: {key} = {v}: must be a positive finite number")));
@@ -329,7 +356,7 @@ fn plan(args: &BenchmarksRequest, source: String, text: &str) -> Result<(ConfigR
             threshold,
             resampler,
             sigma_w: (spec.process_variance * noise_scale).sqrt().into(),
-            sigma_v: (spec.measurement_variance * noise_scale).sqrt(),
+            sigma_v: (filter_measurement_variance * noise_scale).sqrt(),
             precision,
             ..FilterParams::default()
         }
@@ -339,6 +366,7 @@ fn plan(args: &BenchmarksRequest, source: String, text: &str) -> Result<(ConfigR
             variable,
             process_variance: spec.process_variance * noise_scale,
             measurement_variance: spec.measurement_variance * noise_scale,
+            filter_measurement_variance: filter_measurement_variance * noise_scale,
             grid,
             filter,
         });
@@ -375,23 +403,47 @@ fn plan(args: &BenchmarksRequest, source: String, text: &str) -> Result<(ConfigR
         filter_model: "euler",
         system: only,
     };
-    Ok((record, rows))
+    Ok(Plan {
+        file,
+        checked: (record, rows),
+    })
+}
+
+/// The truth's initial state of a row's system: the seed's N(0, I) draw, moved
+/// onto the attractor for [`TruthStart::Attractor`].
+pub(crate) fn truth_start(model: &Model, seed: u64, start: TruthStart, dt: f64) -> Result<Vec<f64>> {
+    let drawn = model.initial_state(seed);
+    Ok(match start {
+        TruthStart::Attractor => {
+            let burn_in = TimeGrid::new(BURN_IN, dt).map_err(|e| input(e.to_string()))?;
+            let path = netobs_dynamics::simulate(model, &drawn, burn_in);
+            path.state(path.len() - 1).to_vec()
+        }
+        TruthStart::Gaussian => drawn,
+    })
+}
+
+/// A row's experiment: its system's truth from `x0` and the row's filter, fed
+/// by sensors with the row's noise.
+pub(crate) fn row_experiment(row: &Row, filter: FilterConfig, x0: &[f64], seed: u64) -> Result<Experiment<Model>> {
+    let model = Model::Chaotic(row.system);
+    let layout = model.layout();
+    Ok(Experiment::new(model, layout, x0, row.grid, filter, seed)?
+        .with_sensor_noise(row.measurement_variance.sqrt())?)
 }
 
 /// δ_o and the η quartiles of one row.
-fn evaluate(row: &Row, config: &ConfigRecord, monte_carlo: &MonteCarlo, done: &(dyn Fn() + Sync)) -> Result<RowRecord> {
+fn evaluate(
+    row: &Row,
+    config: &ConfigRecord,
+    start: TruthStart,
+    monte_carlo: &MonteCarlo,
+    done: &(dyn Fn() + Sync),
+) -> Result<RowRecord> {
     let model = Model::Chaotic(row.system);
     let layout = model.layout();
-    let drawn = model.initial_state(config.seed);
-    let x0 = match config.start {
-        "attractor" => {
-            let burn_in = TimeGrid::new(BURN_IN, row.grid.dt()).map_err(|e| input(e.to_string()))?;
-            let path = netobs_dynamics::simulate(&model, &drawn, burn_in);
-            path.state(path.len() - 1).to_vec()
-        }
-        _ => drawn,
-    };
-    let experiment = Experiment::new(model, layout.clone(), &x0, row.grid, row.filter, config.seed)?;
+    let x0 = truth_start(&model, config.seed, start, row.grid.dt())?;
+    let experiment = row_experiment(row, row.filter, &x0, config.seed)?;
     let set = SensorSet::new(&[0], VarMask::single(row.variable), &layout)?;
     let outcomes = monte_carlo.evaluate(&experiment, std::slice::from_ref(&set), 0..config.runs, done);
     let score = |normalization| -> Result<EtaScore> {
@@ -416,6 +468,7 @@ fn evaluate(row: &Row, config: &ConfigRecord, monte_carlo: &MonteCarlo, done: &(
         variable: VARIABLES[row.variable],
         process_variance: row.process_variance,
         measurement_variance: row.measurement_variance,
+        filter_measurement_variance: row.filter_measurement_variance,
         sigma_w: row.filter.sigma_w().values()[0],
         sigma_v: row.filter.sigma_v(),
         dt,

@@ -28,6 +28,7 @@ mod settings;
 pub mod setup;
 mod simulate;
 mod sweep;
+mod tune;
 
 pub use benchmarks::{
     BURN_IN, BenchmarksDocument, BenchmarksRequest, ConfigRecord, RankingRecord, RowRecord, TablePrecision, TruthStart,
@@ -50,4 +51,8 @@ pub use simulate::{Simulation, simulate};
 pub use sweep::{
     DEFAULT_DRAWS, InterventionDocument, InterventionDrawRecord, InterventionRequest, RankDrawRecord, SummaryRecord,
     SweepConfig, SweepDocument, SweepRequest, Vary, intervention, sweep,
+};
+pub use tune::{
+    CandidateRecord, MEASUREMENT_FACTORS, PROCESS_FACTORS, TUNE_RUNS, TuneConfigRecord, TuneDocument, TuneOutcome,
+    TuneRequest, TuneRowRecord, tune,
 };
