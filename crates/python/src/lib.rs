@@ -180,7 +180,7 @@ impl<'py> Supervision<'py> {
 }
 
 /// The default request of `kind` (`eval`, `rank`, `greedy`, `deltao`, `simulate`, `benchmarks`,
-/// `sweep`, `intervention`)
+/// `tune`, `sweep`, `intervention`)
 /// as JSON: the settings a caller may give and their defaults.
 #[pyfunction]
 fn defaults(kind: &str) -> PyResult<String> {
@@ -193,6 +193,7 @@ fn defaults(kind: &str) -> PyResult<String> {
         "benchmarks" => serde_json::to_string(&netobs::BenchmarksRequest::default()),
         "sweep" => serde_json::to_string(&netobs::SweepRequest::default()),
         "intervention" => serde_json::to_string(&netobs::InterventionRequest::default()),
+        "tune" => serde_json::to_string(&netobs::TuneRequest::default()),
         other => return Err(PyValueError::new_err(format!("no request kind `{other}`"))),
     };
     value.map_err(|e| PyRuntimeError::new_err(e.to_string()))
@@ -312,6 +313,22 @@ fn benchmarks<'py>(
     document(supervision, request_json, netobs::benchmarks, |d| d)
 }
 
+/// `tune`: (document JSON, the tuned benchmarks config as TOML, warnings).
+#[pyfunction]
+#[pyo3(signature = (request_json, threads=0, progress=None))]
+fn tune<'py>(
+    py: Python<'py>,
+    request_json: &str,
+    threads: usize,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<(String, String, Vec<String>)> {
+    let request: netobs::TuneRequest = request(request_json)?;
+    let supervision = Supervision::new(py, threads, None, false, progress);
+    let (outcome, warnings) = supervision.run(|session| netobs::tune(&request, session))?;
+    let json = netobs::to_json(&outcome.document).map_err(exception)?;
+    Ok((json, outcome.tuned_config, warnings))
+}
+
 type Trajectory<'py> = (
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray2<f64>>,
@@ -339,6 +356,7 @@ fn _netobs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(deltao, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(benchmarks, m)?)?;
+    m.add_function(wrap_pyfunction!(tune, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(intervention, m)?)?;
     Ok(())

@@ -102,6 +102,20 @@ def test_benchmarks_equal_cli() -> None:
     assert list(table.table.index) == [("rossler", "x"), ("rossler", "y"), ("rossler", "z")]
 
 
+@pytest.mark.filterwarnings("ignore::netobs.NetobsWarning")  # a two-point grid: the proposal is on its edge
+def test_tune_equals_cli() -> None:
+    settings = dict(system="rossler", measure="y", runs=2, particles=40, horizon=50.0)
+    tuning = netobs.tune(**settings, process_factors=[0.1, 1.0], measurement_factors=[1.0], progress=False)
+    document = cli_json(
+        "tune", "--system", "rossler", "--measure", "y", "--runs", "2", "--particles", "40", "--horizon", "50",
+        "--process-factors", "0.1,1", "--measurement-factors", "1",
+    )
+    assert without_timing(json.loads(tuning.to_json())) == without_timing(document)
+    assert list(tuning.candidates.index) == [("rossler", "y")] * 2
+    (proposal,) = tuning.proposals.values()
+    assert f"process_variance = {proposal['process_variance']}" in tuning.tuned_config
+
+
 def test_simulate_equals_cli_csv() -> None:
     t, states = netobs.simulate("ring3", horizon=2.0, seed=5)
     text = cli("simulate", "--graph", "ring3", "--horizon", "2", "--seed", "5").stdout

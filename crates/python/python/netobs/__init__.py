@@ -48,9 +48,11 @@ __all__ = [
     "greedy",
     "rank",
     "Sweep",
+    "Tuning",
     "settings",
     "simulate",
     "sweep",
+    "tune",
 ]
 
 Progress = bool | Callable[[int, int], Any]
@@ -62,19 +64,20 @@ class NetobsWarning(UserWarning):
 
 _GROUPS = ("model", "filter", "window", "racing")
 _DEFAULTS: dict[str, dict[str, Any]] = {
-    kind: json.loads(_netobs.defaults(kind)) for kind in ("eval", "rank", "greedy", "deltao", "simulate", "benchmarks")
+    kind: json.loads(_netobs.defaults(kind)) for kind in ("eval", "rank", "greedy", "deltao", "simulate", "benchmarks", "tune")
 }
+_TABLES = ("benchmarks", "tune")
 _BUILT_IN = ("kuramoto", "rossler")
 
 
 def settings(kind: str = "rank") -> dict[str, Any]:
-    """The keyword settings of ``kind`` (eval, rank, greedy, deltao, simulate, benchmarks) with their defaults.
+    """The keyword settings of ``kind`` (eval, rank, greedy, deltao, simulate, benchmarks, tune) with their defaults.
 
     ``None`` means the model's own default (e.g. dt is 0.1 for Kuramoto, 0.01 for Rossler).
     """
     flat: dict[str, Any] = {}
     for key, value in _DEFAULTS[kind].items():
-        if key in _GROUPS and kind not in ("simulate", "benchmarks"):
+        if key in _GROUPS and kind not in ("simulate", *_TABLES):
             flat.update(value)
         else:
             flat[key] = value
@@ -196,9 +199,9 @@ def _edge_list(pairs: Iterable[Any]) -> _Graph:
 
 def _request(kind: str, graph: _Graph, given: dict[str, Any]) -> dict[str, Any]:
     request: dict[str, Any] = json.loads(json.dumps(_DEFAULTS[kind]))
-    flat = kind in ("simulate", "benchmarks")
+    flat = kind in ("simulate", *_TABLES)
     model = request if flat else request["model"]
-    if kind != "benchmarks":
+    if kind not in _TABLES:
         model["graph"] = graph.value
     where: dict[str, dict[str, Any]] = {}
     for key in request:
@@ -210,7 +213,7 @@ def _request(kind: str, graph: _Graph, given: dict[str, Any]) -> dict[str, Any]:
     for key, value in given.items():
         if value is None:
             continue
-        if key == "model" and kind != "benchmarks":
+        if key == "model" and kind not in _TABLES:
             if str(value).lower() in _BUILT_IN:
                 model["dynamics"] = str(value).lower()
             else:
@@ -561,6 +564,49 @@ class Benchmarks:
         return f"Benchmarks({len(self.rows)} rows, systems {sorted(self.rankings)})"
 
 
+class Tuning:
+    """Noise levels proposed from the filter's innovations (``sensor-search tune``), per
+    (system, variable), with every candidate's tests and the benchmarks config that uses them."""
+
+    def __init__(self, document_json: str, tuned_config: str, warnings_: list[str]) -> None:
+        self._json = document_json
+        self.document: dict[str, Any] = json.loads(document_json)
+        self.config: dict[str, Any] = self.document["config"]
+        self.rows: list[dict[str, Any]] = self.document["rows"]
+        self.tuned_config = tuned_config
+        self.warnings = warnings_
+
+    @property
+    def candidates(self) -> Any:
+        """One row per candidate (result.csv's columns), indexed by system and variable."""
+        records = [
+            {
+                "system": r["system"],
+                "variable": r["variable"],
+                "measurement_variance": r["measurement_variance"],
+                "proposed": r["proposed"] == i,
+                **c,
+            }
+            for r in self.rows
+            for i, c in enumerate(r["candidates"])
+        ]
+        return _pandas().DataFrame(records).set_index(["system", "variable"])
+
+    @property
+    def proposals(self) -> dict[tuple[str, str], dict[str, Any]]:
+        """The proposed candidate of each (system, variable) that has one."""
+        return {
+            (r["system"], r["variable"]): r["candidates"][r["proposed"]] for r in self.rows if r["proposed"] is not None
+        }
+
+    def to_json(self) -> str:
+        """The result document, as ``sensor-search tune --json`` writes it."""
+        return self._json
+
+    def __repr__(self) -> str:
+        return f"Tuning({len(self.rows)} rows, {sum(r['passes'] for r in self.rows)} pass)"
+
+
 class DeltaO:
     """delta_o (eigenvalue and SVD forms), the Gramian and the structural check of one set."""
 
@@ -688,3 +734,18 @@ def benchmarks(*, threads: int = 0, progress: Progress = True, **settings: Any) 
         bar.close()
     _warn(warnings_)
     return Benchmarks(document, warnings_)
+
+
+def tune(*, threads: int = 0, progress: Progress = True, **settings: Any) -> Tuning:
+    """Noise tuning on the chaotic benchmarks (``sensor-search tune``): ``config``, ``system``,
+    ``measure`` ("x", "y" or "z"), ``particles``, ``runs``, ``horizon``, ``seed``, ``start``,
+    ``process_factors``, ``measurement_factors``, ``lags`` and ``window`` as the CLI's flags;
+    ``.tuned_config`` is the benchmarks config (TOML) with the proposals."""
+    request = _request("tune", _Graph(None, None), settings)
+    bar = _ProgressBar(progress, "filter runs")
+    try:
+        document, tuned_config, warnings_ = _netobs.tune(json.dumps(request), threads, bar.callback)
+    finally:
+        bar.close()
+    _warn(warnings_)
+    return Tuning(document, tuned_config, warnings_)

@@ -17,6 +17,7 @@ __all__ = [
     "rank",
     "simulate",
     "sweep",
+    "tune",
 ]
 __version__: str
 
@@ -53,6 +54,11 @@ def benchmarks(
     threads: int = 0,
     progress: _Callback = None,
 ) -> tuple[str, list[str]]: ...
+def tune(
+    request_json: str,
+    threads: int = 0,
+    progress: _Callback = None,
+) -> tuple[str, str, list[str]]: ...
 def sweep(
     request_json: str,
     threads: int = 0,
