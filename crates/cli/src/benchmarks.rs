@@ -129,7 +129,7 @@ fn table(doc: &BenchmarksDocument) -> String {
         c.runs,
         c.horizon,
         c.seed,
-        if c.start == "attractor" {
+        if c.start == TruthStart::Attractor {
             "on the attractor"
         } else {
             "from N(0, I)"

@@ -165,7 +165,12 @@ fn table(doc: &TuneDocument, tuned: Option<PathBuf>) -> String {
     let _ = writeln!(
         t,
         "noise tuning on {} · {} particles · {} runs per candidate · horizon {} s · seed {} · truth from {}",
-        c.source, c.particles, c.runs, c.horizon, c.seed, c.start
+        c.source,
+        c.particles,
+        c.runs,
+        c.horizon,
+        c.seed,
+        c.start.name()
     );
     let _ = writeln!(
         t,

@@ -218,10 +218,9 @@ impl<F: VectorField> Experiment<F> {
 
     /// Filter run `run` on `set`, against the truth.
     pub fn run(&self, set: &SensorSet, run: u64) -> RunOutcome {
-        match (self.filter.kind(), self.precision) {
-            (FilterKind::EnsembleKalman { .. }, _) => self.run_ensemble(set, run),
-            (FilterKind::Particle, Precision::F32) => self.run_particles::<Lanes32>(set, run, None),
-            (FilterKind::Particle, Precision::F64 | Precision::Auto) => self.run_particles::<Lanes>(set, run, None),
+        match self.filter.kind() {
+            FilterKind::EnsembleKalman { .. } => self.run_ensemble(set, run),
+            FilterKind::Particle => self.run_particle_filter(set, run, None),
         }
     }
 
@@ -230,21 +229,24 @@ impl<F: VectorField> Experiment<F> {
     /// step and, within a step, one per measured output (see
     /// [`crate::Prediction`]).
     pub fn run_with_innovations(&self, set: &SensorSet, run: u64) -> Result<(RunOutcome, Vec<f64>), FilterError> {
+        if let FilterKind::EnsembleKalman { .. } = self.filter.kind() {
+            return Err(FilterError::parameter(
+                "filter",
+                "enkf",
+                "innovations are taken from the particle filter's predictive distribution; use the particle filter",
+            ));
+        }
         let mut innovations = Vec::with_capacity((self.truth.len() - 1) * set.measured_states(&self.layout).len());
-        let outcome = match (self.filter.kind(), self.precision) {
-            (FilterKind::EnsembleKalman { .. }, _) => {
-                return Err(FilterError::parameter(
-                    "filter",
-                    "enkf",
-                    "innovations are taken from the particle filter's predictive distribution; use the particle filter",
-                ));
-            }
-            (FilterKind::Particle, Precision::F32) => self.run_particles::<Lanes32>(set, run, Some(&mut innovations)),
-            (FilterKind::Particle, Precision::F64 | Precision::Auto) => {
-                self.run_particles::<Lanes>(set, run, Some(&mut innovations))
-            }
-        };
+        let outcome = self.run_particle_filter(set, run, Some(&mut innovations));
         Ok((outcome, innovations))
+    }
+
+    /// One particle filter run in the precision the runs use.
+    fn run_particle_filter(&self, set: &SensorSet, run: u64, innovations: Option<&mut Vec<f64>>) -> RunOutcome {
+        match self.precision {
+            Precision::F32 => self.run_particles::<Lanes32>(set, run, innovations),
+            Precision::F64 | Precision::Auto => self.run_particles::<Lanes>(set, run, innovations),
+        }
     }
 
     /// The sensors' measurement of `set` (σ_v of the data, not the filter's).

@@ -22,7 +22,8 @@ use crate::setup::{MAX_RUNS, read_input};
 /// The committed table, built in so every front end works from any directory.
 const DEFAULT_CONFIG: &str = include_str!("../../../configs/chaotic-benchmarks.toml");
 const DEFAULT_SOURCE: &str = "configs/chaotic-benchmarks.toml (built in)";
-const VARIABLES: [&str; 3] = ["x", "y", "z"];
+/// A benchmark's variables, as rows name them.
+pub(crate) const VARIABLES: [&str; 3] = ["x", "y", "z"];
 
 /// The table to compute: a config (default: the built-in
 /// configs/chaotic-benchmarks.toml) with some of its settings overridden.
@@ -63,7 +64,8 @@ pub enum TruthStart {
 pub const BURN_IN: f64 = 100.0;
 
 impl TruthStart {
-    fn name(self) -> &'static str {
+    /// The start as the config record and `--start` name it.
+    pub fn name(self) -> &'static str {
         match self {
             TruthStart::Gaussian => "gaussian",
             TruthStart::Attractor => "attractor",
@@ -125,7 +127,7 @@ pub struct ConfigRecord {
     pub normalize: &'static str,
     pub precision: &'static str,
     pub truth: &'static str,
-    pub start: &'static str,
+    pub start: TruthStart,
     pub noise_scale: f64,
     pub filter_model: &'static str,
     pub system: Option<&'static str>,
@@ -199,16 +201,16 @@ pub struct BenchmarksDocument {
 pub fn benchmarks(request: &BenchmarksRequest, session: &Session<'_>) -> Result<BenchmarksDocument> {
     let started = Instant::now();
     let (source, text) = config_text(request.config.as_deref())?;
-    let (config, rows) = plan(request, source, &text, true)?.checked;
+    let Plan {
+        record: config, rows, ..
+    } = plan(request, source, &text, true)?;
     let monte_carlo = MonteCarlo::new(session.threads)?;
     session
         .progress
         .set_total((rows.len() as u64).saturating_mul(config.runs));
     let mut records = Vec::with_capacity(rows.len());
     for row in &rows {
-        records.push(evaluate(row, &config, request.start, &monte_carlo, &|| {
-            session.progress.advance()
-        })?);
+        records.push(evaluate(row, &config, &monte_carlo, &|| session.progress.advance())?);
         let last = records.last().expect("just pushed");
         if last.diverged > 0 {
             (session.warn)(&format!(
@@ -233,7 +235,8 @@ pub fn benchmarks(request: &BenchmarksRequest, session: &Session<'_>) -> Result<
 #[derive(Debug)]
 pub(crate) struct Plan {
     pub file: ConfigFile,
-    pub checked: (ConfigRecord, Vec<Row>),
+    pub record: ConfigRecord,
+    pub rows: Vec<Row>,
 }
 
 /// The config `source` of a request: the file it names, or the built-in table.
@@ -398,15 +401,12 @@ pub(crate) fn plan(args: &BenchmarksRequest, source: String, text: &str, delta_o
         normalize: "per-node and per-variable",
         precision: precision.name(),
         truth: "rk4",
-        start: args.start.name(),
+        start: args.start,
         noise_scale,
         filter_model: "euler",
         system: only,
     };
-    Ok(Plan {
-        file,
-        checked: (record, rows),
-    })
+    Ok(Plan { file, record, rows })
 }
 
 /// The truth's initial state of a row's system: the seed's N(0, I) draw, moved
@@ -433,16 +433,10 @@ pub(crate) fn row_experiment(row: &Row, filter: FilterConfig, x0: &[f64], seed: 
 }
 
 /// δ_o and the η quartiles of one row.
-fn evaluate(
-    row: &Row,
-    config: &ConfigRecord,
-    start: TruthStart,
-    monte_carlo: &MonteCarlo,
-    done: &(dyn Fn() + Sync),
-) -> Result<RowRecord> {
+fn evaluate(row: &Row, config: &ConfigRecord, monte_carlo: &MonteCarlo, done: &(dyn Fn() + Sync)) -> Result<RowRecord> {
     let model = Model::Chaotic(row.system);
     let layout = model.layout();
-    let x0 = truth_start(&model, config.seed, start, row.grid.dt())?;
+    let x0 = truth_start(&model, config.seed, config.start, row.grid.dt())?;
     let experiment = row_experiment(row, row.filter, &x0, config.seed)?;
     let set = SensorSet::new(&[0], VarMask::single(row.variable), &layout)?;
     let outcomes = monte_carlo.evaluate(&experiment, std::slice::from_ref(&set), 0..config.runs, done);

@@ -20,7 +20,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::benchmarks::{
-    BenchmarksRequest, ConfigFile, Row, TruthStart, config_text, plan, row_experiment, truth_start,
+    BenchmarksRequest, ConfigFile, Row, TruthStart, VARIABLES, config_text, plan, row_experiment, truth_start,
 };
 use crate::error::{Error, Result, input, setting};
 use crate::records::{Timing, VERSION};
@@ -86,7 +86,7 @@ pub struct TuneConfigRecord {
     pub runs: u64,
     pub horizon: f64,
     pub seed: u64,
-    pub start: &'static str,
+    pub start: TruthStart,
     pub process_factors: Vec<f64>,
     pub measurement_factors: Vec<f64>,
     pub lags: usize,
@@ -167,8 +167,6 @@ pub struct TuneOutcome {
     pub tuned_config: String,
 }
 
-const VARIABLES: [&str; 3] = ["x", "y", "z"];
-
 fn check_factors(name: &str, factors: &[f64]) -> Result<()> {
     if factors.is_empty() {
         return Err(input(format!("{}: give at least one factor", setting(name))));
@@ -216,8 +214,8 @@ pub fn tune(request: &TuneRequest, session: &Session<'_>) -> Result<TuneOutcome>
         start: request.start,
         ..BenchmarksRequest::default()
     };
-    let mut plan = plan(&benchmarks, source, &text, false)?;
-    let (record, mut rows) = plan.checked;
+    let plan = plan(&benchmarks, source, &text, false)?;
+    let (mut file, record, mut rows) = (plan.file, plan.record, plan.rows);
     if let Some(v) = measure {
         rows.retain(|r| r.variable == v);
         if rows.is_empty() {
@@ -255,8 +253,7 @@ pub fn tune(request: &TuneRequest, session: &Session<'_>) -> Result<TuneOutcome>
     }
     for (row, result) in rows.iter().zip(&tuned) {
         let Some(p) = result.proposal() else { continue };
-        let spec = plan
-            .file
+        let spec = file
             .rows
             .iter_mut()
             .find(|s| s.system == row.system.name() && s.variable == VARIABLES[row.variable])
@@ -285,7 +282,7 @@ pub fn tune(request: &TuneRequest, session: &Session<'_>) -> Result<TuneOutcome>
             threads: monte_carlo.threads(),
         },
     };
-    let tuned_config = tuned_config(&plan.file, &document)?;
+    let tuned_config = tuned_config(&file, &document)?;
     Ok(TuneOutcome { document, tuned_config })
 }
 
@@ -310,7 +307,7 @@ fn tuned_config(file: &ConfigFile, document: &TuneDocument) -> Result<String> {
         c.particles,
         c.horizon,
         c.seed,
-        c.start,
+        c.start.name(),
         c.lags,
         c.window,
         tuned.join(", ")
@@ -369,32 +366,33 @@ fn tune_row(
     if results.iter().any(Option::is_none) {
         return Err(Error::Interrupted { journal: None });
     }
-    let results: Vec<_> = results.into_iter().flatten().collect();
+    let (outcomes, tests): (Vec<RunOutcome>, Vec<Option<InnovationTests>>) = results.into_iter().flatten().unzip();
     let ranges = |normalization| Ranges::of(experiments[0].2.truth(), &layout, normalization);
     let (per_node, per_variable) = (ranges(Normalization::PerNode)?, ranges(Normalization::PerVariable)?);
     let runs = runs as usize;
     let candidates: Vec<CandidateRecord> = experiments
         .iter()
-        .zip(results.chunks(runs))
-        .map(|((process_variance, filter_measurement_variance, _), chunk)| {
-            let outcomes: Vec<RunOutcome> = chunk.iter().map(|(o, _)| o.clone()).collect();
-            let tests: Vec<&InnovationTests> = chunk.iter().filter_map(|(_, t)| t.as_ref()).collect();
-            let eta = |ranges| {
-                EtaScore::from_runs(&outcomes, &layout, ranges)
-                    .nodes
-                    .first()
-                    .map(|q| q.median)
-            };
-            candidate(
-                *process_variance,
-                *filter_measurement_variance,
-                &tests,
-                runs,
-                request,
-                eta(&per_node),
-                eta(&per_variable),
-            )
-        })
+        .zip(outcomes.chunks(runs).zip(tests.chunks(runs)))
+        .map(
+            |((process_variance, filter_measurement_variance, _), (outcomes, tests))| {
+                let tests: Vec<&InnovationTests> = tests.iter().flatten().collect();
+                let eta = |ranges| {
+                    EtaScore::from_runs(outcomes, &layout, ranges)
+                        .nodes
+                        .first()
+                        .map(|q| q.median)
+                };
+                candidate(
+                    *process_variance,
+                    *filter_measurement_variance,
+                    &tests,
+                    runs,
+                    request,
+                    eta(&per_node),
+                    eta(&per_variable),
+                )
+            },
+        )
         .collect();
     let proposed = candidates
         .iter()
