@@ -94,7 +94,7 @@ def per_node_errors(truth_csv, fixed_dir, vars_per_node):
     for line in lines:
         block = json.loads(line)
         if "outcomes" not in block:
-            seed = block["config"]["seed"] if "config" in block else seed
+            seed = block["config"].get("seed", seed) if "config" in block else seed
             continue
         runs = errors.setdefault(tuple(int(v) for v in block["set"].split(",")), {})
         for k, o in enumerate(block["outcomes"]):
