@@ -617,8 +617,6 @@ row!(enkf_localize_zero: eval(&["--sensors", "1", "--filter", "enkf", "--localiz
     => 2, "localize = 0: must be a positive finite number");
 row!(enkf_inflation_below_one: eval(&["--sensors", "1", "--filter", "enkf", "--inflation", "0.9"])
     => 2, "inflation = 0.9: is a factor on the ensemble spread and must be a finite number ≥ 1");
-row!(enkf_precision_f32: eval(&["--sensors", "1", "--filter", "enkf", "--precision", "f32"])
-    => 2, "precision = f32: the ensemble Kalman filter runs in f64; f32 is for the particle filter");
 row!(localize_without_enkf: eval(&["--sensors", "1", "--localize", "2"])
     => 2, "--localize applies only to the ensemble Kalman filter (--filter set to enkf)");
 row!(inflation_without_enkf: eval(&["--sensors", "1", "--inflation", "1.1"])

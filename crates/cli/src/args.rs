@@ -162,7 +162,8 @@ pub struct FilterArgs {
     /// Error normalisation (default per-node, or a model file's own).
     #[arg(long, value_enum)]
     pub normalize: Option<Normalize>,
-    /// Precision of the particle states (weights, truth and errors stay f64).
+    /// Precision of the particle states or ensemble members (weights, the EnKF's
+    /// analysis, truth and errors stay f64); `auto` keeps the EnKF in f64.
     #[arg(long, value_enum, default_value_t = PrecisionChoice::Auto)]
     pub precision: PrecisionChoice,
     /// EnKF: localise the gain by a Gaspari–Cohn taper over hop distance, half-width

@@ -164,13 +164,6 @@ impl FilterParams {
                     "is a factor on the ensemble spread and must be a finite number ≥ 1",
                 ));
             }
-            if self.precision == Precision::F32 {
-                return Err(FilterError::parameter(
-                    "precision",
-                    "f32",
-                    "the ensemble Kalman filter runs in f64; f32 is for the particle filter",
-                ));
-            }
         }
         Ok(FilterConfig {
             kind: self.kind,

@@ -18,8 +18,7 @@ use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::lanes::{self, Lanes};
-use crate::normal::NormalLanes;
-use crate::precision::NormalPairs;
+use crate::precision::{Batch, NormalPairs};
 use crate::{FilterConfig, FilterKind, Particles};
 
 /// Gaspari & Cohn's (1999, eq. 4.10) compactly supported fifth-order taper at
@@ -120,15 +119,19 @@ impl Taper {
 /// X_v ← X_v + Σ_j ρ_vj (A_v · (H A)_j / (N − 1)) Z_j. The estimate is the analysis
 /// mean, and the analysis variance Σ_v var(X_v) is kept for the spread-to-error
 /// ratio. A member whose state turns non-finite ends the run (diverged).
-pub struct EnsembleKalman<'m, F> {
+///
+/// The members are `B`'s precision (f64 [`Lanes`] or f32 [`crate::Lanes32`]);
+/// the analysis (means, anomalies, S, the gains) is f64 in both, each member
+/// rounded back to its precision after each measured variable's update.
+pub struct EnsembleKalman<'m, F, B: Batch = Lanes> {
     model: &'m F,
     dt: f64,
     sigma_v: f64,
     inflation: f64,
     rows: Vec<usize>,
     taper: Taper,
-    members: Particles<Lanes>,
-    normals: NormalLanes,
+    members: Particles<B>,
+    normals: B::Normals,
     sigma_w: Vec<f64>,
     mean: Vec<f64>,
     /// H A, m × N row-major.
@@ -144,7 +147,7 @@ pub struct EnsembleKalman<'m, F> {
     variance: f64,
 }
 
-impl<F> std::fmt::Debug for EnsembleKalman<'_, F> {
+impl<F, B: Batch> std::fmt::Debug for EnsembleKalman<'_, F, B> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("EnsembleKalman")
             .field("members", &self.members.count())
@@ -154,7 +157,7 @@ impl<F> std::fmt::Debug for EnsembleKalman<'_, F> {
     }
 }
 
-impl<'m, F: VectorField> EnsembleKalman<'m, F> {
+impl<'m, F: VectorField, B: Batch> EnsembleKalman<'m, F, B> {
     /// All members start at `x0`; `rows` are the measured state indices (C) and
     /// `vars` the variables per node. `localize` pairs the half-width c with the
     /// graph's hop distances; panics if `config` is not an EnKF's. The process-noise
@@ -185,7 +188,7 @@ impl<'m, F: VectorField> EnsembleKalman<'m, F> {
             rows: rows.to_vec(),
             taper: Taper::new(x0.len(), vars, rows, localize),
             members: Particles::new(n, x0),
-            normals: NormalLanes::from_rng(rng),
+            normals: B::Normals::from_rng(rng),
             sigma_w: (0..x0.len()).map(|v| config.sigma_w().of_state(v)).collect(),
             mean: vec![0.0; x0.len()],
             measured_anomalies: vec![0.0; m * n],
@@ -209,7 +212,7 @@ impl<'m, F: VectorField> EnsembleKalman<'m, F> {
     }
 
     /// The members after the last step's analysis.
-    pub fn members(&self) -> &Particles<Lanes> {
+    pub fn members(&self) -> &Particles<B> {
         &self.members
     }
 
@@ -235,7 +238,7 @@ impl<'m, F: VectorField> EnsembleKalman<'m, F> {
             self.mean[v] = mean;
             if self.inflation != 1.0 {
                 for x in self.members.variable_mut(v) {
-                    *x = mean + self.inflation * (*x - mean);
+                    *x = B::elem(mean + self.inflation * ((*x).into() - mean));
                 }
             }
         }
@@ -245,6 +248,7 @@ impl<'m, F: VectorField> EnsembleKalman<'m, F> {
             let anomalies = &mut self.measured_anomalies[j * n..(j + 1) * n];
             let innovations = &mut self.innovations[j * n..(j + 1) * n];
             for ((a, d), &x) in anomalies.iter_mut().zip(innovations.iter_mut()).zip(member) {
+                let x: f64 = x.into();
                 let eps: f64 = StandardNormal.sample(rng);
                 *a = x - mean;
                 *d = yj + self.sigma_v * eps - x;
@@ -276,19 +280,19 @@ impl<'m, F: VectorField> EnsembleKalman<'m, F> {
         for v in 0..dim {
             let mean = self.mean[v];
             for (a, &x) in self.anomaly.iter_mut().zip(self.members.variable(v)) {
-                *a = x - mean;
+                *a = x.into() - mean;
             }
             let member = self.members.variable_mut(v);
             for &(j, rho) in self.taper.of_state(v) {
                 let gain = lanes::dot(&self.anomaly, &self.measured_anomalies[j * n..(j + 1) * n]) * inv_dof * rho;
                 for (x, &z) in member.iter_mut().zip(&self.innovations[j * n..(j + 1) * n]) {
-                    *x += gain * z;
+                    *x = B::elem((*x).into() + gain * z);
                 }
             }
             let analysis_mean = lanes::sum(member) * inv_n;
             self.estimate[v] = analysis_mean;
             for (a, &x) in self.anomaly.iter_mut().zip(member.iter()) {
-                *a = x - analysis_mean;
+                *a = x.into() - analysis_mean;
             }
             variance += lanes::dot(&self.anomaly, &self.anomaly) * inv_dof;
         }
@@ -304,7 +308,11 @@ impl<'m, F: VectorField> EnsembleKalman<'m, F> {
     "x86_64+avx2+fma",
     "x86_64+sse4.1",
 ))]
-fn ensemble_step_dispatch<F: VectorField, R: Rng>(filter: &mut EnsembleKalman<'_, F>, y: &[f64], rng: &mut R) -> bool {
+fn ensemble_step_dispatch<F: VectorField, B: Batch, R: Rng>(
+    filter: &mut EnsembleKalman<'_, F, B>,
+    y: &[f64],
+    rng: &mut R,
+) -> bool {
     filter.step_body(y, rng)
 }
 

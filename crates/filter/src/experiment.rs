@@ -295,10 +295,18 @@ impl<F: VectorField> Experiment<F> {
         }
     }
 
+    /// One ensemble Kalman filter run in the precision the runs use.
     fn run_ensemble(&self, set: &SensorSet, run: u64) -> RunOutcome {
+        match self.precision {
+            Precision::F32 => self.run_members::<Lanes32>(set, run),
+            Precision::F64 | Precision::Auto => self.run_members::<Lanes>(set, run),
+        }
+    }
+
+    fn run_members<B: Batch>(&self, set: &SensorSet, run: u64) -> RunOutcome {
         let measurement = self.measurement(set);
         let mut filter_rng = stream(self.seed, Purpose::Filter, &[set.key(), run]);
-        let mut filter = EnsembleKalman::new(
+        let mut filter = EnsembleKalman::<F, B>::new(
             &self.model,
             self.filter,
             self.truth.grid().dt(),

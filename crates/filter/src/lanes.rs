@@ -326,13 +326,13 @@ pub fn dot<E: Copy + Into<f64>>(a: &[f64], b: &[E]) -> f64 {
 
 /// Σ aᵢ, in the same fixed interleaved order as [`dot`].
 #[inline(always)]
-pub fn sum(a: &[f64]) -> f64 {
+pub fn sum<E: Copy + Into<f64>>(a: &[E]) -> f64 {
     let mut acc = [0.0; LANES];
     let chunks = a.chunks_exact(LANES);
-    let tail: f64 = chunks.remainder().iter().sum();
+    let tail: f64 = chunks.remainder().iter().map(|&x| x.into()).sum();
     for x in chunks {
         for l in 0..LANES {
-            acc[l] += x[l];
+            acc[l] += x[l].into();
         }
     }
     acc.iter().sum::<f64>() + tail

@@ -2,10 +2,12 @@
 //! network: a diffusive chain, x' = −a x + κ L x, Euler-discretised with process
 //! noise, two nodes measured.
 
+mod common;
+
 use faer::{Mat, linalg::solvers::Solve};
 use netobs_dynamics::stream::seeded;
 use netobs_dynamics::{Scalar, VectorField};
-use netobs_filter::{EnsembleKalman, FilterKind, FilterParams, HopDistances};
+use netobs_filter::{Batch, EnsembleKalman, FilterKind, FilterParams, HopDistances, Lanes, Lanes32, Precision};
 use rand_distr::{Distribution, StandardNormal};
 
 /// ẋ_i = −a x_i + κ Σ_{j ~ i} (x_j − x_i) on a chain of `n` nodes.
@@ -108,7 +110,7 @@ fn kalman(ys: &[[f64; 2]]) -> (Vec<Vec<f64>>, Vec<f64>) {
 
 /// √(mean_k |x̂_k − m_k|² / mean_k tr P_k): the EnKF mean's distance from the
 /// Kalman mean in units of the Kalman posterior's standard deviation.
-fn enkf_distance(members: usize, localize: Option<f64>, seed: u64) -> f64 {
+fn enkf_distance<B: Batch>(members: usize, localize: Option<f64>, seed: u64) -> f64 {
     let ys = measurements(seed);
     let (means, traces) = kalman(&ys);
     let config = FilterParams {
@@ -126,7 +128,7 @@ fn enkf_distance(members: usize, localize: Option<f64>, seed: u64) -> f64 {
     let model = chain();
     let distances = hops();
     let mut rng = seeded(seed + 7);
-    let mut enkf = EnsembleKalman::new(
+    let mut enkf = EnsembleKalman::<_, B>::new(
         &model,
         config,
         DT,
@@ -149,9 +151,13 @@ fn enkf_distance(members: usize, localize: Option<f64>, seed: u64) -> f64 {
     (squared / traces.iter().sum::<f64>()).sqrt()
 }
 
-/// Mean distance over four truths.
+/// Mean distance over four truths, f64 members.
 fn mean_distance(members: usize, localize: Option<f64>) -> f64 {
-    (0..4).map(|s| enkf_distance(members, localize, s)).sum::<f64>() / 4.0
+    mean_distance_in::<Lanes>(members, localize)
+}
+
+fn mean_distance_in<B: Batch>(members: usize, localize: Option<f64>) -> f64 {
+    (0..4).map(|s| enkf_distance::<B>(members, localize, s)).sum::<f64>() / 4.0
 }
 
 /// Without localisation the EnKF is the Kalman filter in the limit of many
@@ -181,6 +187,17 @@ fn localised_enkf_tends_to_the_kalman_mean_and_helps_small_ensembles() {
     assert!(large < 0.1, "{large}");
     assert!(small / large > 3.0, "{small} / {large}");
     assert!(small < small_global, "{small} against {small_global}");
+}
+
+/// f32 members (f64 analysis) converge to the Kalman mean as f64 members do:
+/// measured 0.621 and 0.079 at 40 and 4000 members (f64: 0.577 and 0.089);
+/// asserted as for f64, a fall by more than 5 to below 0.12.
+#[test]
+fn f32_members_tend_to_the_kalman_mean_as_f64_members_do() {
+    let small = mean_distance_in::<Lanes32>(40, None);
+    let large = mean_distance_in::<Lanes32>(4000, None);
+    assert!(large < 0.12, "{large}");
+    assert!(small / large > 5.0, "{small} / {large}");
 }
 
 /// The EnKF's configuration is checked before work starts.
@@ -253,4 +270,49 @@ fn enkf_eta_is_near_the_particle_filters_where_that_works() {
         (1.0 / 1.5..1.5).contains(&ratio),
         "EnKF {enkf} against PF {pf}: {ratio}"
     );
+}
+
+/// η of {4,10} on chain15 (Kuramoto, 100 members, 100 s) with f32 members against f64, over the same 16 runs (same truth and
+/// measurement noise): the mean of ln η_r(f32) − ln η_r(f64) lies within 3
+/// standard errors of 0 (measured −0.072, standard error 0.146), and the f32
+/// runs really differ from the f64 ones. And `auto` keeps the EnKF in f64.
+#[test]
+fn f32_enkf_eta_agrees_with_f64_within_monte_carlo_error() {
+    use netobs_dynamics::{KuramotoParams, Model, SensorSet, TimeGrid, VarMask};
+    use netobs_filter::{Experiment, MonteCarlo, Normalization, Ranges};
+    use netobs_topology::Graph;
+
+    let graph = Graph::from_spec_str("chain15").unwrap();
+    let model = Model::Kuramoto(KuramotoParams::default().check(&graph, 0).unwrap());
+    let layout = model.layout();
+    let experiment = |precision| {
+        let config = FilterParams {
+            particles: 100,
+            precision,
+            kind: FilterKind::EnsembleKalman {
+                localize: None,
+                inflation: 1.0,
+            },
+            ..FilterParams::default()
+        }
+        .check()
+        .unwrap();
+        let grid = TimeGrid::new(100.0, 0.1).unwrap();
+        Experiment::new(model.clone(), layout.clone(), &model.initial_state(0), grid, config, 0).unwrap()
+    };
+    assert_eq!(experiment(Precision::Auto).precision(), Precision::F64);
+    let runs = 16;
+    let eta_runs = |precision| {
+        let exp = experiment(precision);
+        assert_eq!(exp.precision(), precision);
+        let set = SensorSet::parse("4,10", VarMask::all(&layout), &layout).unwrap();
+        let outcomes = MonteCarlo::new(2).unwrap().evaluate(&exp, &[set], 0..runs, &|| {});
+        let ranges = Ranges::of(exp.truth(), &layout, Normalization::PerNode).unwrap();
+        outcomes[0]
+            .iter()
+            .map(|o| o.eta(&layout, &ranges).unwrap())
+            .collect::<Vec<f64>>()
+    };
+    let (wide, narrow) = (eta_runs(Precision::F64), eta_runs(Precision::F32));
+    common::assert_log_ratio_within_monte_carlo_error(&narrow, &wide);
 }

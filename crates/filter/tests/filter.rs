@@ -1,6 +1,8 @@
 //! The filter against exact answers: a Kalman filter on a linear-Gaussian model,
 //! divergence without NaN, and the Monte Carlo score on a Kuramoto chain.
 
+mod common;
+
 use netobs_dynamics::stream::seeded;
 use netobs_dynamics::{KuramotoParams, Model, Scalar, SensorSet, TimeGrid, VarMask, VectorField};
 use netobs_filter::{
@@ -239,15 +241,7 @@ fn f32_eta_agrees_with_f64_within_monte_carlo_error() {
         etas
     };
     let (wide, narrow) = (eta_runs(Precision::F64), eta_runs(Precision::F32));
-    let d: Vec<f64> = narrow.iter().zip(&wide).map(|(a, b)| a.ln() - b.ln()).collect();
-    let n = d.len() as f64;
-    let mean = d.iter().sum::<f64>() / n;
-    let se = (d.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0) / n).sqrt();
-    assert!(
-        se > 0.0 && mean.abs() < 3.0 * se,
-        "mean log-ratio {mean}, standard error {se}"
-    );
-    assert!(se < 0.2, "runs disagree far more than Monte Carlo noise: se {se}");
+    common::assert_log_ratio_within_monte_carlo_error(&narrow, &wide);
 }
 
 /// f32 particles are refused where f32 rounding would rival the process noise,

@@ -35,12 +35,14 @@ pub enum Normalize {
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum PrecisionChoice {
-    /// f32 wherever f32 rounding stays below 1% of sigma_w along the truth, else f64 (the default).
+    /// Particle filter: f32 wherever f32 rounding stays below 1% of sigma_w along the truth,
+    /// else f64; EnKF: f64 (the default).
     #[default]
     Auto,
-    /// f64 particles.
+    /// f64 particles or members.
     F64,
-    /// f32 particles: 1.7–2.0× faster end to end; η agrees with f64 within Monte Carlo error.
+    /// f32 particles or members: the particle filter 1.7–2.0× faster end to end; η agrees with
+    /// f64 within Monte Carlo error.
     F32,
 }
 
