@@ -218,10 +218,7 @@ impl<F: VectorField> Experiment<F> {
 
     /// Filter run `run` on `set`, against the truth.
     pub fn run(&self, set: &SensorSet, run: u64) -> RunOutcome {
-        match self.filter.kind() {
-            FilterKind::EnsembleKalman { .. } => self.run_ensemble(set, run),
-            FilterKind::Particle => self.run_particle_filter(set, run, None),
-        }
+        self.run_recording(set, run, None)
     }
 
     /// Particle filter run `run` on `set` (the same run as [`Self::run`]), also
@@ -237,15 +234,24 @@ impl<F: VectorField> Experiment<F> {
             ));
         }
         let mut innovations = Vec::with_capacity((self.truth.len() - 1) * set.measured_states(&self.layout).len());
-        let outcome = self.run_particle_filter(set, run, Some(&mut innovations));
+        let outcome = self.run_recording(set, run, Some(&mut innovations));
         Ok((outcome, innovations))
     }
 
-    /// One particle filter run in the precision the runs use.
-    fn run_particle_filter(&self, set: &SensorSet, run: u64, innovations: Option<&mut Vec<f64>>) -> RunOutcome {
+    /// One run in the precision the runs use; `innovations` is for the particle
+    /// filter only.
+    fn run_recording(&self, set: &SensorSet, run: u64, innovations: Option<&mut Vec<f64>>) -> RunOutcome {
         match self.precision {
-            Precision::F32 => self.run_particles::<Lanes32>(set, run, innovations),
-            Precision::F64 | Precision::Auto => self.run_particles::<Lanes>(set, run, innovations),
+            Precision::F32 => self.run_in::<Lanes32>(set, run, innovations),
+            Precision::F64 | Precision::Auto => self.run_in::<Lanes>(set, run, innovations),
+        }
+    }
+
+    /// One run of the configured filter with `B`'s particles or members.
+    fn run_in<B: Batch>(&self, set: &SensorSet, run: u64, innovations: Option<&mut Vec<f64>>) -> RunOutcome {
+        match self.filter.kind() {
+            FilterKind::EnsembleKalman { .. } => self.run_members::<B>(set, run),
+            FilterKind::Particle => self.run_particles::<B>(set, run, innovations),
         }
     }
 
@@ -292,14 +298,6 @@ impl<F: VectorField> Experiment<F> {
             steps,
             resamples,
             degeneracy: Degeneracy::Weights { ess_fraction_sum },
-        }
-    }
-
-    /// One ensemble Kalman filter run in the precision the runs use.
-    fn run_ensemble(&self, set: &SensorSet, run: u64) -> RunOutcome {
-        match self.precision {
-            Precision::F32 => self.run_members::<Lanes32>(set, run),
-            Precision::F64 | Precision::Auto => self.run_members::<Lanes>(set, run),
         }
     }
 

@@ -151,12 +151,8 @@ fn enkf_distance<B: Batch>(members: usize, localize: Option<f64>, seed: u64) -> 
     (squared / traces.iter().sum::<f64>()).sqrt()
 }
 
-/// Mean distance over four truths, f64 members.
-fn mean_distance(members: usize, localize: Option<f64>) -> f64 {
-    mean_distance_in::<Lanes>(members, localize)
-}
-
-fn mean_distance_in<B: Batch>(members: usize, localize: Option<f64>) -> f64 {
+/// Mean distance over four truths, members of `B`'s precision.
+fn mean_distance<B: Batch>(members: usize, localize: Option<f64>) -> f64 {
     (0..4).map(|s| enkf_distance::<B>(members, localize, s)).sum::<f64>() / 4.0
 }
 
@@ -167,8 +163,8 @@ fn mean_distance_in<B: Batch>(members: usize, localize: Option<f64>) -> f64 {
 /// standard deviations.
 #[test]
 fn global_enkf_tends_to_the_kalman_mean() {
-    let small = mean_distance(40, None);
-    let large = mean_distance(4000, None);
+    let small = mean_distance::<Lanes>(40, None);
+    let large = mean_distance::<Lanes>(4000, None);
     assert!(large < 0.12, "{large}");
     assert!(small / large > 5.0, "{small} / {large}");
 }
@@ -181,9 +177,9 @@ fn global_enkf_tends_to_the_kalman_mean() {
 /// (the taper removes a small ensemble's spurious long-range correlations).
 #[test]
 fn localised_enkf_tends_to_the_kalman_mean_and_helps_small_ensembles() {
-    let small = mean_distance(40, Some(6.0));
-    let large = mean_distance(4000, Some(6.0));
-    let small_global = mean_distance(40, None);
+    let small = mean_distance::<Lanes>(40, Some(6.0));
+    let large = mean_distance::<Lanes>(4000, Some(6.0));
+    let small_global = mean_distance::<Lanes>(40, None);
     assert!(large < 0.1, "{large}");
     assert!(small / large > 3.0, "{small} / {large}");
     assert!(small < small_global, "{small} against {small_global}");
@@ -194,8 +190,8 @@ fn localised_enkf_tends_to_the_kalman_mean_and_helps_small_ensembles() {
 /// asserted as for f64, a fall by more than 5 to below 0.12.
 #[test]
 fn f32_members_tend_to_the_kalman_mean_as_f64_members_do() {
-    let small = mean_distance_in::<Lanes32>(40, None);
-    let large = mean_distance_in::<Lanes32>(4000, None);
+    let small = mean_distance::<Lanes32>(40, None);
+    let large = mean_distance::<Lanes32>(4000, None);
     assert!(large < 0.12, "{large}");
     assert!(small / large > 5.0, "{small} / {large}");
 }

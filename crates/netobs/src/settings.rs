@@ -35,8 +35,8 @@ pub enum Normalize {
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum PrecisionChoice {
-    /// Particle filter: f32 wherever f32 rounding stays below 1% of sigma_w along the truth,
-    /// else f64; EnKF: f64 (the default).
+    /// The default: for the particle filter f32 wherever f32 rounding stays below 1% of sigma_w
+    /// along the truth, else f64; for the EnKF f64.
     #[default]
     Auto,
     /// f64 particles or members.

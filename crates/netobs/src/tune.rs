@@ -20,7 +20,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::benchmarks::{
-    BenchmarksRequest, ConfigFile, Row, TruthStart, VARIABLES, config_text, plan, row_experiment, truth_start,
+    BenchmarksRequest, ConfigFile, Plan, Row, TruthStart, VARIABLES, config_text, plan, row_experiment, truth_start,
 };
 use crate::error::{Error, Result, input, setting};
 use crate::records::{Timing, VERSION};
@@ -214,8 +214,11 @@ pub fn tune(request: &TuneRequest, session: &Session<'_>) -> Result<TuneOutcome>
         start: request.start,
         ..BenchmarksRequest::default()
     };
-    let plan = plan(&benchmarks, source, &text, false)?;
-    let (mut file, record, mut rows) = (plan.file, plan.record, plan.rows);
+    let Plan {
+        mut file,
+        record,
+        mut rows,
+    } = plan(&benchmarks, source, &text, false)?;
     if let Some(v) = measure {
         rows.retain(|r| r.variable == v);
         if rows.is_empty() {
