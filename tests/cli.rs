@@ -1013,6 +1013,58 @@ fn run_executes_every_part_of_a_config_and_flags_override_it() {
 }
 
 #[test]
+fn greedy_parts_of_a_config_get_one_report_and_figure_side_by_side() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("two-filters.toml");
+    std::fs::write(
+        &config,
+        "command = \"greedy\"\n[settings]\ngraph = \"chain7\"\nk = 2\nhorizon = 20\nparticles = 48\nruns = 4\nseed = 3\nquiet = true\n\
+         [[part]]\nname = \"pf\"\nsettings = { filter = \"pf\" }\n\
+         [[part]]\nname = \"enkf\"\nsettings = { filter = \"enkf\", localize = 2.0 }\n",
+    )
+    .unwrap();
+    let results = dir.path().join("results");
+    sensor_search()
+        .arg("run")
+        .arg(&config)
+        .arg("--results")
+        .arg(&results)
+        .assert()
+        .success();
+    let both = results.join("two-filters");
+    let report = std::fs::read_to_string(both.join("report.md")).unwrap();
+    for (part, health) in [("pf", "N_eff/N_p"), ("enkf", "spread/error")] {
+        let doc: Value = serde_json::from_slice(&std::fs::read(both.join(part).join("greedy.json")).unwrap()).unwrap();
+        assert!(
+            report.contains(&format!("**{part}** ([report]({part}/report.md))")),
+            "{report}"
+        );
+        for step in doc["steps"].as_array().unwrap() {
+            let eta = format!("{:.5}", step["eta"].as_f64().unwrap());
+            let row = report
+                .lines()
+                .find(|l| l.starts_with(&format!("| {} |", step["step"])))
+                .unwrap_or_else(|| panic!("no row for step {}:\n{report}", step["step"]));
+            assert!(
+                row.contains(&eta) && row.contains(health),
+                "{part} step {}: {row}",
+                step["step"]
+            );
+        }
+    }
+    assert!(report.contains("share the model, the seed"), "{report}");
+    let svg = std::fs::read_to_string(both.join("eta_vs_count.svg")).unwrap();
+    assert!(
+        svg.contains("\npf\n") && svg.contains("\nenkf\n") && !svg.contains("NaN"),
+        "{svg}"
+    );
+    // `report DIR` rebuilds the same file from the parts' greedy.json.
+    std::fs::remove_file(both.join("report.md")).unwrap();
+    sensor_search().arg("report").arg(&both).assert().success();
+    assert_eq!(std::fs::read_to_string(both.join("report.md")).unwrap(), report);
+}
+
+#[test]
 fn runs_that_diverge_are_counted_warned_about_and_never_nan() {
     // Rössler at dt 0.2 with σ_w = 5: every particle leaves to infinity.
     let forced = [

@@ -3,7 +3,9 @@
 //! better, and the sets on which the topological and the dynamical heuristic
 //! disagree most — or from a greedy search's greedy.json — the order of the
 //! additions, η after each, and the heuristics' own sets beside the greedy one.
-//! `rank --out DIR` and `greedy --out DIR` write it too.
+//! `rank --out DIR` and `greedy --out DIR` write it too. A directory whose
+//! subdirectories are greedy searches (the parts of a `run` config) gets one
+//! report and one η-against-k figure of them all, which `run` writes too.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -17,7 +19,8 @@ use crate::setup::{input_error, shown};
 
 #[derive(Debug, Clone, Args)]
 pub struct ReportArgs {
-    /// A results directory written by `rank --out` (result.json) or `greedy --out` (greedy.json).
+    /// A results directory written by `rank --out` (result.json) or `greedy --out` (greedy.json),
+    /// or one whose subdirectories are greedy searches (the parts of a `run` config).
     pub dir: PathBuf,
 }
 
@@ -47,6 +50,10 @@ pub fn run(args: &ReportArgs) -> Result<()> {
     let path = args.dir.join("result.json");
     let shown_path = shown(&path.display().to_string());
     if !path.exists() {
+        let parts = greedy_parts(&args.dir)?;
+        if parts.len() >= 2 {
+            return write_greedy_parts(&args.dir, &parts);
+        }
         return Err(input_error(format!(
             "`{shown_path}` does not exist: is `{dir}` the --out directory of a ranking?"
         )));
@@ -320,15 +327,18 @@ pub fn write_greedy(dir: &Path, doc: &Value) -> Result<()> {
         .filter(|(w, _)| matches!((w[0], w[1]), (Some(a), Some(b)) if b > a))
         .map(|(_, s)| text(&s["step"]))
         .collect();
+    let why = if c["filter"].as_str() == Some("enkf") {
+        "with this ensemble an extra measurement can cost more (sampling error in the gain, spurious \
+         long-range correlations where the update is global) than it tells; localisation, more members or \
+         runs would show whether it is real"
+    } else {
+        "with these particles an extra measurement can cost more (sharper likelihood, faster weight \
+         degeneracy) than it tells; more particles or runs would show whether it is real"
+    };
     let _ = if worse.is_empty() {
         writeln!(md, "\nEvery addition lowered η.\n")
     } else {
-        writeln!(
-            md,
-            "\nη rose at step {}: with these particles an extra measurement can cost more (sharper likelihood, \
-             faster weight degeneracy) than it tells; more particles or runs would show whether it is real.\n",
-            worse.join(", ")
-        )
+        writeln!(md, "\nη rose at step {}: {why}.\n", worse.join(", "))
     };
     let _ = writeln!(
         md,
@@ -374,6 +384,125 @@ pub fn write_greedy(dir: &Path, doc: &Value) -> Result<()> {
         })
         .collect();
     let _ = writeln!(md, "\n{}\n", verdicts.join("\n"));
+    figures(dir, &mut md);
+    output::write_to(&dir.join("report.md"), md.as_bytes())
+}
+
+/// The greedy searches in `dir`'s subdirectories (`PART/greedy.json`), by name.
+pub fn greedy_parts(dir: &Path) -> Result<Vec<(String, Value)>> {
+    let mut parts = Vec::new();
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Ok(parts);
+    };
+    for entry in entries.flatten() {
+        let path = entry.path().join("greedy.json");
+        if let (true, Ok(name)) = (path.is_file(), entry.file_name().into_string()) {
+            let doc = read_json(&path, &shown(&path.display().to_string()))?;
+            if doc["steps"].is_array() {
+                parts.push((name, doc));
+            }
+        }
+    }
+    parts.sort_by(|a, b| a.0.cmp(&b.0));
+    Ok(parts)
+}
+
+/// report.md and eta_vs_count.svg of several greedy searches side by side (in
+/// the order of their names): the node added, η and the filter's health after
+/// each step, columns per search, and one curve per search.
+pub fn write_greedy_parts(dir: &Path, parts: &[(String, Value)]) -> Result<()> {
+    let steps = |doc: &Value| doc["steps"].as_array().cloned().unwrap_or_default();
+    let series: Vec<(String, Vec<crate::plots::CountPoint>)> = parts
+        .iter()
+        .map(|(name, doc)| {
+            let points = steps(doc)
+                .iter()
+                .filter_map(|s| {
+                    let k = s["sensors"].as_array()?.len();
+                    Some((k, s["eta"].as_f64()?, s["eta_q1"].as_f64()?, s["eta_q3"].as_f64()?))
+                })
+                .collect();
+            (name.clone(), points)
+        })
+        .collect();
+    let (_, first) = &parts[0];
+    let title = format!(
+        "{} ({}): η against the number of sensors",
+        text(&first["graph"]["spec"]),
+        text(&first["config"]["dynamics"])
+    );
+    output::write_to(
+        &dir.join("eta_vs_count.svg"),
+        crate::plots::eta_vs_count(&title, &series)?.as_bytes(),
+    )?;
+
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# Greedy searches on {} ({}, {} nodes), side by side\n",
+        text(&first["graph"]["spec"]),
+        text(&first["config"]["dynamics"]),
+        text(&first["graph"]["nodes"]),
+    );
+    for (name, doc) in parts {
+        let c = &doc["config"];
+        let _ = writeln!(
+            md,
+            "- **{name}** ([report]({name}/report.md)): score {} · {} · k = {}",
+            text(&c["score"]),
+            filter_settings(c),
+            text(&c["k"])
+        );
+    }
+    let health = |s: &Value| match (s["ess_fraction"].as_f64(), s["spread_ratio"].as_f64()) {
+        (Some(ess), _) => format!("N_eff/N_p {ess:.3}"),
+        (None, Some(ratio)) => format!("spread/error {ratio:.2}"),
+        (None, None) => "-".into(),
+    };
+    let _ = write!(md, "\n| k |");
+    for (name, _) in parts {
+        let _ = write!(md, " {name}: added | {name}: η | {name}: IQR | {name}: health |");
+    }
+    let _ = write!(md, "\n|---|");
+    for _ in parts {
+        let _ = write!(md, "---|---|---|---|");
+    }
+    let _ = writeln!(md);
+    let longest = parts.iter().map(|(_, d)| steps(d).len()).max().unwrap_or(0);
+    for i in 0..longest {
+        let _ = write!(md, "| {} |", i + 1);
+        for (_, doc) in parts {
+            match steps(doc).get(i) {
+                Some(s) => {
+                    let _ = write!(
+                        md,
+                        " {} | {} | [{}, {}] | {} |",
+                        text(&s["added"]),
+                        num(&s["eta"]),
+                        num(&s["eta_q1"]),
+                        num(&s["eta_q3"]),
+                        health(s)
+                    );
+                }
+                None => md.push_str(" | | | |"),
+            }
+        }
+        let _ = writeln!(md);
+    }
+    let model = |doc: &Value| {
+        let c = &doc["config"];
+        [
+            "graph", "dynamics", "coupling", "omega", "horizon", "dt", "seed", "sigma_v", "measure",
+        ]
+        .map(|key| c[key].clone())
+    };
+    if parts.iter().all(|(_, doc)| model(doc) == model(first)) {
+        let _ = writeln!(
+            md,
+            "\nThe searches share the model, the seed and so the truth and the measurement noise of every run; \
+             each chose its own sensors."
+        );
+    }
     figures(dir, &mut md);
     output::write_to(&dir.join("report.md"), md.as_bytes())
 }

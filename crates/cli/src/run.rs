@@ -8,7 +8,8 @@
 //! keys and wrong types get the command line's errors and later flags override
 //! the config's values. A config may hold its node model inline as a `[model]`
 //! table (a model file's contents, docs/MODELS.md): each part then gets
-//! `--model CONFIG`, which reads that table.
+//! `--model CONFIG`, which reads that table. The parts of a greedy config also
+//! get one report.md and eta_vs_count.svg of them all in results/NAME.
 
 use std::path::PathBuf;
 
@@ -135,6 +136,13 @@ pub fn run(args: &RunArgs) -> Result<()> {
         argv.push(out.display().to_string());
         argv.extend(args.overrides.iter().cloned());
         crate::dispatch(parse(&argv, &path, part)?)?;
+    }
+    if file.command == "greedy" && file.part.len() >= 2 {
+        let dir = args.results.join(&name);
+        let parts = crate::report::greedy_parts(&dir)?;
+        if parts.len() >= 2 {
+            crate::report::write_greedy_parts(&dir, &parts)?;
+        }
     }
     Ok(())
 }
