@@ -411,11 +411,18 @@ pub fn greedy_parts(dir: &Path) -> Result<Vec<(String, Value)>> {
 /// the order of their names): the node added, η and the filter's health after
 /// each step, columns per search, and one curve per search.
 pub fn write_greedy_parts(dir: &Path, parts: &[(String, Value)]) -> Result<()> {
-    let steps = |doc: &Value| doc["steps"].as_array().cloned().unwrap_or_default();
+    let Some((_, first)) = parts.first() else {
+        return Ok(());
+    };
+    let steps: Vec<&[Value]> = parts
+        .iter()
+        .map(|(_, doc)| doc["steps"].as_array().map_or(&[][..], Vec::as_slice))
+        .collect();
     let series: Vec<(String, Vec<crate::plots::CountPoint>)> = parts
         .iter()
-        .map(|(name, doc)| {
-            let points = steps(doc)
+        .zip(&steps)
+        .map(|((name, _), steps)| {
+            let points = steps
                 .iter()
                 .filter_map(|s| {
                     let k = s["sensors"].as_array()?.len();
@@ -425,7 +432,6 @@ pub fn write_greedy_parts(dir: &Path, parts: &[(String, Value)]) -> Result<()> {
             (name.clone(), points)
         })
         .collect();
-    let (_, first) = &parts[0];
     let title = format!(
         "{} ({}): η against the number of sensors",
         text(&first["graph"]["spec"]),
@@ -468,11 +474,11 @@ pub fn write_greedy_parts(dir: &Path, parts: &[(String, Value)]) -> Result<()> {
         let _ = write!(md, "---|---|---|---|");
     }
     let _ = writeln!(md);
-    let longest = parts.iter().map(|(_, d)| steps(d).len()).max().unwrap_or(0);
+    let longest = steps.iter().map(|s| s.len()).max().unwrap_or(0);
     for i in 0..longest {
         let _ = write!(md, "| {} |", i + 1);
-        for (_, doc) in parts {
-            match steps(doc).get(i) {
+        for steps in &steps {
+            match steps.get(i) {
                 Some(s) => {
                     let _ = write!(
                         md,
