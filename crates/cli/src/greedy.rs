@@ -63,21 +63,17 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
     let bar = output::Bar(output::progress_bar(0, args.output.result.quiet, "filter runs"));
     let outcome = netobs::greedy(&args.request()?, &setup::session(&args.output, &bar)).map_err(cli_error)?;
     bar.0.finish_and_clear();
-    let GreedyOutcome {
-        document,
-        result,
-        model,
-    } = &outcome;
+    let GreedyOutcome { document, model, .. } = &outcome;
     let json = netobs::to_json(document)?;
     let csv = greedy_csv(document)?;
     setup::write_results(&args.output.result, args.output.dir(), "greedy", json.as_bytes(), &csv)?;
     if let Some(dir) = args.output.dir() {
-        let points: Vec<plots::CountPoint> = result
-            .steps
-            .iter()
-            .filter_map(|s| Some((s.set.len(), s.eta.eta?, s.eta.eta_q1?, s.eta.eta_q3?)))
-            .collect();
-        let series = vec![(format!("greedy by {}", document.config.score), points)];
+        let doc = serde_json::to_value(document)?;
+        let steps = doc["steps"].as_array().map_or(&[][..], Vec::as_slice);
+        let series = vec![(
+            format!("greedy by {}", document.config.score),
+            crate::report::greedy_curve(steps),
+        )];
         let title = format!(
             "{} ({}): η against the number of sensors",
             model.graph.name(),
@@ -87,7 +83,7 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
             &dir.join("eta_vs_count.svg"),
             plots::eta_vs_count(&title, &series)?.as_bytes(),
         )?;
-        crate::report::write_greedy(dir, &serde_json::to_value(document)?)?;
+        crate::report::write_greedy(dir, &doc)?;
     }
     if args.output.result.prints_table() {
         output::print(&table(document, &model.graph))?;

@@ -15,6 +15,7 @@ use clap::Args;
 use serde_json::Value;
 
 use crate::output;
+use crate::plots::{self, CountPoint};
 use crate::setup::{input_error, shown};
 
 #[derive(Debug, Clone, Args)]
@@ -388,6 +389,18 @@ pub fn write_greedy(dir: &Path, doc: &Value) -> Result<()> {
     output::write_to(&dir.join("report.md"), md.as_bytes())
 }
 
+/// η with its quartiles against the number of sensors, one point per greedy step
+/// whose η is defined (a greedy.json's `steps`).
+pub fn greedy_curve(steps: &[Value]) -> Vec<CountPoint> {
+    steps
+        .iter()
+        .filter_map(|s| {
+            let k = s["sensors"].as_array()?.len();
+            Some((k, s["eta"].as_f64()?, s["eta_q1"].as_f64()?, s["eta_q3"].as_f64()?))
+        })
+        .collect()
+}
+
 /// The greedy searches in `dir`'s subdirectories (`PART/greedy.json`), by name.
 pub fn greedy_parts(dir: &Path) -> Result<Vec<(String, Value)>> {
     let mut parts = Vec::new();
@@ -418,19 +431,10 @@ pub fn write_greedy_parts(dir: &Path, parts: &[(String, Value)]) -> Result<()> {
         .iter()
         .map(|(_, doc)| doc["steps"].as_array().map_or(&[][..], Vec::as_slice))
         .collect();
-    let series: Vec<(String, Vec<crate::plots::CountPoint>)> = parts
+    let series: Vec<(String, Vec<CountPoint>)> = parts
         .iter()
         .zip(&steps)
-        .map(|((name, _), steps)| {
-            let points = steps
-                .iter()
-                .filter_map(|s| {
-                    let k = s["sensors"].as_array()?.len();
-                    Some((k, s["eta"].as_f64()?, s["eta_q1"].as_f64()?, s["eta_q3"].as_f64()?))
-                })
-                .collect();
-            (name.clone(), points)
-        })
+        .map(|((name, _), steps)| (name.clone(), greedy_curve(steps)))
         .collect();
     let title = format!(
         "{} ({}): η against the number of sensors",
@@ -439,7 +443,7 @@ pub fn write_greedy_parts(dir: &Path, parts: &[(String, Value)]) -> Result<()> {
     );
     output::write_to(
         &dir.join("eta_vs_count.svg"),
-        crate::plots::eta_vs_count(&title, &series)?.as_bytes(),
+        plots::eta_vs_count(&title, &series)?.as_bytes(),
     )?;
 
     let mut md = String::new();

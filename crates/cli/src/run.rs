@@ -137,7 +137,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         argv.extend(args.overrides.iter().cloned());
         crate::dispatch(parse(&argv, &path, part)?)?;
     }
-    if file.command == "greedy" && file.part.len() >= 2 {
+    if file.command == "greedy" {
         let dir = args.results.join(&name);
         let parts = crate::report::greedy_parts(&dir)?;
         if parts.len() >= 2 {
