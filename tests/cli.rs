@@ -860,6 +860,36 @@ fn greedy_extends_its_set_each_step_compares_heuristics_and_ignores_threads() {
 }
 
 #[test]
+fn greedy_table_keeps_its_columns_for_sets_longer_than_the_sensors_heading() {
+    // Twelve of 15 chain nodes print as up to 29 characters ("1,2,…,12").
+    let out = sensor_search()
+        .args(["greedy", "--graph", "chain15", "--k", "12", "--score", "path-length"])
+        .args(["--horizon", "1", "--particles", "8", "--runs", "1", "--threads", "1"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+    let table = String::from_utf8(out.stdout).unwrap();
+    let column_of_iqr = |line: &str| line.find('[').map(|b| line[..b].chars().count());
+    let steps: Vec<&str> = table
+        .lines()
+        .filter(|l| l.trim_start().starts_with(|c: char| c.is_ascii_digit()) && l.contains('['))
+        .collect();
+    let sets: Vec<&str> = table
+        .lines()
+        .filter(|l| {
+            ["greedy  ", "path length ", "closeness  "]
+                .iter()
+                .any(|m| l.starts_with(m))
+        })
+        .collect();
+    assert_eq!((steps.len(), sets.len()), (12, 3), "{table}");
+    for rows in [steps, sets] {
+        let columns: Vec<_> = rows.iter().map(|l| column_of_iqr(l)).collect();
+        assert!(columns.iter().all(|c| c.is_some() && *c == columns[0]), "{table}");
+    }
+}
+
+#[test]
 fn greedy_rejects_impossible_set_sizes_in_one_line() {
     for k in ["0", "8"] {
         let out = sensor_search()

@@ -170,6 +170,20 @@ fn iqr(q1: Option<f64>, q3: Option<f64>) -> String {
     }
 }
 
+/// A row of the table of size-k sets: method, sensors, η, its quartiles, path length.
+type ComparisonRow<'a> = (
+    &'a str,
+    &'a Vec<usize>,
+    Option<f64>,
+    Option<f64>,
+    Option<f64>,
+    Option<f64>,
+);
+
+fn comparison_row<'a>(method: &'a str, r: &'a SetEtaRecord) -> ComparisonRow<'a> {
+    (method, &r.sensors, r.eta, r.eta_q1, r.eta_q3, r.path_length)
+}
+
 fn table(doc: &GreedyDocument, graph: &netobs_topology::Graph) -> String {
     let c = &doc.config;
     let mut t = String::new();
@@ -196,9 +210,29 @@ fn table(doc: &GreedyDocument, graph: &netobs_topology::Graph) -> String {
     } else {
         format!("  {:>12}", c.score)
     };
+    let last = doc.steps.last().expect("k ≥ 1");
+    let comparison = [
+        (
+            "greedy",
+            &last.sensors,
+            last.eta,
+            last.eta_q1,
+            last.eta_q3,
+            last.path_length,
+        ),
+        comparison_row("path length", &doc.comparison.path_length),
+        comparison_row("closeness", &doc.comparison.closeness),
+    ];
+    // The sensors column is as wide as its longest set, at least 24.
+    let w = comparison
+        .iter()
+        .map(|row| row.1)
+        .chain(doc.steps.iter().map(|s| &s.sensors))
+        .map(|set| output::node_names(set, graph).chars().count())
+        .fold(24, usize::max);
     let _ = writeln!(
         t,
-        "\n{:>4}  {:>5}  {:<24} {:>9}  {:<21}{value_head}  {:>5}  {:>10}  {:>10}  {:>7}  {:>10}",
+        "\n{:>4}  {:>5}  {:<w$} {:>9}  {:<21}{value_head}  {:>5}  {:>10}  {:>10}  {:>7}  {:>10}",
         "step",
         "added",
         "sensors",
@@ -228,7 +262,7 @@ fn table(doc: &GreedyDocument, graph: &netobs_topology::Graph) -> String {
         };
         let _ = writeln!(
             t,
-            "{:>4}  {:>5}  {:<24} {:>9}  {:<21}{value}  {:>5}  {:>10}  {:>10}  {:>7}  {:>10}{diverged}",
+            "{:>4}  {:>5}  {:<w$} {:>9}  {:<21}{value}  {:>5}  {:>10}  {:>10}  {:>7}  {:>10}{diverged}",
             s.step,
             s.added,
             output::node_names(&s.sensors, graph),
@@ -243,40 +277,13 @@ fn table(doc: &GreedyDocument, graph: &netobs_topology::Graph) -> String {
     }
     let _ = writeln!(
         t,
-        "\nsets of size {} (same experiment, common random numbers)\n{:<12}  {:<24} {:>9}  {:<21}  {:>11}",
+        "\nsets of size {} (same experiment, common random numbers)\n{:<12}  {:<w$} {:>9}  {:<21}  {:>11}",
         c.k, "method", "sensors", "eta", "IQR", "path_length"
     );
-    let last = doc.steps.last().expect("k ≥ 1");
-    let rows = [
-        (
-            "greedy",
-            &last.sensors,
-            last.eta,
-            last.eta_q1,
-            last.eta_q3,
-            last.path_length,
-        ),
-        (
-            "path length",
-            &doc.comparison.path_length.sensors,
-            doc.comparison.path_length.eta,
-            doc.comparison.path_length.eta_q1,
-            doc.comparison.path_length.eta_q3,
-            doc.comparison.path_length.path_length,
-        ),
-        (
-            "closeness",
-            &doc.comparison.closeness.sensors,
-            doc.comparison.closeness.eta,
-            doc.comparison.closeness.eta_q1,
-            doc.comparison.closeness.eta_q3,
-            doc.comparison.closeness.path_length,
-        ),
-    ];
-    for (name, sensors, eta, q1, q3, path) in rows {
+    for (name, sensors, eta, q1, q3, path) in comparison {
         let _ = writeln!(
             t,
-            "{:<12}  {:<24} {:>9}  {:<21}  {:>11}",
+            "{:<12}  {:<w$} {:>9}  {:<21}  {:>11}",
             name,
             output::node_names(sensors, graph),
             cell(eta, 5),
