@@ -5,7 +5,9 @@ use std::time::Instant;
 
 use netobs_dynamics::SensorSet;
 use netobs_filter::{EtaScore, MonteCarlo, Ranges};
-use netobs_search::{Greedy, GreedySettings, HeuristicChoice, Heuristics, Objective, PartProgress, heuristic_set};
+use netobs_search::{
+    Greedy, GreedySettings, HeuristicChoice, Heuristics, LazyCheck, Objective, PartProgress, heuristic_set,
+};
 use serde::Serialize;
 
 use crate::error::{Result, input, setting};
@@ -154,6 +156,43 @@ fn step_records(result: &Greedy, setup: &ModelSetup, heuristics: &Heuristics) ->
         .collect()
 }
 
+/// How far a lazy step's winner may gain beyond its bound, as a fraction of the
+/// η it improved on, before the warning says the bound failed: a margin for
+/// the Monte Carlo error of two gains.
+const LAZY_EXCESS: f64 = 0.1;
+
+/// The warning for lazy steps whose winner gained more than its bound allowed:
+/// under diminishing returns Δ_S(v) ≤ Δ_last(v), and an excess over
+/// max(Δ_last, 0) of more than [`LAZY_EXCESS`] × η(S) means the candidates
+/// the step skipped by their bounds were not ruled out.
+/// `steps` gives each step's η, lazy check and skipped count, in order.
+fn lazy_warning(steps: impl IntoIterator<Item = (Option<f64>, Option<LazyCheck>, usize)>) -> Option<String> {
+    let failed: Vec<(usize, f64, f64, usize)> = steps
+        .into_iter()
+        .enumerate()
+        .filter_map(|(i, (eta, check, skipped))| {
+            let check = check?;
+            let before = eta? + check.gain;
+            (check.gain - check.bound.max(0.0) > LAZY_EXCESS * before).then_some((
+                i + 1,
+                check.gain,
+                check.bound,
+                skipped,
+            ))
+        })
+        .collect();
+    let &(step, gain, bound, skipped) = failed.first()?;
+    let steps: Vec<String> = failed.iter().map(|f| f.0.to_string()).collect();
+    Some(format!(
+        "lazy evaluation's assumption (diminishing returns) failed at step{} {}: at step {step} the added node \
+         lowered η by {gain:.3e}, against the gain of {bound:.3e} its bound allowed, so the {skipped} candidates \
+         skipped by their bounds were not ruled out; turn lazy evaluation off (--no-lazy, or lazy=False in \
+         Python) to score them",
+        if failed.len() == 1 { "" } else { "s" },
+        steps.join(", ")
+    ))
+}
+
 /// Chooses `request.k` sensors one at a time.
 pub fn greedy(request: &GreedyRequest, session: &Session<'_>) -> Result<GreedyOutcome> {
     let started = Instant::now();
@@ -258,6 +297,9 @@ pub fn greedy(request: &GreedyRequest, session: &Session<'_>) -> Result<GreedyOu
     ) {
         (session.warn)(&warning);
     }
+    if let Some(warning) = lazy_warning(result.steps.iter().map(|s| (s.eta.eta, s.lazy_check, s.skipped))) {
+        (session.warn)(&warning);
+    }
     let document = GreedyDocument {
         config,
         graph: GraphRecord::of(&model.graph),
@@ -277,4 +319,32 @@ pub fn greedy(request: &GreedyRequest, session: &Session<'_>) -> Result<GreedyOu
         result,
         model,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn check(bound: f64, gain: f64) -> Option<LazyCheck> {
+        Some(LazyCheck { bound, gain })
+    }
+
+    #[test]
+    fn lazy_warning_fires_when_a_gain_exceeds_its_bound_by_a_tenth_of_eta() {
+        // η(S) = 1.0 before each step: an excess of 0.1 is the limit.
+        assert_eq!(lazy_warning([(Some(0.8), check(0.1, 0.2), 5)]), None);
+        assert_eq!(lazy_warning([(Some(0.7), check(0.2, 0.3), 5), (None, None, 0)]), None);
+        let one = lazy_warning([(Some(0.9), None, 0), (Some(0.7), check(0.1, 0.3), 5)]).unwrap();
+        assert!(
+            one.contains("at step 2:") && one.contains("3.000e-1") && one.contains("the 5 candidates"),
+            "{one}"
+        );
+        // A negative bound counts as no gain: 0.15 gained against −0.5 is 0.15 over.
+        let two = lazy_warning([(Some(0.85), check(-0.5, 0.15), 3), (Some(0.6), check(0.0, 0.25), 2)]).unwrap();
+        assert!(
+            two.contains("at steps 1, 2:") && two.contains("at step 1 the added node"),
+            "{two}"
+        );
+        assert_eq!(lazy_warning([(Some(0.5), check(0.9, 0.5), 1)]), None);
+    }
 }

@@ -93,6 +93,21 @@ pub struct GreedyStep {
     /// Filter runs spent at this step (over all candidates, plus the chosen set's
     /// η when the objective is not η).
     pub runs: u64,
+    /// At a lazy step whose winner had been scored before: its gain against
+    /// the bound the step relied on.
+    pub lazy_check: Option<LazyCheck>,
+}
+
+/// A lazy step's winner v against its bound. Under diminishing returns its
+/// gain Δ_S(v) = η(S) − η(S ∪ {v}) is at most the gain Δ_last(v) it showed
+/// when last scored; a gain well above it says the assumption failed at this
+/// step, so the candidates skipped by their bounds were not ruled out.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LazyCheck {
+    /// Δ_last(v), the gain the bound assumed at most.
+    pub bound: f64,
+    /// Δ_S(v), the gain measured at this step.
+    pub gain: f64,
 }
 
 /// The outcome of a greedy search.
@@ -158,12 +173,14 @@ struct Pick<X> {
     candidates: usize,
 }
 
-/// What one step cost: filter runs, candidates scored and candidates skipped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// What one step cost: filter runs, candidates scored and candidates skipped,
+/// and at a lazy step the winner's gain against its bound.
+#[derive(Debug, Clone, Copy, PartialEq)]
 struct StepCost {
     runs: u64,
     scored: usize,
     skipped: usize,
+    lazy_check: Option<LazyCheck>,
 }
 
 /// A candidate's value and, for those that have it, η with the step's cost.
@@ -218,6 +235,11 @@ impl LazyBounds {
     /// Whether the bounds can rule out candidates this step (some gain is known).
     fn active(&self) -> bool {
         self.chosen.is_some() && self.gains.iter().any(Option::is_some)
+    }
+
+    /// The gain `v` showed when last scored, if it has been and a set is chosen.
+    fn last_gain(&self, v: usize) -> Option<f64> {
+        self.chosen.as_ref().and(self.gains[v])
     }
 
     /// The lowest η that adding `v` can reach, under the assumption.
@@ -432,10 +454,20 @@ pub fn greedy<F: VectorField>(
                 }
                 finished += spent;
                 let scored_count = scores.iter().flatten().count();
+                let values: Vec<Option<f64>> = scores.iter().map(|s| s.as_ref().and_then(|s| s.0)).collect();
+                let winner = best_index(&values, false);
+                let lazy_check = match (lazy_step, lazy.last_gain(added[winner]), &lazy.chosen, values[winner]) {
+                    (true, Some(bound), Some((_, chosen_eta)), Some(eta)) => Some(LazyCheck {
+                        bound,
+                        gain: chosen_eta - eta,
+                    }),
+                    _ => None,
+                };
                 let cost = StepCost {
                     runs: spent,
                     scored: scored_count,
                     skipped: sets.len() - scored_count,
+                    lazy_check,
                 };
                 let scored: Vec<Candidate> = scores
                     .into_iter()
@@ -444,8 +476,6 @@ pub fn greedy<F: VectorField>(
                         None => (None, None),
                     })
                     .collect();
-                let values: Vec<Option<f64>> = scored.iter().map(|(v, _)| *v).collect();
-                let winner = best_index(&values, false);
                 let partial: Vec<Option<f64>> = scored.iter().map(|(_, d)| d.as_ref().and_then(|d| d.0.eta)).collect();
                 if let Some(best_eta) = values[winner] {
                     lazy.record(&added, &partial, &candidates[winner], best_eta);
@@ -497,6 +527,7 @@ pub fn greedy<F: VectorField>(
                 runs,
                 scored: candidates.len(),
                 skipped: 0,
+                lazy_check: None,
             };
             scored[best].1 = Some((eta, cost));
             scored
@@ -524,6 +555,7 @@ pub fn greedy<F: VectorField>(
                 candidates: cost.scored,
                 skipped: cost.skipped,
                 runs: cost.runs,
+                lazy_check: cost.lazy_check,
             })
         })
         .collect::<Result<_, SearchError>>()?;
@@ -806,6 +838,13 @@ mod tests {
         let (first, second) = (&lazy.steps[0], &lazy.steps[1]);
         let chosen = step.eta.eta.unwrap();
         assert_eq!(eta(&step.set.nodes()).to_bits(), chosen.to_bits());
+        // The winner's gain against the gain it showed at step 2, its bound.
+        assert!(first.lazy_check.is_none() && second.lazy_check.is_none());
+        let check = step.lazy_check.expect("step 3's winner was scored at step 2");
+        let bound = first.eta.eta.unwrap() - eta(&with(&first.set, step.added));
+        assert_eq!(check.bound.to_bits(), bound.to_bits());
+        assert_eq!(check.gain.to_bits(), (second.eta.eta.unwrap() - chosen).to_bits());
+        assert!(eager.steps.iter().all(|s| s.lazy_check.is_none()));
         for v in (0..9).filter(|v| !second.set.nodes().contains(v)) {
             let gain = first.eta.eta.unwrap() - eta(&with(&first.set, v));
             let bound = second.eta.eta.unwrap() - gain;

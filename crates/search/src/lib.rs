@@ -22,7 +22,7 @@ pub use correlation::{
 pub use enumerate::{Combinations, SizeRange, all_sets, binomial};
 pub use error::SearchError;
 pub use evaluation::{Control, Journal, NoJournal, PartProgress, Progress, Silent, evaluate};
-pub use greedy::{Greedy, GreedySettings, GreedyStep, HeuristicChoice, greedy, heuristic_set};
+pub use greedy::{Greedy, GreedySettings, GreedyStep, HeuristicChoice, LazyCheck, greedy, heuristic_set};
 pub use heuristics::{HeuristicScores, Heuristics};
 pub use observability::{ObservabilityScorer, ObservabilityScores};
 pub use racing::{Racing, race};
