@@ -859,21 +859,50 @@ fn greedy_extends_its_set_each_step_compares_heuristics_and_ignores_threads() {
     assert_eq!(one["comparison"]["path_length"]["sensors"], serde_json::json!([1, 4]));
 }
 
-#[test]
-fn greedy_table_keeps_its_columns_for_sets_longer_than_the_sensors_heading() {
-    // Twelve of 15 chain nodes print as up to 29 characters ("1,2,…,12").
-    let out = sensor_search()
-        .args(["greedy", "--graph", "chain15", "--k", "12", "--score", "path-length"])
-        .args(["--horizon", "1", "--particles", "8", "--runs", "1", "--threads", "1"])
-        .output()
-        .unwrap();
+/// The printed table of `args`, after checking the command succeeded.
+fn table_of(args: &[&str]) -> String {
+    let out = sensor_search().args(args).output().unwrap();
     assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
-    let table = String::from_utf8(out.stdout).unwrap();
-    let column_of_iqr = |line: &str| line.find('[').map(|b| line[..b].chars().count());
-    let steps: Vec<&str> = table
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// Asserts the first interval cell (its `[`) starts in one column on every row of `rows`.
+fn assert_one_interval_column(rows: &[&str], table: &str) {
+    let column_of_interval = |line: &str| line.find('[').map(|b| line[..b].chars().count());
+    let columns: Vec<_> = rows.iter().map(|l| column_of_interval(l)).collect();
+    assert!(columns.iter().all(|c| c.is_some() && *c == columns[0]), "{table}");
+}
+
+/// Rows of a table that start (after spaces) with a number and have an interval.
+fn numbered_rows(table: &str) -> Vec<&str> {
+    table
         .lines()
         .filter(|l| l.trim_start().starts_with(|c: char| c.is_ascii_digit()) && l.contains('['))
-        .collect();
+        .collect()
+}
+
+/// Twelve of 15 chain nodes print as up to 29 characters ("1,2,…,12").
+const TWELVE_OF_CHAIN15: [&str; 14] = [
+    "--graph",
+    "chain15",
+    "--k",
+    "12",
+    "--horizon",
+    "1",
+    "--particles",
+    "8",
+    "--runs",
+    "1",
+    "--threads",
+    "1",
+    "--seed",
+    "0",
+];
+
+#[test]
+fn greedy_table_keeps_its_columns_for_sets_longer_than_the_sensors_heading() {
+    let table = table_of(&[&["greedy", "--score", "path-length"][..], &TWELVE_OF_CHAIN15].concat());
+    let steps = numbered_rows(&table);
     let sets: Vec<&str> = table
         .lines()
         .filter(|l| {
@@ -884,9 +913,16 @@ fn greedy_table_keeps_its_columns_for_sets_longer_than_the_sensors_heading() {
         .collect();
     assert_eq!((steps.len(), sets.len()), (12, 3), "{table}");
     for rows in [steps, sets] {
-        let columns: Vec<_> = rows.iter().map(|l| column_of_iqr(l)).collect();
-        assert!(columns.iter().all(|c| c.is_some() && *c == columns[0]), "{table}");
+        assert_one_interval_column(&rows, &table);
     }
+}
+
+#[test]
+fn rank_table_keeps_its_columns_for_sets_longer_than_the_sensors_heading() {
+    let table = table_of(&[&["rank", "--fixed-runs"][..], &TWELVE_OF_CHAIN15].concat());
+    let rows = numbered_rows(&table);
+    assert_eq!(rows.len(), 455, "{table}");
+    assert_one_interval_column(&rows, &table);
 }
 
 #[test]

@@ -170,20 +170,6 @@ fn iqr(q1: Option<f64>, q3: Option<f64>) -> String {
     }
 }
 
-/// A row of the table of size-k sets: method, sensors, η, its quartiles, path length.
-type ComparisonRow<'a> = (
-    &'a str,
-    &'a Vec<usize>,
-    Option<f64>,
-    Option<f64>,
-    Option<f64>,
-    Option<f64>,
-);
-
-fn comparison_row<'a>(method: &'a str, r: &'a SetEtaRecord) -> ComparisonRow<'a> {
-    (method, &r.sensors, r.eta, r.eta_q1, r.eta_q3, r.path_length)
-}
-
 fn table(doc: &GreedyDocument, graph: &netobs_topology::Graph) -> String {
     let c = &doc.config;
     let mut t = String::new();
@@ -210,26 +196,36 @@ fn table(doc: &GreedyDocument, graph: &netobs_topology::Graph) -> String {
     } else {
         format!("  {:>12}", c.score)
     };
+    let names: Vec<String> = doc
+        .steps
+        .iter()
+        .map(|s| output::node_names(&s.sensors, graph))
+        .collect();
     let last = doc.steps.last().expect("k ≥ 1");
+    // The table of size-k sets: method, sensors, η, its quartiles, path length.
+    let heuristic = |method, r: &SetEtaRecord| {
+        (
+            method,
+            output::node_names(&r.sensors, graph),
+            r.eta,
+            r.eta_q1,
+            r.eta_q3,
+            r.path_length,
+        )
+    };
     let comparison = [
         (
             "greedy",
-            &last.sensors,
+            names.last().expect("k ≥ 1").clone(),
             last.eta,
             last.eta_q1,
             last.eta_q3,
             last.path_length,
         ),
-        comparison_row("path length", &doc.comparison.path_length),
-        comparison_row("closeness", &doc.comparison.closeness),
+        heuristic("path length", &doc.comparison.path_length),
+        heuristic("closeness", &doc.comparison.closeness),
     ];
-    // The sensors column is as wide as its longest set, at least 24.
-    let w = comparison
-        .iter()
-        .map(|row| row.1)
-        .chain(doc.steps.iter().map(|s| &s.sensors))
-        .map(|set| output::node_names(set, graph).chars().count())
-        .fold(24, usize::max);
+    let w = output::column_width(names.iter().chain(comparison.iter().map(|row| &row.1)), 24);
     let _ = writeln!(
         t,
         "\n{:>4}  {:>5}  {:<w$} {:>9}  {:<21}{value_head}  {:>5}  {:>10}  {:>10}  {:>7}  {:>10}",
@@ -244,7 +240,7 @@ fn table(doc: &GreedyDocument, graph: &netobs_topology::Graph) -> String {
         "skipped",
         output::health_head(c.filter.filter)
     );
-    for s in &doc.steps {
+    for (s, name) in doc.steps.iter().zip(&names) {
         let value = if eta_objective {
             String::new()
         } else {
@@ -265,7 +261,7 @@ fn table(doc: &GreedyDocument, graph: &netobs_topology::Graph) -> String {
             "{:>4}  {:>5}  {:<w$} {:>9}  {:<21}{value}  {:>5}  {:>10}  {:>10}  {:>7}  {:>10}{diverged}",
             s.step,
             s.added,
-            output::node_names(&s.sensors, graph),
+            name,
             cell(s.eta, 5),
             iqr(s.eta_q1, s.eta_q3),
             s.runs,
@@ -285,7 +281,7 @@ fn table(doc: &GreedyDocument, graph: &netobs_topology::Graph) -> String {
             t,
             "{:<12}  {:<w$} {:>9}  {:<21}  {:>11}",
             name,
-            output::node_names(sensors, graph),
+            sensors,
             cell(eta, 5),
             iqr(q1, q3),
             cell(path, 0)

@@ -140,6 +140,12 @@ pub fn node_names(nodes: &[usize], graph: &netobs_topology::Graph) -> String {
         .join(",")
 }
 
+/// The width of a table column holding `cells`: the longest cell, at least `min`
+/// (the heading's slot).
+pub fn column_width<'a>(cells: impl IntoIterator<Item = &'a String>, min: usize) -> usize {
+    cells.into_iter().map(|c| c.chars().count()).fold(min, usize::max)
+}
+
 /// A number for a table cell, or `-` when undefined.
 pub fn cell(value: Option<f64>, decimals: usize) -> String {
     value.map_or_else(|| "-".into(), |v| format!("{v:.decimals$}"))

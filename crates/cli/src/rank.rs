@@ -234,9 +234,15 @@ fn table(ranking: &Ranking, layout: &StateLayout, graph: &Graph, doc: &RankDocum
     } else {
         String::new()
     };
+    let labels: Vec<String> = ranking
+        .sets
+        .iter()
+        .map(|r| output::set_name(&r.scored.set, layout, graph))
+        .collect();
+    let w = output::column_width(&labels, 16);
     let _ = writeln!(
         t,
-        "\nranked by {} (best first)\n{:>5}  {:>4}  {:<16} {:>9}  {:<21} {:<24} {:<21} {:>10} {:>11}  {:>8}{extra}",
+        "\nranked by {} (best first)\n{:>5}  {:>4}  {:<w$} {:>9}  {:<21} {:<24} {:<21} {:>10} {:>11}  {:>8}{extra}",
         c.score,
         "rank",
         "tie",
@@ -249,9 +255,8 @@ fn table(ranking: &Ranking, layout: &StateLayout, graph: &Graph, doc: &RankDocum
         "path_length",
         "mismatch"
     );
-    for ranked in &ranking.sets {
+    for (ranked, label) in ranking.sets.iter().zip(&labels) {
         let s = &ranked.scored;
-        let label = output::set_name(&s.set, layout, graph);
         let iqr = match (s.eta.eta_q1, s.eta.eta_q3) {
             (Some(a), Some(b)) => format!("[{a:.5}, {b:.5}]"),
             _ => "-".into(),
@@ -294,7 +299,7 @@ fn table(ranking: &Ranking, layout: &StateLayout, graph: &Graph, doc: &RankDocum
         };
         let _ = writeln!(
             t,
-            "{:>5}  {:>4}  {:<16} {:>9}  {:<21} {:<24} {:<21} {:>10} {:>11}  {:>8}{extra}{}",
+            "{:>5}  {:>4}  {:<w$} {:>9}  {:<21} {:<24} {:<21} {:>10} {:>11}  {:>8}{extra}{}",
             ranked.rank,
             ranked.tie_group,
             label,

@@ -165,6 +165,7 @@ const LAZY_EXCESS: f64 = 0.1;
 /// under diminishing returns Δ_S(v) ≤ Δ_last(v), and an excess over
 /// max(Δ_last, 0) of more than [`LAZY_EXCESS`] × η(S) means the candidates
 /// the step skipped by their bounds were not ruled out.
+///
 /// `steps` gives each step's η, lazy check and skipped count, in order.
 fn lazy_warning(steps: impl IntoIterator<Item = (Option<f64>, Option<LazyCheck>, usize)>) -> Option<String> {
     let failed: Vec<(usize, f64, f64, usize)> = steps

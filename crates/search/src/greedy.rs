@@ -237,11 +237,6 @@ impl LazyBounds {
         self.chosen.is_some() && self.gains.iter().any(Option::is_some)
     }
 
-    /// The gain `v` showed when last scored, if it has been and a set is chosen.
-    fn last_gain(&self, v: usize) -> Option<f64> {
-        self.chosen.as_ref().and(self.gains[v])
-    }
-
     /// The lowest η that adding `v` can reach, under the assumption.
     fn lower_bound(&self, v: usize) -> f64 {
         match (&self.chosen, self.gains[v]) {
@@ -456,8 +451,8 @@ pub fn greedy<F: VectorField>(
                 let scored_count = scores.iter().flatten().count();
                 let values: Vec<Option<f64>> = scores.iter().map(|s| s.as_ref().and_then(|s| s.0)).collect();
                 let winner = best_index(&values, false);
-                let lazy_check = match (lazy_step, lazy.last_gain(added[winner]), &lazy.chosen, values[winner]) {
-                    (true, Some(bound), Some((_, chosen_eta)), Some(eta)) => Some(LazyCheck {
+                let lazy_check = match (lazy_step, &lazy.chosen, lazy.gains[added[winner]], values[winner]) {
+                    (true, Some((_, chosen_eta)), Some(bound), Some(eta)) => Some(LazyCheck {
                         bound,
                         gain: chosen_eta - eta,
                     }),
