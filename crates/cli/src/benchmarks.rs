@@ -207,10 +207,6 @@ fn table(doc: &BenchmarksDocument) -> String {
             if k.agree_per_variable { "agree" } else { "disagree" }
         );
     }
-    let _ = writeln!(
-        t,
-        "\nwall time {:.1} s on {} threads",
-        doc.timing.wall_seconds, doc.timing.threads
-    );
+    let _ = writeln!(t, "\n{}", output::wall_time(&doc.timing));
     t
 }

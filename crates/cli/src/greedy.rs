@@ -297,8 +297,8 @@ fn table(doc: &GreedyDocument, graph: &netobs_topology::Graph) -> String {
     };
     let _ = writeln!(
         t,
-        "\n{spent} filter runs in the search{racing} · wall time {:.1} s on {} threads",
-        doc.timing.wall_seconds, doc.timing.threads
+        "\n{spent} filter runs in the search{racing} · {}",
+        output::wall_time(&doc.timing)
     );
     t
 }

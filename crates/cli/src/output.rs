@@ -146,6 +146,15 @@ pub fn column_width<'a>(cells: impl IntoIterator<Item = &'a String>, min: usize)
     cells.into_iter().map(|c| c.chars().count()).fold(min, usize::max)
 }
 
+/// A table's closing timing line: `wall time 12.3 s on 2 threads`.
+pub fn wall_time(timing: &netobs::Timing) -> String {
+    let plural = if timing.threads == 1 { "" } else { "s" };
+    format!(
+        "wall time {:.1} s on {} thread{plural}",
+        timing.wall_seconds, timing.threads
+    )
+}
+
 /// A number for a table cell, or `-` when undefined.
 pub fn cell(value: Option<f64>, decimals: usize) -> String {
     value.map_or_else(|| "-".into(), |v| format!("{v:.decimals$}"))
@@ -171,5 +180,20 @@ pub fn shell_quote(word: &str) -> String {
         word.to_string()
     } else {
         format!("'{}'", word.replace('\'', "'\\''"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wall_time_says_thread_for_one_and_threads_for_more() {
+        let timing = |threads| netobs::Timing {
+            wall_seconds: 12.34,
+            threads,
+        };
+        assert_eq!(wall_time(&timing(1)), "wall time 12.3 s on 1 thread");
+        assert_eq!(wall_time(&timing(2)), "wall time 12.3 s on 2 threads");
     }
 }

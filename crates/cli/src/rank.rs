@@ -354,10 +354,6 @@ fn table(ranking: &Ranking, layout: &StateLayout, graph: &Graph, doc: &RankDocum
         doc.sets.len(),
         doc.sets.iter().filter(|s| s.tie_group == 1).count()
     );
-    let _ = writeln!(
-        t,
-        "{racing}wall time {:.1} s on {} threads",
-        doc.timing.wall_seconds, doc.timing.threads
-    );
+    let _ = writeln!(t, "{racing}{}", output::wall_time(&doc.timing));
     t
 }

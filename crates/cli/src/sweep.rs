@@ -278,8 +278,8 @@ fn rank_table(doc: &SweepDocument) -> String {
     }
     let _ = writeln!(
         t,
-        "\n= : sets indistinguishable from the draw's best (paired bootstrap, 95%) · wall time {:.1} s on {} threads",
-        doc.timing.wall_seconds, doc.timing.threads
+        "\n= : sets indistinguishable from the draw's best (paired bootstrap, 95%) · {}",
+        output::wall_time(&doc.timing)
     );
     t
 }
@@ -457,11 +457,7 @@ fn intervention_table(doc: &InterventionDocument) -> String {
     for v in &doc.verdicts {
         let _ = writeln!(t, "{v}");
     }
-    let _ = writeln!(
-        t,
-        "wall time {:.1} s on {} threads",
-        doc.timing.wall_seconds, doc.timing.threads
-    );
+    let _ = writeln!(t, "{}", output::wall_time(&doc.timing));
     t
 }
 

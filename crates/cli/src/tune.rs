@@ -225,10 +225,6 @@ fn table(doc: &TuneDocument, tuned: Option<PathBuf>) -> String {
             );
         }
     }
-    let _ = writeln!(
-        t,
-        "wall time {:.1} s on {} threads",
-        doc.timing.wall_seconds, doc.timing.threads
-    );
+    let _ = writeln!(t, "{}", output::wall_time(&doc.timing));
     t
 }
