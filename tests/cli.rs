@@ -22,14 +22,15 @@ const SMALL: [&str; 10] = [
     "7",
 ];
 
-fn run_json(args: &[&str]) -> Value {
-    let out = sensor_search()
-        .args(args)
-        .args(["--json", "-", "--quiet"])
-        .output()
-        .unwrap();
+/// The stdout of `args`, after checking the command succeeded.
+fn stdout_of(args: &[&str]) -> String {
+    let out = sensor_search().args(args).output().unwrap();
     assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).expect("stdout is JSON")
+    String::from_utf8(out.stdout).unwrap()
+}
+
+fn run_json(args: &[&str]) -> Value {
+    serde_json::from_str(&stdout_of(&[args, &["--json", "-", "--quiet"]].concat())).expect("stdout is JSON")
 }
 
 fn without_timing(mut v: Value) -> Value {
@@ -859,13 +860,6 @@ fn greedy_extends_its_set_each_step_compares_heuristics_and_ignores_threads() {
     assert_eq!(one["comparison"]["path_length"]["sensors"], serde_json::json!([1, 4]));
 }
 
-/// The printed table of `args`, after checking the command succeeded.
-fn table_of(args: &[&str]) -> String {
-    let out = sensor_search().args(args).output().unwrap();
-    assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8(out.stdout).unwrap()
-}
-
 /// Asserts the first interval cell (its `[`) starts in one column on every row of `rows`.
 fn assert_one_interval_column(rows: &[&str], table: &str) {
     let column_of_interval = |line: &str| line.find('[').map(|b| line[..b].chars().count());
@@ -901,7 +895,7 @@ const TWELVE_OF_CHAIN15: [&str; 14] = [
 
 #[test]
 fn greedy_table_keeps_its_columns_for_sets_longer_than_the_sensors_heading() {
-    let table = table_of(&[&["greedy", "--score", "path-length"][..], &TWELVE_OF_CHAIN15].concat());
+    let table = stdout_of(&[&["greedy", "--score", "path-length"][..], &TWELVE_OF_CHAIN15].concat());
     let steps = numbered_rows(&table);
     let sets: Vec<&str> = table
         .lines()
@@ -919,7 +913,7 @@ fn greedy_table_keeps_its_columns_for_sets_longer_than_the_sensors_heading() {
 
 #[test]
 fn rank_table_keeps_its_columns_for_sets_longer_than_the_sensors_heading() {
-    let table = table_of(&[&["rank", "--fixed-runs"][..], &TWELVE_OF_CHAIN15].concat());
+    let table = stdout_of(&[&["rank", "--fixed-runs"][..], &TWELVE_OF_CHAIN15].concat());
     let rows = numbered_rows(&table);
     assert_eq!(rows.len(), 455, "{table}");
     assert_one_interval_column(&rows, &table);
