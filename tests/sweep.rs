@@ -234,3 +234,38 @@ fn shards_of_the_draws_join_into_the_whole_sweep() {
     );
     assert_eq!(sweep_json(&joined), sweep_json(&whole));
 }
+
+/// The best-set column widens to the longest set: twelve of chain15's nodes
+/// print as up to 29 characters, and every draw's η still starts in one column.
+#[test]
+fn sweep_table_keeps_its_columns_for_sets_longer_than_the_best_heading() {
+    let args = [
+        &[
+            "sweep", "--graph", "chain15", "--k", "12", "--omega", "random", "--draws", "2", "--seed", "1",
+        ][..],
+        &FAST,
+    ]
+    .concat();
+    let out = sensor_search().args(&args).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let table = String::from_utf8(out.stdout).unwrap();
+    let heading = table
+        .lines()
+        .find(|l| l.trim_start().starts_with("draw"))
+        .expect("a heading");
+    let eta_end = heading.find("best eta").expect("a best eta heading") + "best eta".len();
+    let draws: Vec<&str> = table
+        .lines()
+        .skip_while(|l| !l.trim_start().starts_with("draw"))
+        .skip(1)
+        .take(2)
+        .collect();
+    assert_eq!(draws.len(), 2, "{table}");
+    for row in &draws {
+        // draw, seed, best, best eta: η ends where its heading does.
+        let tokens: Vec<&str> = row.split_whitespace().take(4).collect();
+        assert_eq!(tokens[2].split(',').count(), 12, "{table}");
+        let eta_at = row.find(&format!(" {} ", tokens[3])).expect("η after the set") + 1;
+        assert_eq!(eta_at + tokens[3].len(), eta_end, "{table}");
+    }
+}

@@ -236,20 +236,25 @@ fn rank_table(doc: &SweepDocument) -> String {
         doc.config.first_draw["k"].as_str().unwrap_or("?"),
         doc.config.first_draw["runs"]
     );
+    let bests: Vec<String> = doc
+        .draws
+        .iter()
+        .map(|d| d.best.iter().map(usize::to_string).collect::<Vec<_>>().join(","))
+        .collect();
+    let w = output::column_width(&bests, 14);
     let _ = write!(
         t,
-        "\n{:>4} {:>6}  {:<14} {:>9} {:>4}",
+        "\n{:>4} {:>6}  {:<w$} {:>9} {:>4}",
         "draw", "seed", "best", "best eta", "="
     );
     for (name, _) in &statistics {
         let _ = write!(t, " {:>9}", abbreviation(name));
     }
     let _ = writeln!(t);
-    for (i, d) in doc.draws.iter().enumerate() {
-        let best = d.best.iter().map(usize::to_string).collect::<Vec<_>>().join(",");
+    for (i, (d, best)) in doc.draws.iter().zip(&bests).enumerate() {
         let _ = write!(
             t,
-            "{:>4} {:>6}  {:<14} {:>9} {:>4}",
+            "{:>4} {:>6}  {:<w$} {:>9} {:>4}",
             d.draw,
             d.seed,
             best,
