@@ -4,8 +4,8 @@
 //! the row's files written into it) and asserts the exit code (2 for input the
 //! user can fix, 1 for a runtime failure), that stderr is exactly one line
 //! starting `error: ` and naming the bad thing, and that `panicked at` never
-//! appears. A row the CLI gets wrong is kept as `#[ignore = "cli: …"]`, with what
-//! the binary does today, until the CLI is fixed (no row is ignored now). At the
+//! appears. A row the CLI gets wrong would be kept as `#[ignore = "cli: …"]` with what
+//! the binary answers, until the CLI is fixed; no row is ignored. At the
 //! end, proptest fuzzes the parsers that live only in the CLI (`--omega` lists)
 //! and the CLI paths of the others through the binary, with a modest case count.
 
@@ -719,6 +719,8 @@ row!(simulate_csv_under_a_regular_file: files [("afile", b"")] ["simulate", "--g
     => 1, "cannot create directory `afile`");
 row!(run_results_under_a_regular_file: files [("afile", b""), ("c.toml", CONFIG_OK.as_bytes())]
     ["run", "c.toml", "--results", "afile"] => 1, "cannot create directory `afile");
+row!(run_over_a_finished_results_folder: files [("results/c/result.json", b"{}"), ("c.toml", CONFIG_OK.as_bytes())]
+    run("c.toml") => 2, "pass --overwrite to replace them");
 
 row!(
     /// With the default settings (horizon 500, 100 runs, 105 sets) the work would take
@@ -738,8 +740,8 @@ row!(deltao_quiet_keeps_nothing: ["deltao", "--system", "rossler", "--quiet"]
 row!(simulate_quiet_keeps_nothing: ["simulate", "--graph", "chain3", "--quiet"]
     => 2, "--quiet prints nothing, so the result would be lost: add --json PATH, --csv PATH or --out DIR");
 
-// ---------------------------------------------------------------- checkpoints, shards, merge, slurm
-/// A journal's header line (crates/cli/src/checkpoint.rs) for a rank run whose
+// ---------------------------------------------------------------- journals, shards, merge, slurm
+/// A journal's header line (crates/netobs/src/journal.rs) for a rank run whose
 /// recorded settings are empty, so that any real run differs from it.
 macro_rules! progress {
     ($command:literal, $shard:literal, $tail:literal) => {
@@ -770,9 +772,9 @@ row!(resume_different_settings: files [("r/progress.jsonl", UNFINISHED)] rank(&[
 row!(resume_another_command: files [("r/progress.jsonl", progress!("greedy", "", ""))] rank(&["--resume", "r"])
     => 2, "--resume r: a `greedy` run, not `rank`");
 row!(resume_another_format: files [("r/progress.jsonl", b"{\"netobs_progress\":0}\n")] rank(&["--resume", "r"])
-    => 2, "`r/progress.jsonl` was written by another version of netobs (checkpoint format 0, this one reads 1)");
-row!(resume_not_a_checkpoint: files [("r/progress.jsonl", b"not json\n")] rank(&["--resume", "r"])
-    => 2, "`r/progress.jsonl` line 1: not JSON; not a netobs checkpoint?");
+    => 2, "`r/progress.jsonl` was written by another version of netobs (journal format 0, this one reads 1)");
+row!(resume_not_a_journal: files [("r/progress.jsonl", b"not json\n")] rank(&["--resume", "r"])
+    => 2, "`r/progress.jsonl` line 1: not JSON; not a netobs journal?");
 row!(resume_and_out: rank(&["--out", "a", "--resume", "b"]) => 2, "cannot be used with");
 row!(out_over_an_unfinished_run: files [("r/progress.jsonl", UNFINISHED)] rank(&["--out", "r"])
     => 2, "r holds an unfinished run (0 finished blocks in progress.jsonl); continue it with --resume r");
@@ -783,7 +785,7 @@ row!(shard_without_slash: rank(&["--fixed-runs", "--shard", "2"]) => 2, "--shard
 row!(shard_without_fixed_runs: rank(&["--shard", "1/2"]) => 2, "--shard needs --fixed-runs");
 row!(merge_not_a_shard: files [("a/progress.jsonl", FINISHED)] ["merge", "a", "--out", "m"]
     => 2, "a is not a shard (ran without --shard)");
-row!(merge_no_checkpoint: files [("a/", b"")] ["merge", "a", "--out", "m"]
+row!(merge_no_journal: files [("a/", b"")] ["merge", "a", "--out", "m"]
     => 2, "a: no progress.jsonl there; not the --out directory of a `rank --shard` run");
 row!(merge_missing_shard: files [("s1/progress.jsonl", SHARD_1_OF_2)] ["merge", "s1", "--out", "m"]
     => 2, "shards missing: 2/2");
@@ -810,7 +812,7 @@ row!(
         => 2, "runs"
 );
 row!(benchmarks_resume: files [("r/", b"")] ["benchmarks", "--resume", "r"]
-    => 2, "benchmarks cannot --resume (it keeps no checkpoint)");
+    => 2, "benchmarks cannot --resume (it keeps no journal)");
 
 // ---------------------------------------------------------------- `report DIR`
 /// A result.json as an older sensor-search might have written it: other field
@@ -854,7 +856,7 @@ row!(tune_no_lags: ["tune", "--system", "cord", "--lags", "0"]
 row!(tune_window_longer_than_the_run: ["tune", "--system", "rossler", "--measure", "x", "--horizon", "0.5", "--window", "100"]
     => 2, "rossler x has 50 steps: need more than --lags = 20 and at least --window = 100");
 row!(tune_resume: files [("r/", b"")] ["tune", "--resume", "r"]
-    => 2, "tune cannot --resume (it keeps no checkpoint)");
+    => 2, "tune cannot --resume (it keeps no journal)");
 row!(benchmarks_filter_variance_negative: files [("b.toml", BENCHMARKS_FILTER_VARIANCE)] ["benchmarks", "--config", "b.toml"]
     => 2, "row 1 (rossler x): filter_measurement_variance = -1: must be a positive finite number");
 

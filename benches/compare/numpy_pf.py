@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The bootstrap particle filter of SPEC §4, vectorised with NumPy only: the
+"""The bootstrap particle filter of METHOD.md §4, vectorised with NumPy only: the
 baseline `sensor-search` is compared against (docs/PERFORMANCE.md).
 
 Same algorithm and settings as the Rust filter: Kuramoto network on a chain,

@@ -13,7 +13,7 @@ NMJ rows go to muscles); gap junctions are the EJ rows (listed both ways). The
 file gives 279 neurons, 2194 directed chemical connections (6394 synapses) and
 514 gap-junction pairs (3 EJ rows of a neuron with itself are left out).
 
-The GraphML (SPEC §13: an arc j → i means neuron i reads neuron j) has one arc
+The GraphML (METHOD.md §13: an arc j → i means neuron i reads neuron j) has one arc
 per ordered pair that any synapse joins, with the edge attributes `chemical`
 (synapses from source to target), `gap` (gap junctions between the two, the same
 both ways) and `weight` = chemical + gap. A pair whose two arcs carry the same

@@ -1,4 +1,4 @@
-"""η against the particle count on the study's chain15, k = 2 (SPEC §14), and the
+"""η against the particle count on the study's chain15, k = 2 (METHOD.md §14), and the
 information bound beside it.
 
     python examples/python/convergence.py RESULTS_DIR [--check-runs R]
@@ -153,7 +153,7 @@ def main() -> None:
         "The study's first command (`sensor-search --graph chain15 --k 2`: racing, keep 10, confidence 0.99, 100 runs,",
         f"f32 particles by `auto`) ranked at N_p = {', '.join(map(str, ranked))} with the particle-count check (`--converge`:",
         "the best ten again at 4 N_p on the same runs), the best sets also at 32000, beside the information bound",
-        "(SPEC §14, no particles). Made by `examples/python/convergence.py` from the rankings in this folder.",
+        "(METHOD.md §14, no particles). Made by `examples/python/convergence.py` from the rankings in this folder.",
         "",
         "## The rankings",
         "",

@@ -8,7 +8,7 @@ T. Athay, R. Podmore and S. Virmani, IEEE Trans. PAS-98, 573 (1979)), solved by
 pypower's AC power flow (`runpf`, Newton's method) for the operating point: each
 bus's voltage |V_i| and the machines' active power.
 
-The GraphML (SPEC §13) has one undirected edge per pair of buses that a line or
+The GraphML (METHOD.md §13) has one undirected edge per pair of buses that a line or
 transformer joins, its `weight` the coupling K_ij = |V_i||V_j| B_ij of the
 structure-preserving swing model (B_ij the susceptance of the admittance matrix's
 off-diagonal entry i, j, from pypower's `makeYbus`; the line conductances, about

@@ -6,7 +6,7 @@ T. D. Sauer and S. J. Schiff, Phys. Rev. X 5, 011005 (2015), tested with interva
 
 The motifs are the 13 weakly connected directed graphs on three nodes (no
 self-loops), up to isomorphism, numbered by arc count and then by their arcs in
-the order itertools gives; an arc u → v means v reads u (SPEC §13). Every node is
+the order itertools gives; an arc u → v means v reads u (METHOD.md §13). Every node is
 the FitzHugh–Nagumo neuron of configs/models/fitzhugh-nagumo.toml (FitzHugh's
 a = 0.7, b = 0.8, τ = 12.5, diffusive coupling ρ Σ_j (v_j − v_i) over the arcs into
 i), all three with the same drive I = 0.4 (where an uncoupled neuron fires), so a

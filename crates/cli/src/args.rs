@@ -87,6 +87,7 @@ pub enum Command {
 
 /// The model and its truth.
 #[derive(Debug, Clone, Args)]
+#[command(next_help_heading = "Network and node dynamics")]
 pub struct ModelArgs {
     /// Graph spec, edge-list file, or GraphML/GML/node-link JSON file.
     #[arg(long, value_name = "SPEC", conflicts_with = "system")]
@@ -151,6 +152,7 @@ pub struct ModelArgs {
 
 /// The particle filter and its Monte Carlo evaluation.
 #[derive(Debug, Clone, Args)]
+#[command(next_help_heading = "Filter")]
 pub struct FilterArgs {
     /// The estimator: the bootstrap particle filter, or the ensemble Kalman filter
     /// (stochastic, perturbed observations) for networks of hundreds of nodes.
@@ -197,6 +199,7 @@ pub struct FilterArgs {
 
 /// The part of the truth the observability measures use (rank, greedy, deltao).
 #[derive(Debug, Clone, Args)]
+#[command(next_help_heading = "Observability window (δ_o, Gramian)")]
 pub struct WindowArgs {
     /// Seconds dropped before averaging δ_o and summing the Gramian (default: 20% of the horizon).
     #[arg(long)]
@@ -208,6 +211,7 @@ pub struct WindowArgs {
 
 /// Adaptive Monte Carlo (racing), shared by rank and greedy.
 #[derive(Debug, Clone, Args)]
+#[command(next_help_heading = "Racing")]
 pub struct RacingArgs {
     /// Racing: the best this many candidates always get the full --runs (default: rank 10, greedy 3).
     #[arg(long)]
@@ -234,6 +238,7 @@ pub struct RacingArgs {
 
 /// Where results go and how the run looks.
 #[derive(Debug, Clone, Args)]
+#[command(next_help_heading = "Run (threads, resume)")]
 pub struct OutputArgs {
     /// Worker threads (0 = every core); results do not depend on it.
     #[arg(long, default_value_t = 0)]
@@ -255,6 +260,7 @@ impl OutputArgs {
 
 /// Where a result goes; every command that writes one takes these.
 #[derive(Debug, Clone, Args)]
+#[command(next_help_heading = "Output")]
 pub struct ResultArgs {
     /// Quiet: no progress bar and no printed table (warnings still go to
     /// stderr); needs --json, --csv or --out to keep the result.
@@ -268,7 +274,7 @@ pub struct ResultArgs {
     pub csv: Option<PathBuf>,
     /// Write the result files into this directory: result.json and result.csv
     /// (greedy.json and greedy.csv for greedy, trajectory.* for simulate), with
-    /// the plots, report.md and the checkpoint progress.jsonl where the command
+    /// the plots, report.md and the journal progress.jsonl where the command
     /// makes them.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
@@ -328,8 +334,9 @@ pub struct RankArgs {
     pub output: OutputArgs,
 }
 
-/// The information bound beside η (SPEC §14), shared by rank and eval.
+/// The information bound beside η (METHOD.md §14), shared by rank and eval.
 #[derive(Debug, Clone, Args)]
+#[command(next_help_heading = "Information bound")]
 pub struct BoundArgs {
     /// Compute the information bound beside η even where it is not cheap (by
     /// default it is computed when it costs a few seconds at most).

@@ -49,7 +49,7 @@ pub struct BenchmarksArgs {
 pub fn run(args: &BenchmarksArgs) -> Result<()> {
     if args.output.resume.is_some() {
         return Err(input_error(
-            "benchmarks cannot --resume (it keeps no checkpoint); rerun it with --out",
+            "benchmarks cannot --resume (it keeps no journal); rerun it with --out",
         ));
     }
     let request = BenchmarksRequest {

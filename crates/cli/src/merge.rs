@@ -13,7 +13,7 @@ use anyhow::Result;
 use clap::Args;
 
 use netobs::RankRequest;
-use netobs::journal::{self as checkpoint, Header, Recorded};
+use netobs::journal::{self, Header, Recorded};
 
 use crate::args::ResultArgs;
 use crate::setup::{cli_error, input_error};
@@ -40,12 +40,12 @@ pub fn run(args: &MergeArgs) -> Result<()> {
     crate::setup::check_result(&args.output, false)?;
     let mut shards: Vec<(PathBuf, Recorded)> = Vec::with_capacity(args.shards.len());
     for dir in &args.shards {
-        let path = dir.join(checkpoint::FILE);
+        let path = dir.join(journal::FILE);
         if !path.is_file() {
             return Err(input_error(format!(
                 "{}: no {} there; not the --out directory of a `rank --shard` run",
                 dir.display(),
-                checkpoint::FILE
+                journal::FILE
             )));
         }
         shards.push((dir.clone(), Recorded::read(&path).map_err(cli_error)?));
@@ -80,7 +80,7 @@ pub fn run(args: &MergeArgs) -> Result<()> {
             shard: None,
             ..h.clone()
         };
-        if let Some(why) = checkpoint::difference(&unsharded(&first.header), &unsharded(header)) {
+        if let Some(why) = journal::difference(&unsharded(&first.header), &unsharded(header)) {
             return Err(input_error(format!(
                 "{shown} is not a shard of the ranking in {}: {why}",
                 first_dir.display()
@@ -119,7 +119,7 @@ pub fn run(args: &MergeArgs) -> Result<()> {
 
     let header = Header::new("rank", first.header.config.clone(), first.header.args.clone(), None);
     let recorded: Vec<Recorded> = shards.into_iter().map(|(_, r)| r).collect();
-    checkpoint::write_merged(out, &header, &recorded).map_err(cli_error)?;
+    journal::write_merged(out, &header, &recorded).map_err(cli_error)?;
     let request: RankRequest = serde_json::from_value(header.args.clone())
         .map_err(|e| input_error(format!("the shards' recorded arguments cannot be read: {e}")))?;
     let output = crate::args::OutputArgs {

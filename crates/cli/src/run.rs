@@ -27,10 +27,14 @@ pub struct RunArgs {
     /// Results go to DIR/NAME (NAME: the config's `name`, else its file stem).
     #[arg(long, value_name = "DIR", default_value = "results")]
     pub results: PathBuf,
-    /// Continue an interrupted run: parts that left a checkpoint (rank, greedy,
+    /// Continue an interrupted run: parts that left a journal (rank, greedy,
     /// eval) resume from it, the others run again.
     #[arg(long)]
     pub resume: bool,
+    /// Replace the results of a finished earlier run (a part's result.json,
+    /// greedy.json or sweep.json); without it `run` refuses to overwrite them.
+    #[arg(long, conflicts_with = "resume")]
+    pub overwrite: bool,
     /// Flags that override the config, after `--` (e.g. `-- --runs 20 --quiet`).
     #[arg(last = true)]
     pub overrides: Vec<String>,
@@ -59,9 +63,28 @@ struct Part {
 
 const COMMANDS: [&str; 6] = ["rank", "eval", "greedy", "deltao", "benchmarks", "sweep"];
 
-/// Commands that keep a checkpoint in their --out directory (a sweep keeps
+/// Commands that keep a journal in their --out directory (a sweep keeps
 /// one per draw, the first in draw-01/).
 const RESUMABLE: [&str; 4] = ["rank", "eval", "greedy", "sweep"];
+
+/// The documents a finished part leaves in its directory.
+const FINISHED: [&str; 3] = ["result.json", "greedy.json", "sweep.json"];
+
+/// Refuses to write over a finished run's results (e.g. a committed results
+/// folder) unless the user asked to resume or to overwrite.
+fn guard(out: &std::path::Path, args: &RunArgs) -> Result<()> {
+    if args.resume || args.overwrite {
+        return Ok(());
+    }
+    match FINISHED.iter().find(|f| out.join(f).is_file()) {
+        Some(file) => Err(input_error(format!(
+            "`{}` holds the results of a finished run ({file}); pass --overwrite to replace them, \
+             --resume to rerun from its journal, or --results DIR to write elsewhere",
+            out.display()
+        ))),
+        None => Ok(()),
+    }
+}
 
 pub fn run(args: &RunArgs) -> Result<()> {
     let path = args.config.display().to_string();
@@ -76,6 +99,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     // A benchmark table (`[[row]]`s) is the benchmarks command's own config.
     if toml::from_str::<toml::Table>(&text).is_ok_and(|t| t.contains_key("row")) {
         let out = args.results.join(name_of(None));
+        guard(&out, args)?;
         let mut argv = vec![
             "sensor-search".to_string(),
             "benchmarks".into(),
@@ -107,11 +131,15 @@ pub fn run(args: &RunArgs) -> Result<()> {
             })
             .collect()
     };
+    let out_of = |part: Option<&str>| {
+        let dir = args.results.join(&name);
+        part.map_or_else(|| dir.clone(), |p| dir.join(p))
+    };
+    for (part, _) in &parts {
+        guard(&out_of(*part), args)?;
+    }
     for (part, settings) in parts {
-        let mut out = args.results.join(&name);
-        if let Some(part) = part {
-            out = out.join(part);
-        }
+        let out = out_of(part);
         let mut argv = vec!["sensor-search".to_string(), file.command.clone()];
         if file.model.is_some() {
             if settings.contains_key("model") {

@@ -1,7 +1,7 @@
 //! `sensor-search slurm --shards N -- RANK_ARGS…`: a ranking too large for one
 //! machine as a Slurm job array. Writes DIR/shards.sbatch (task I runs
 //! `rank RANK_ARGS --fixed-runs --shard I/N --out DIR/shard-I`, or `--resume` when
-//! a requeued task finds its checkpoint), DIR/merge.sbatch (`merge` of all shards
+//! a requeued task finds its journal), DIR/merge.sbatch (`merge` of all shards
 //! into DIR/merged) and DIR/submit.sh, which submits the array and the merge with
 //! `--dependency=afterok` on it.
 
@@ -144,7 +144,7 @@ impl Scripts<'_> {
             s,
             "#SBATCH --array=1-{n}\n#SBATCH --requeue\nset -euo pipefail\n\
              out={dir}/shard-$SLURM_ARRAY_TASK_ID\n\
-             # A requeued task continues from its checkpoint.\n\
+             # A requeued task continues from its journal.\n\
              if [ -f \"$out/progress.jsonl\" ]; then where=--resume; else where=--out; fi\n\
              exec {bin} rank {args} --shard \"$SLURM_ARRAY_TASK_ID/{n}\" --threads {cpus} --quiet \"$where\" \"$out\"\n",
             dir = shell_quote(&self.dir.display().to_string()),

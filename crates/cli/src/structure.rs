@@ -1,5 +1,5 @@
 //! `sensor-search structure`: a graph's sink components, the structural minimum
-//! of sensor nodes and one minimal set, and the sinks a set misses (SPEC §13).
+//! of sensor nodes and one minimal set, and the sinks a set misses (METHOD.md §13).
 
 use std::fmt::Write as _;
 

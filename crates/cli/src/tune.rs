@@ -57,7 +57,7 @@ pub struct TuneArgs {
 pub fn run(args: &TuneArgs) -> Result<()> {
     if args.output.resume.is_some() {
         return Err(input_error(
-            "tune cannot --resume (it keeps no checkpoint); rerun it with --out",
+            "tune cannot --resume (it keeps no journal); rerun it with --out",
         ));
     }
     let request = TuneRequest {

@@ -1,4 +1,4 @@
-//! The five single 3-D chaotic benchmarks of SPEC §2.3.
+//! The five single 3-D chaotic benchmarks of METHOD.md §2.3.
 
 use crate::{DynamicsError, Scalar, VectorField};
 

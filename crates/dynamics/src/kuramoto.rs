@@ -1,5 +1,5 @@
 //! Kuramoto network: ẋ_i = ω_i + ρ Σ_j w_ij sin(x_j − x_i) over the arcs j → i
-//! (SPEC §2.1, §13).
+//! (METHOD.md §2.1, §13).
 
 use netobs_topology::Graph;
 use rand_distr::{Distribution, Normal};

@@ -1,4 +1,4 @@
-//! Model files: node dynamics a user writes in TOML (SPEC §10, grammar in
+//! Model files: node dynamics a user writes in TOML (METHOD.md §10, grammar in
 //! docs/MODELS.md), parsed and compiled into a [`ModelSpec`] once.
 //!
 //! A node has state variables with one equation each, parameters (one value, one
@@ -108,7 +108,7 @@ pub enum Initial {
     Uniform(f64, f64),
 }
 
-/// Which normalisation of the per-node error suits the model (SPEC §4).
+/// Which normalisation of the per-node error suits the model (METHOD.md §4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum NormalizeDefault {
     /// By the range of the node's state norm (one variable: its range).

@@ -1,5 +1,5 @@
 //! Diffusive coupling over a graph's arcs: Σ_j w_ij g(x_j, x_i) over the arcs
-//! j → i (SPEC §13), in the graph's summing order.
+//! j → i (METHOD.md §13), in the graph's summing order.
 
 use netobs_topology::Graph;
 

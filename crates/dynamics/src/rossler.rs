@@ -1,4 +1,4 @@
-//! Rössler network (SPEC §2.2), three states (x_i, y_i, z_i) per node:
+//! Rössler network (METHOD.md §2.2), three states (x_i, y_i, z_i) per node:
 //! ẋ_i = −y_i − z_i, ẏ_i = x_i + a_i y_i, ż_i = b_i + z_i (x_i − c_i),
 //! plus ρ Σ_j w_ij (v_j − v_i) over the arcs j → i on the coupled variable
 //! v ∈ {x, y, z}.

@@ -1,4 +1,4 @@
-//! Independent random streams derived from one user seed (SPEC §9).
+//! Independent random streams derived from one user seed (METHOD.md §9).
 //!
 //! A stream is keyed by the seed, a [`Purpose`] and up to a few integer ids (sensor
 //! set, run, particle block…). Keys are mixed with SplitMix64 into the 128-bit state

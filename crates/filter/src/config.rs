@@ -63,7 +63,7 @@ impl ProcessNoise {
 /// Most particles a filter may have.
 pub const MAX_PARTICLES: usize = 10_000_000;
 
-/// Which estimator a run uses (SPEC §4, §12).
+/// Which estimator a run uses (METHOD.md §4, §12).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum FilterKind {
     /// The bootstrap particle filter ([`crate::ParticleFilter`]).

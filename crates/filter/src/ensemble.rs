@@ -1,5 +1,5 @@
 //! The stochastic ensemble Kalman filter with perturbed observations, Schur-product
-//! localisation by graph distance and multiplicative inflation (SPEC §12).
+//! localisation by graph distance and multiplicative inflation (METHOD.md §12).
 //!
 //! Why the stochastic EnKF and not the ETKF: localising the covariance by a taper
 //! on the gain, K = (ρ ∘ P Hᵀ)(ρ_H ∘ H P Hᵀ + R)⁻¹, is direct for it, and with the

@@ -1,5 +1,5 @@
 //! One experiment: a model, its truth trajectory, and filter runs on sensor sets
-//! with common random numbers (SPEC §4, §9).
+//! with common random numbers (METHOD.md §4, §9).
 
 use netobs_dynamics::stream::{Purpose, stream};
 use netobs_dynamics::{Measurement, SensorSet, StateLayout, TimeGrid, Trajectory, VectorField, simulate};

@@ -1,4 +1,4 @@
-//! The bootstrap (SIR) particle filter, one measurement at a time (SPEC §4).
+//! The bootstrap (SIR) particle filter, one measurement at a time (METHOD.md §4).
 
 use netobs_dynamics::VectorField;
 use rand::Rng;

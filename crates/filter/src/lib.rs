@@ -1,7 +1,7 @@
 //! The bootstrap particle filter, the ensemble Kalman filter, and the Monte Carlo
 //! score η they yield.
 //!
-//! [`EnsembleKalman`] (SPEC §12) shares the particles' propagation and replaces
+//! [`EnsembleKalman`] (METHOD.md §12) shares the particles' propagation and replaces
 //! the weights by a localised Kalman update. [`ParticleFilter`] runs one filter over structure-of-arrays [`Particles`] whose
 //! propagation evaluates the model's generic `f` on [`Lanes`] batches (f64, or
 //! [`Lanes32`] at [`Precision::F32`]).

@@ -100,7 +100,7 @@ pub trait Watch: Sync {
     fn run_finished(&self) {}
     /// Every run of set `index` finished.
     fn set_finished(&self, _index: usize, _outcomes: &[RunOutcome]) {}
-    /// True once no new item should start (an interrupt, or a failed checkpoint).
+    /// True once no new item should start (an interrupt, or a failed journal write).
     fn stop_requested(&self) -> bool {
         false
     }

@@ -2,7 +2,7 @@
 
 use rand::{Rng, RngExt};
 
-/// The resampling scheme (SPEC §4; systematic is the default).
+/// The resampling scheme (METHOD.md §4; systematic is the default).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Resampler {
     /// One uniform u ~ U[0, 1/N); positions u + i/N.

@@ -1,4 +1,4 @@
-//! The Monte Carlo score η (SPEC §4).
+//! The Monte Carlo score η (METHOD.md §4).
 //!
 //! Per run r and node i: NRMSE_{i,r} = sqrt(mean_k |x_{i,k} − x̂_{i,k}|²) / Δx_i, with
 //! |·| the Euclidean norm over the node's variables and Δx_i the range over k of
@@ -225,7 +225,7 @@ impl EtaScore {
 
 /// The normalised error of node i (with `vars` variables per node) from the
 /// squared errors summed over `steps` steps per state: √(Σ_k e²/K) over the node's
-/// range, or per variable and averaged (SPEC §4).
+/// range, or per variable and averaged (METHOD.md §4).
 pub fn node_nrmse(squared_error: &[f64], steps: usize, i: usize, vars: usize, ranges: &Ranges) -> f64 {
     let k = steps.max(1) as f64;
     let states = i * vars..(i + 1) * vars;

@@ -1,4 +1,4 @@
-//! The weight update of the bootstrap filter (SPEC §4): Gaussian log-likelihoods
+//! The weight update of the bootstrap filter (METHOD.md §4): Gaussian log-likelihoods
 //! added to the log-weights ℓ, then their log-sum-exp normalisation.
 
 use crate::lanes::{self, exp_nonpositive};

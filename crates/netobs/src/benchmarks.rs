@@ -1,6 +1,6 @@
 //! The study's table of the five 3-D chaotic systems. Per (system, measured
 //! variable): δ_o along the truth and the quartiles of the filter's η under both
-//! normalisations (SPEC §4: the norm's range, as the study's scripts, and each
+//! normalisations (METHOD.md §4: the norm's range, as the study's scripts, and each
 //! variable's own range), then the variable ranking each measure implies.
 
 use std::collections::BTreeMap;

@@ -1,4 +1,4 @@
-//! The particle-count check (SPEC §14): are a result's sets scored by a filter
+//! The particle-count check (METHOD.md §14): are a result's sets scored by a filter
 //! that has converged in N_p? The sets run again with [`FACTOR`]·N_p particles on
 //! the same runs (the same truth, the same measurement noise: common random
 //! numbers), and each set's η(4·N_p)/η(N_p) is a paired ratio with a bootstrap

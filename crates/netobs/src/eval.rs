@@ -35,7 +35,7 @@ pub struct EvalDocument {
     /// misses: structurally unobservable.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub missed_sinks: Vec<usize>,
-    /// The information bound (bound-η, SPEC §14) and its per-node values, where computed.
+    /// The information bound (bound-η, METHOD.md §14) and its per-node values, where computed.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub bound: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]

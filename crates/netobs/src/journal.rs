@@ -184,14 +184,14 @@ impl Recorded {
                 break; // torn by a kill mid-write: that block was never finished
             }
             let text = line.trim_end();
-            let bad = |what: &str| input(format!("`{shown}` line {number}: {what}; not a netobs checkpoint?"));
+            let bad = |what: &str| input(format!("`{shown}` line {number}: {what}; not a netobs journal?"));
             match &header {
                 None => {
                     let value: Value = serde_json::from_str(text).map_err(|_| bad("not JSON"))?;
                     let format = value.get("netobs_progress").and_then(Value::as_u64);
                     if format != Some(u64::from(FORMAT)) {
                         return Err(input(format!(
-                            "`{shown}` was written by another version of netobs (checkpoint format {}, this one \
+                            "`{shown}` was written by another version of netobs (journal format {}, this one \
                              reads {FORMAT}); rerun without {}",
                             format.map_or_else(|| "unknown".into(), |f| f.to_string()),
                             setting("resume")
@@ -270,7 +270,7 @@ fn first_difference(recorded: &Value, current: &Value, path: &str) -> Option<Str
 /// The journal of one run: blocks recalled from an earlier attempt, and the
 /// open file new blocks are appended to.
 #[derive(Debug)]
-pub struct Checkpoint {
+pub struct JournalFile {
     path: PathBuf,
     layout: StateLayout,
     recalled: HashMap<BlockKey, Vec<RunOutcome>>,
@@ -279,7 +279,7 @@ pub struct Checkpoint {
     recall_only: bool,
 }
 
-impl Checkpoint {
+impl JournalFile {
     /// Opens `dir/progress.jsonl` for a run described by `header`. With `resume`
     /// the file must exist and match `header`; its blocks are recalled. Without,
     /// an unfinished journal is refused (it would be lost) and any other is replaced.
@@ -324,7 +324,7 @@ impl Checkpoint {
             (HashMap::new(), file)
         };
         file.seek(SeekFrom::End(0)).map_err(cannot_write())?;
-        Ok(Checkpoint {
+        Ok(JournalFile {
             path,
             layout: layout.clone(),
             recalled,
@@ -371,7 +371,7 @@ impl Checkpoint {
     }
 }
 
-impl Journal for Checkpoint {
+impl Journal for JournalFile {
     fn recall(&self, set: &SensorSet, runs: Range<u64>) -> Option<Vec<RunOutcome>> {
         self.recalled
             .get(&(set.label(&self.layout), runs.start, runs.end))

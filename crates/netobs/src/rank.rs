@@ -12,7 +12,7 @@ use serde::Serialize;
 
 use crate::convergence::{self, ConvergenceRecord};
 use crate::error::{Error, Result, input, setting};
-use crate::journal::{Checkpoint, Header, ShardRecord};
+use crate::journal::{Header, JournalFile, ShardRecord};
 use crate::records::{EtaRecord, GraphRecord, Timing, VERSION, degeneracy_warning, unobservable_warning};
 use crate::session::Session;
 use crate::settings::RankRequest;
@@ -63,7 +63,7 @@ pub struct SetRecord {
     pub dynamical_mismatch: Option<f64>,
     pub closeness: f64,
     pub degree: f64,
-    /// The information bound (bound-η, SPEC §14), where the ranking computes it.
+    /// The information bound (bound-η, METHOD.md §14), where the ranking computes it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub bound: Option<f64>,
     /// bound-η / η: the filter's efficiency against the bound.
@@ -255,7 +255,7 @@ fn execute(request: &RankRequest, session: &Session<'_>, recall_only: bool) -> R
     );
     let journal = match (session.journal, recall_only) {
         // A merge: every block comes from the shards' journals.
-        (Some(dir), true) => Some(Checkpoint::open(dir, &header, true, &layout)?.recall_only()),
+        (Some(dir), true) => Some(JournalFile::open(dir, &header, true, &layout)?.recall_only()),
         _ => session.open_journal(&header, &layout)?,
     };
     let monte_carlo = MonteCarlo::new(session.threads)?;

@@ -43,7 +43,7 @@ pub struct GraphRecord {
     pub structure: Option<StructureRecord>,
 }
 
-/// The structural minimum of sensor nodes (SPEC §13).
+/// The structural minimum of sensor nodes (METHOD.md §13).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StructureRecord {
     /// Strongly connected components of the influence graph.

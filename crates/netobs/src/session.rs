@@ -8,7 +8,7 @@ use netobs_dynamics::StateLayout;
 use netobs_search::{Control, NoJournal, Progress, SearchError, Silent};
 
 use crate::error::Error;
-use crate::journal::{Checkpoint, Header};
+use crate::journal::{Header, JournalFile};
 
 /// The caller's side of a request.
 #[derive(Clone, Copy)]
@@ -55,21 +55,21 @@ impl Session<'static> {
 
 impl<'a> Session<'a> {
     /// The journal of a request described by `header` (none without a directory).
-    pub(crate) fn open_journal(&self, header: &Header, layout: &StateLayout) -> Result<Option<Checkpoint>, Error> {
+    pub(crate) fn open_journal(&self, header: &Header, layout: &StateLayout) -> Result<Option<JournalFile>, Error> {
         let Some(dir) = self.journal else { return Ok(None) };
-        let checkpoint = Checkpoint::open(dir, header, self.resume, layout)?;
+        let journal = JournalFile::open(dir, header, self.resume, layout)?;
         if self.resume {
             (self.warn)(&format!(
                 "resuming {}: {} finished blocks are not run again",
-                checkpoint.path().display(),
-                checkpoint.recalled()
+                journal.path().display(),
+                journal.recalled()
             ));
         }
-        Ok(Some(checkpoint))
+        Ok(Some(journal))
     }
 
     /// What a search reports to and asks of.
-    pub(crate) fn control<'b>(&'b self, progress: &'b dyn Progress, journal: &'b Option<Checkpoint>) -> Control<'b> {
+    pub(crate) fn control<'b>(&'b self, progress: &'b dyn Progress, journal: &'b Option<JournalFile>) -> Control<'b> {
         Control {
             progress,
             journal: match journal {

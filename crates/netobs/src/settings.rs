@@ -93,7 +93,7 @@ pub enum GraphInput {
     Edges(EdgesInput),
 }
 
-/// Nodes and edges given directly, with their data (SPEC §13): edge `(u, v)` is
+/// Nodes and edges given directly, with their data (METHOD.md §13): edge `(u, v)` is
 /// the arc u → v (v reads u) when `directed`, else an undirected edge.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -1,4 +1,4 @@
-//! The structural minimum of a network (SPEC §13): the influence graph's sink
+//! The structural minimum of a network (METHOD.md §13): the influence graph's sink
 //! components, the fewest sensor nodes that make it structurally observable, one
 //! such set, and which sinks a given set misses. Only the graph is needed.
 

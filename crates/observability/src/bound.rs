@@ -1,5 +1,5 @@
 //! The posterior Cramér–Rao bound of the filter's own model along the truth
-//! (SPEC §14; Tichavský, Muravchik & Nehorai, IEEE TSP 1998, in the conditional
+//! (METHOD.md §14; Tichavský, Muravchik & Nehorai, IEEE TSP 1998, in the conditional
 //! form of Zuo, Niu & Varshney, IEEE TSP 2011).
 //!
 //! The filter's model is the Euler map φ(x) = x + Δt f(x) with additive noise

@@ -1,4 +1,4 @@
-//! Observability measures for networks of dynamical systems (SPEC §5).
+//! Observability measures for networks of dynamical systems (METHOD.md §5).
 //!
 //! - **δ_o**: the observability matrix O(x) stacks ∇L_f^j h_o, j = 0..n−1, for every
 //!   measured state o; δ_o(x) = |λ_min(OᵀO)/λ_max(OᵀO)|, also as (σ_min/σ_max)², and
@@ -10,7 +10,7 @@
 //! - **Structural observability**: reachability and generic rank on the dependency
 //!   graph of the Jacobian's sparsity pattern, and the minimum number of sensors.
 //! - **The information bound**: the posterior Cramér–Rao bound of the filter's own
-//!   Euler model along the truth (SPEC §14), a Riccati recursion on the sparse
+//!   Euler model along the truth (METHOD.md §14), a Riccati recursion on the sparse
 //!   Jacobians, no particles.
 //!
 //! Eigenvalues and singular values are faer's. Results never contain NaN: non-finite

@@ -230,7 +230,7 @@ fn gramian_of_an_unobservable_pair_is_singular_and_overflow_is_an_error() {
 
 /// The information bound on a linear-Gaussian network is the Kalman filter's
 /// posterior covariance: the bound's covariance-form Riccati recursion from
-/// P_0 = 0 against the information form of SPEC §14, J_1 = Q⁻¹ + HᵀR⁻¹H, then
+/// P_0 = 0 against the information form of METHOD.md §14, J_1 = Q⁻¹ + HᵀR⁻¹H, then
 /// J_{k+1} = Q⁻¹ + HᵀR⁻¹H − Q⁻¹F(J_k + FᵀQ⁻¹F)⁻¹FᵀQ⁻¹, inverted, at every step.
 /// The network: ẋ_i = −a x_i + Σ_j w_ij (x_j − x_i) over a weighted digraph's arcs.
 #[test]

@@ -1,4 +1,4 @@
-//! The information bound as a score (SPEC §14): a sensor set's bound-η, the
+//! The information bound as a score (METHOD.md §14): a sensor set's bound-η, the
 //! posterior Cramér–Rao bound of the filter's own model along the truth,
 //! normalised as η is, per node and as the mean over nodes.
 //!

@@ -16,7 +16,7 @@ pub enum SearchError {
     #[error("interrupted")]
     Interrupted,
     /// The journal could not keep a finished block.
-    #[error("checkpoint: {0}")]
+    #[error("journal: {0}")]
     Journal(String),
     #[error(transparent)]
     Filter(#[from] netobs_filter::FilterError),
@@ -28,7 +28,7 @@ pub enum SearchError {
 
 impl SearchError {
     /// True when the request itself is wrong (the user can fix the input); false
-    /// for an interrupt or a failed checkpoint, after which `--resume` continues.
+    /// for an interrupt or a failed journal write, after which `--resume` continues.
     pub fn is_input_error(&self) -> bool {
         match self {
             SearchError::Size { .. } | SearchError::Racing { .. } | SearchError::Dynamics(_) => true,

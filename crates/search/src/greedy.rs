@@ -1,4 +1,4 @@
-//! Greedy forward selection (SPEC §7) for networks too large to enumerate: start
+//! Greedy forward selection (METHOD.md §7) for networks too large to enumerate: start
 //! from the empty set, score every set current ∪ {v} for each unused node v, keep
 //! the best, repeat until k sensors. η is scored with common random numbers (every
 //! candidate of a step sees the same truth and measurement noise) and, with a

@@ -1,4 +1,4 @@
-//! Graph and dynamical heuristics of a sensor set (SPEC §6, §13).
+//! Graph and dynamical heuristics of a sensor set (METHOD.md §6, §13).
 //!
 //! With d(i, s) the length of a shortest path i → … → s along the arcs (node i is
 //! seen by sensor s through it; hops, or Σ 1/|w| with [`PathLength::Weighted`]) and

@@ -1,4 +1,4 @@
-//! Observability measures of a sensor set as scores (SPEC §5): δ_o averaged along
+//! Observability measures of a sensor set as scores (METHOD.md §5): δ_o averaged along
 //! the truth, the Gramian's λ_min and log det, and structural observability.
 
 use std::sync::OnceLock;

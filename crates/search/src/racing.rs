@@ -1,4 +1,4 @@
-//! Adaptive Monte Carlo by racing (SPEC §7): candidates get runs in rounds, and a
+//! Adaptive Monte Carlo by racing (METHOD.md §7): candidates get runs in rounds, and a
 //! candidate stops receiving runs once, at the stated confidence, each of the
 //! current best `keep` would beat it over the full runs, so it cannot be among
 //! the best `keep` of a fixed-runs ranking. Survivors always get every run.

@@ -1,4 +1,4 @@
-//! How sure η is (SPEC §7): a percentile-bootstrap interval of each set's η and
+//! How sure η is (METHOD.md §7): a percentile-bootstrap interval of each set's η and
 //! a paired bootstrap comparison with the best set.
 //!
 //! A resample draws a set's n runs with replacement (run r counted c_r times,

@@ -1,6 +1,6 @@
 //! The [`Graph`] type: arcs with weights and data, and their assembly from edges.
 //!
-//! The convention (SPEC §13): an arc j → i with weight w_ij means node i's equations
+//! The convention (METHOD.md §13): an arc j → i with weight w_ij means node i's equations
 //! read node j, ẋ_i = F(x_i) + ρ Σ_j w_ij g(x_j, x_i) over the arcs into i. An
 //! undirected edge {i, j} is the two arcs with one weight and one set of data, so an
 //! undirected graph and its two-arc digraph are the same [`Graph`].

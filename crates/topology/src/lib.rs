@@ -1,6 +1,6 @@
 //! Graphs for networks of dynamical systems, built on petgraph.
 //!
-//! A [`Graph`] holds weighted arcs j → i (node i reads node j, SPEC §13) with
+//! A [`Graph`] holds weighted arcs j → i (node i reads node j, METHOD.md §13) with
 //! numeric node and edge data; an undirected edge is the two arcs with one weight.
 //! Nodes are `0..n` internally; everything a user reads (edge lists, warnings,
 //! error messages) numbers nodes `1..=n`. Graphs come from spec strings

@@ -1,4 +1,4 @@
-//! Shortest path lengths toward a node and centralities, on the arcs (SPEC §13:
+//! Shortest path lengths toward a node and centralities, on the arcs (METHOD.md §13:
 //! node i is seen by a sensor s through a path i → … → s). On an undirected graph
 //! every form is the usual undirected one.
 

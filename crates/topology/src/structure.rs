@@ -1,4 +1,4 @@
-//! Structural observability of a network (SPEC §13): the strongly connected
+//! Structural observability of a network (METHOD.md §13): the strongly connected
 //! components of the influence graph and the sink components a sensor set must meet.
 //!
 //! Information flows along the arcs j → i (node i reads node j), so a sensor at s

@@ -478,7 +478,7 @@ class Evaluation:
         self.ess_fraction: float | None = d.get("ess_fraction")
         self.spread_ratio: float | None = d.get("spread_ratio")
         self.config: dict[str, Any] = d["config"]
-        # The information bound (SPEC §14) and the filter's efficiency against it, where computed.
+        # The information bound (METHOD.md §14) and the filter's efficiency against it, where computed.
         self.bound: float | None = d.get("bound")
         self.bound_nodes: np.ndarray | None = np.asarray(d["bound_nodes"], dtype=float) if "bound_nodes" in d else None
         self.efficiency: float | None = d.get("efficiency")
