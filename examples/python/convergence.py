@@ -30,13 +30,11 @@ Needs netobs and numpy (and study.py beside it).
 from __future__ import annotations
 
 import argparse
-import gzip
 import json
-import struct
 from pathlib import Path
 
 import numpy as np
-from study import eta, spearman
+from study import eta, journal_errors, paired_ratio, spearman
 
 import netobs
 
@@ -45,7 +43,6 @@ CHECK = 32000
 # Runs of the sets this script evaluates at 8000 (without the 8000 ranking).
 REFERENCE_RUNS = 20
 RUNS = 100
-BOOTSTRAP = 2000
 PAIR = ((4, 10), (4, 12))
 
 
@@ -55,40 +52,8 @@ def name(key: tuple[int, ...]) -> str:
 
 def ranges() -> np.ndarray:
     """Δx_i of chain15's truth (the ranges η is normalised by)."""
-    _, states = netobs.simulate("chain15")
+    states = netobs.simulate("chain15").to_numpy()
     return states.max(axis=0) - states.min(axis=0)
-
-
-def journal_errors(folder: Path, delta: np.ndarray) -> dict[tuple[int, ...], np.ndarray]:
-    """NRMSE_{i,r} (runs x nodes) of every set in a ranking's journal, runs in order."""
-    path = folder / "progress.jsonl"
-    lines = open(path) if path.exists() else gzip.open(f"{path}.gz", "rt")
-    blocks: dict[tuple[int, ...], dict[int, np.ndarray]] = {}
-    with lines:
-        for line in lines:
-            record = json.loads(line)
-            if "set" not in record:
-                continue
-            key = tuple(int(v) for v in record["set"].split(","))
-            start = record["runs"][0]
-            for r, outcome in enumerate(record["outcomes"]):
-                bits = outcome["squared_error_bits"]
-                se = np.frombuffer(struct.pack(f"<{len(bits)}Q", *bits), "<f8")
-                nrmse = np.sqrt(se / outcome["steps"]) / delta
-                if outcome["diverged"]:
-                    nrmse = np.full_like(nrmse, np.nan)
-                blocks.setdefault(key, {})[start + r] = nrmse
-    return {key: np.array([runs[r] for r in sorted(runs)]) for key, runs in blocks.items()}
-
-
-def paired_ratio(a: np.ndarray, b: np.ndarray, rng: np.random.Generator) -> tuple[float, float, float]:
-    """η(a)/η(b) over the runs both had, with its 95 % paired bootstrap interval."""
-    m = min(len(a), len(b))
-    a, b = a[:m], b[:m]
-    picks = rng.integers(0, m, size=(BOOTSTRAP, m))
-    ratios = [eta(a[p]) / eta(b[p]) for p in picks]
-    lo, hi = np.percentile(ratios, [2.5, 97.5])
-    return eta(a) / eta(b), float(lo), float(hi)
 
 
 def evaluated(key: tuple[int, ...], particles: int, runs: int, out: Path, delta: np.ndarray) -> np.ndarray:

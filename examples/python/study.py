@@ -1,4 +1,5 @@
-"""What the study scripts share: resumable netobs calls and η-against-k paths.
+"""What the study scripts share: η from per-run errors (and from journals), paired
+ratios, Spearman's ρ, resumable netobs calls and η-against-k paths.
 
 A path is one way of choosing k sensors for k = 1, 2, …: a list of steps
 (label added, η of the first k, its lower and upper quartile over runs).
@@ -6,6 +7,9 @@ A path is one way of choosing k sensors for k = 1, 2, …: a list of steps
 
 from __future__ import annotations
 
+import gzip
+import json
+import struct
 from pathlib import Path
 from typing import Any, Callable
 
@@ -22,6 +26,40 @@ def eta(errors: np.ndarray) -> float:
     """η of a runs × nodes NRMSE matrix: mean over nodes of the median over runs (diverged runs left out)."""
     kept = errors[~np.isnan(errors).any(axis=1)]
     return float(np.median(kept, axis=0).mean())
+
+
+def journal_errors(folder: Path, delta: np.ndarray) -> dict[tuple[int, ...], np.ndarray]:
+    """NRMSE_{i,r} (runs x nodes) of every set in a ranking's journal, runs in order: each run's squared
+    errors summed over time per state, summed over each node's states, over the steps, normalised by Δx_i."""
+    path = folder / "progress.jsonl"
+    lines = open(path) if path.exists() else gzip.open(f"{path}.gz", "rt")
+    blocks: dict[tuple[int, ...], dict[int, np.ndarray]] = {}
+    with lines:
+        for line in lines:
+            record = json.loads(line)
+            if "set" not in record:
+                continue
+            key = tuple(int(v) for v in record["set"].split(","))
+            start = record["runs"][0]
+            for r, outcome in enumerate(record["outcomes"]):
+                bits = outcome["squared_error_bits"]
+                se = np.frombuffer(struct.pack(f"<{len(bits)}Q", *bits), "<f8")
+                nrmse = np.sqrt(se.reshape(len(delta), -1).sum(axis=1) / outcome["steps"]) / delta
+                if outcome["diverged"]:
+                    nrmse = np.full_like(nrmse, np.nan)
+                blocks.setdefault(key, {})[start + r] = nrmse
+    return {key: np.array([runs[r] for r in sorted(runs)]) for key, runs in blocks.items()}
+
+
+def paired_ratio(a: np.ndarray, b: np.ndarray, rng: np.random.Generator, resamples: int = 2000,
+                 ) -> tuple[float, float, float]:
+    """η(a)/η(b) over the runs both had, with its 95 % paired bootstrap interval (`resamples` of the runs)."""
+    m = min(len(a), len(b))
+    a, b = a[:m], b[:m]
+    picks = rng.integers(0, m, size=(resamples, m))
+    ratios = [eta(a[p]) / eta(b[p]) for p in picks]
+    lo, hi = np.percentile(ratios, [2.5, 97.5])
+    return eta(a) / eta(b), float(lo), float(hi)
 
 
 def spearman(x: Any, y: Any) -> float:
