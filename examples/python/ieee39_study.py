@@ -52,7 +52,7 @@ FILTERS: dict[str, dict[str, Any]] = {
 
 def synchronisation(graph: nx.Graph) -> dict[str, float]:
     """max |ω| at the end of the truth and the largest miss of the fixed point's angle differences."""
-    _, states = netobs.simulate(str(GRAPH), model=MODEL, horizon=SETTINGS["horizon"], dt=SETTINGS["dt"])
+    states = netobs.simulate(str(GRAPH), model=MODEL, horizon=SETTINGS["horizon"], dt=SETTINGS["dt"]).to_numpy()
     theta, omega = states[-1, 0::2], states[-1, 1::2]
     theta0 = np.array([graph.nodes[v]["theta0"] for v in graph.nodes])
     miss = np.abs(np.angle(np.exp(1j * ((theta - theta[-1]) - (theta0 - theta0[-1]))))).max()

@@ -75,7 +75,7 @@ def interval(samples: np.ndarray) -> tuple[float, float]:
 
 def synchrony(g: nx.DiGraph, rho: float) -> float:
     """Mean pairwise correlation of the three v(t) over the truth's second half."""
-    _, states = netobs.simulate(g, model=MODEL, params={"I": DRIVE, "rho": rho}, **SETTINGS)
+    states = netobs.simulate(g, model=MODEL, params={"I": DRIVE, "rho": rho}, **SETTINGS).to_numpy()
     v = states[len(states) // 2:, 0::2]
     c = np.corrcoef(v.T)
     return float(c[np.triu_indices(3, 1)].mean())

@@ -104,13 +104,13 @@ pub struct ModelArgs {
     #[arg(long)]
     pub unweighted: bool,
     /// Path lengths of the heuristics: hops along the arcs, or Σ 1/|w|.
-    #[arg(long, value_enum, default_value_t = Distance::Hops)]
+    #[arg(long, value_enum, default_value_t = ModelSettings::default().distance)]
     pub distance: Distance,
     /// A single chaotic benchmark instead of a network: rossler, lorenz, lorenz84, cord, chua.
     #[arg(long, value_name = "NAME")]
     pub system: Option<String>,
     /// Node dynamics.
-    #[arg(long, value_enum, default_value_t = Dynamics::Kuramoto)]
+    #[arg(long, value_enum, default_value_t = ModelSettings::default().dynamics)]
     pub dynamics: Dynamics,
     /// Node dynamics from a model file (TOML, see docs/MODELS.md; e.g.
     /// configs/models/fitzhugh-nagumo.toml) instead of --dynamics; its
@@ -146,7 +146,7 @@ pub struct ModelArgs {
     #[arg(long)]
     pub dt: Option<f64>,
     /// The seed every random draw derives from.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = ModelSettings::default().seed)]
     pub seed: u64,
 }
 
@@ -156,7 +156,7 @@ pub struct ModelArgs {
 pub struct FilterArgs {
     /// The estimator: the bootstrap particle filter, or the ensemble Kalman filter
     /// (stochastic, perturbed observations) for networks of hundreds of nodes.
-    #[arg(long, value_enum, default_value_t = Estimator::Pf)]
+    #[arg(long, value_enum, default_value_t = FilterSettings::default().filter)]
     pub filter: Estimator,
     /// Variables measured at each sensor node, e.g. y, xz, xyz, or names joined by + (v+w)
     /// (default: Kuramoto x, Rössler y, a model file's own).
@@ -176,7 +176,7 @@ pub struct FilterArgs {
     #[arg(long)]
     pub sigma_v: Option<f64>,
     /// Resampling scheme.
-    #[arg(long, value_enum, default_value_t = Resample::Systematic)]
+    #[arg(long, value_enum, default_value_t = FilterSettings::default().resample)]
     pub resample: Resample,
     /// Resample when N_eff < threshold · N_p.
     #[arg(long, default_value_t = FilterSettings::default().threshold)]
@@ -186,7 +186,7 @@ pub struct FilterArgs {
     pub normalize: Option<Normalize>,
     /// Precision of the particle states or ensemble members (weights, the EnKF's
     /// analysis, truth and errors stay f64); `auto` keeps the EnKF in f64.
-    #[arg(long, value_enum, default_value_t = PrecisionChoice::Auto)]
+    #[arg(long, value_enum, default_value_t = FilterSettings::default().precision)]
     pub precision: PrecisionChoice,
     /// EnKF: localise the gain by a Gaspari–Cohn taper over hop distance, half-width
     /// R hops (weight 1 at a sensor, 0.21 at R hops, 0 from 2R) (default: global).
@@ -307,7 +307,7 @@ pub struct RankArgs {
     pub bootstrap: usize,
     /// Order by: eta, deltao, gramian (λ_min), gramian-logdet, path-length, mismatch
     /// (η is computed beside them) or bound (the information bound, no filter runs).
-    #[arg(long, value_name = "SCORE", default_value = "eta")]
+    #[arg(long, value_name = "SCORE", default_value_t = RankRequest::default().score)]
     pub score: String,
     /// Also compute δ_o, the Gramian and structural observability of every set
     /// (implied by --score deltao|gramian).
@@ -367,7 +367,7 @@ pub struct EvalArgs {
     #[arg(long, value_name = "NODES")]
     pub sensors: Option<String>,
     /// eta (the filter's Monte Carlo runs), or bound: the information bound alone, no runs.
-    #[arg(long, value_name = "SCORE", default_value = "eta")]
+    #[arg(long, value_name = "SCORE", default_value_t = EvalRequest::default().score)]
     pub score: String,
     #[command(flatten)]
     pub bound: BoundArgs,
@@ -401,7 +401,7 @@ impl ModelArgs {
                 parsed.ok_or_else(|| {
                     input_error(format!(
                         "--param `{}`: expected NAME=VALUE with a number, e.g. rho=0.2",
-                        netobs_topology::shown(p)
+                        netobs::engine::shown(p)
                     ))
                 })
             })

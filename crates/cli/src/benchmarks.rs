@@ -33,11 +33,11 @@ pub struct BenchmarksArgs {
     #[arg(long, value_name = "NAME")]
     pub system: Option<String>,
     /// Precision of the particle states (weights, truth and errors stay f64).
-    #[arg(long, value_enum, default_value_t = TablePrecision::F64)]
+    #[arg(long, value_enum, default_value_t = BenchmarksRequest::default().precision)]
     pub precision: TablePrecision,
     /// Where the truth starts: gaussian (x(0) ~ N(0, I), with the transient towards the attractor
     /// inside η), or attractor (that draw integrated for 100 s first).
-    #[arg(long, value_enum, default_value_t = TruthStart::Gaussian)]
+    #[arg(long, value_enum, default_value_t = BenchmarksRequest::default().start)]
     pub start: TruthStart,
     /// Multiply both noise variances of every row by this factor (default 1).
     #[arg(long, value_name = "FACTOR")]

@@ -24,7 +24,7 @@ pub struct GreedyArgs {
     /// Each step adds the node that best improves: eta, deltao, gramian (λ_min),
     /// gramian-logdet (ln det(W + εI)), path-length, mismatch or bound; η of every
     /// chosen set is reported beside it, except by bound, which runs no filter.
-    #[arg(long, value_name = "SCORE", default_value = "eta")]
+    #[arg(long, value_name = "SCORE", default_value_t = GreedyRequest::default().score)]
     pub score: String,
     /// Score at each step only the M unused nodes that lower the total path length
     /// most (a pre-screen for large graphs; it leans toward the path-length
@@ -121,7 +121,7 @@ fn greedy_csv(doc: &GreedyDocument) -> Result<Vec<u8>> {
             s.candidates.to_string(),
             s.skipped.to_string(),
             csv_number(s.path_length),
-            csv_number(output::health(&s.health)),
+            csv_number(s.health.value()),
         ]
     });
     let heuristic = |name: &str, r: &SetEtaRecord| {
@@ -139,7 +139,7 @@ fn greedy_csv(doc: &GreedyDocument) -> Result<Vec<u8>> {
             "1".to_string(),
             "0".to_string(),
             csv_number(r.path_length),
-            csv_number(output::health(&r.health)),
+            csv_number(r.health.value()),
         ]
     };
     let rows: Vec<Vec<String>> = steps
@@ -163,11 +163,7 @@ fn greedy_csv(doc: &GreedyDocument) -> Result<Vec<u8>> {
             "candidates",
             "skipped",
             "path_length",
-            if doc.config.filter.filter == "enkf" {
-                "spread_ratio"
-            } else {
-                "ess_fraction"
-            },
+            netobs::HealthRecord::column(doc.config.filter.filter),
         ],
         rows,
     )
@@ -180,7 +176,7 @@ fn iqr(q1: Option<f64>, q3: Option<f64>) -> String {
     }
 }
 
-fn table(doc: &GreedyDocument, graph: &netobs_topology::Graph) -> String {
+fn table(doc: &GreedyDocument, graph: &netobs::engine::Graph) -> String {
     let c = &doc.config;
     let mut t = String::new();
     let _ = writeln!(
@@ -287,7 +283,7 @@ fn table(doc: &GreedyDocument, graph: &netobs_topology::Graph) -> String {
             s.runs_spent,
             s.candidates,
             s.skipped,
-            cell(output::health(&s.health), 3)
+            cell(s.health.value(), 3)
         );
     }
     let _ = writeln!(

@@ -126,17 +126,6 @@ fn exit_code(e: &anyhow::Error) -> u8 {
             || cause
                 .downcast_ref::<netobs::Error>()
                 .is_some_and(netobs::Error::is_input_error)
-            || cause.is::<netobs_topology::TopologyError>()
-            || cause.is::<netobs_dynamics::DynamicsError>()
-            || cause
-                .downcast_ref::<netobs_search::SearchError>()
-                .is_some_and(|s| s.is_input_error())
-            || cause
-                .downcast_ref::<netobs_observability::ObservabilityError>()
-                .is_some_and(|o| o.is_input_error())
-            || cause
-                .downcast_ref::<netobs_filter::FilterError>()
-                .is_some_and(|f| f.is_input_error())
     });
     if input { 2 } else { 1 }
 }

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+pub use netobs::csv_number;
 
 /// Whether `path` means standard output.
 pub fn is_stdout(path: &Path) -> bool {
@@ -80,7 +81,7 @@ pub fn progress_bar(total: u64, quiet: bool, message: &str) -> ProgressBar {
 #[derive(Debug)]
 pub struct Bar(pub ProgressBar);
 
-impl netobs_search::Progress for Bar {
+impl netobs::engine::Progress for Bar {
     fn advance(&self) {
         self.0.inc(1);
     }
@@ -109,17 +110,12 @@ pub fn health_head(filter: &str) -> &'static str {
     if filter == "enkf" { "spread/err" } else { "N_eff/N_p" }
 }
 
-/// The health value of a record, for tables and CSV.
-pub fn health(record: &netobs::HealthRecord) -> Option<f64> {
-    record.ess_fraction.or(record.spread_ratio)
-}
-
 /// A sensor set as tables and plots show it: `set.label` (`1,15`, `1:xz,15:y`),
 /// or the nodes' labels on a graph file's graph.
 pub fn set_name(
-    set: &netobs_dynamics::SensorSet,
-    layout: &netobs_dynamics::StateLayout,
-    graph: &netobs_topology::Graph,
+    set: &netobs::engine::SensorSet,
+    layout: &netobs::engine::StateLayout,
+    graph: &netobs::engine::Graph,
 ) -> String {
     if graph.labels().is_none() {
         return set.label(layout);
@@ -132,7 +128,7 @@ pub fn set_name(
 }
 
 /// 1-based `nodes` as tables show them: numbers, or labels on a graph file's graph.
-pub fn node_names(nodes: &[usize], graph: &netobs_topology::Graph) -> String {
+pub fn node_names(nodes: &[usize], graph: &netobs::engine::Graph) -> String {
     nodes
         .iter()
         .map(|&n| graph.node_name(n - 1))
@@ -142,7 +138,7 @@ pub fn node_names(nodes: &[usize], graph: &netobs_topology::Graph) -> String {
 
 /// The particle-count check's block: every checked set's η at N_p and 4·N_p with
 /// their paired ratio, then the verdict.
-pub fn convergence_table(c: &netobs::ConvergenceRecord, graph: &netobs_topology::Graph) -> String {
+pub fn convergence_table(c: &netobs::ConvergenceRecord, graph: &netobs::engine::Graph) -> String {
     use std::fmt::Write as _;
     let names: Vec<String> = c.sets.iter().map(|s| node_names(&s.sensors, graph)).collect();
     let w = column_width(&names, 7);
@@ -206,11 +202,6 @@ pub fn wall_time(timing: &netobs::Timing) -> String {
 /// A number for a table cell, or `-` when undefined.
 pub fn cell(value: Option<f64>, decimals: usize) -> String {
     value.map_or_else(|| "-".into(), |v| format!("{v:.decimals$}"))
-}
-
-/// A number for a CSV cell (shortest round-trip form), empty when undefined.
-pub fn csv_number(value: Option<f64>) -> String {
-    value.map_or_else(String::new, |v| v.to_string())
 }
 
 /// The one-line error message: `error: outer: cause: …`.

@@ -134,7 +134,7 @@ pub fn draw_statistics(title: &str, y_desc: &str, series: &[DrawSeries]) -> anyh
             let x = i as f64 + 1.0;
             let mut sorted = values.clone();
             sorted.sort_by(f64::total_cmp);
-            let q = |p: f64| netobs_filter::quantile_sorted(&sorted, p);
+            let q = |p: f64| netobs::engine::quantile_sorted(&sorted, p);
             let (q1, median, q3) = (q(0.25), q(0.5), q(0.75));
             chart.draw_series(std::iter::once(Rectangle::new(
                 [(x - 0.3, q1), (x + 0.3, q3)],

@@ -4,13 +4,11 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use anyhow::Result;
+use netobs::engine::{Graph, Ranking, StateLayout};
 use netobs::{RankDocument, RankOutcome, RankRequest, SetRecord};
-use netobs_dynamics::StateLayout;
-use netobs_search::Ranking;
-use netobs_topology::Graph;
 
 use crate::args::RankArgs;
-use crate::output::{self, cell, csv_number};
+use crate::output::{self, cell};
 use crate::plots;
 use crate::setup::{self, cli_error};
 
@@ -46,7 +44,7 @@ fn execute(
         model,
     } = &outcome;
     let json = netobs::to_json(document)?;
-    let csv = ranking_csv(&document.sets, document.config.filter.filter, &document.graph)?;
+    let csv = output::csv_bytes(&document.csv_columns(), document.csv_rows())?;
     setup::write_results(&output_args.result, output_args.dir(), "result", json.as_bytes(), &csv)?;
     if let Some(dir) = output_args.dir() {
         write_plots(
@@ -138,102 +136,6 @@ fn write_plots(
     Ok(())
 }
 
-/// result.csv; the information bound adds its columns where computed, a
-/// directed graph the out-centralities, a graph a set can
-/// miss a sink component of adds the missed sinks (joined by a space), and a
-/// graph file's graph adds the sensors' labels (joined by `;`) as a last column.
-fn ranking_csv(sets: &[SetRecord], filter: &str, graph: &netobs::GraphRecord) -> Result<Vec<u8>> {
-    let health_column = if filter == "enkf" {
-        "spread_ratio"
-    } else {
-        "ess_fraction"
-    };
-    let join = |v: &[usize]| v.iter().map(usize::to_string).collect::<Vec<_>>().join(" ");
-    let labelled = sets.iter().any(|s| s.eta.sensor_labels.is_some());
-    let mut header = vec![
-        "rank",
-        "tie_group",
-        "sensors",
-        "variables",
-        "eta",
-        "eta_q1",
-        "eta_q3",
-        "eta_ci_lo",
-        "eta_ci_hi",
-        "ratio_to_best",
-        "ratio_ci_lo",
-        "ratio_ci_hi",
-        "indistinguishable_from_best",
-        "runs",
-        "diverged",
-        health_column,
-        "path_length",
-        "p_center",
-        "dynamical_mismatch",
-        "closeness",
-        "degree",
-        "delta_o",
-        "gramian_lambda_min",
-    ];
-    let bounded = sets.iter().any(|s| s.bound.is_some());
-    if bounded {
-        header.extend(["bound", "efficiency"]);
-    }
-    if graph.directed {
-        header.extend(["out_closeness", "out_degree"]);
-    }
-    if graph.structure.is_some() {
-        header.push("missed_sinks");
-    }
-    if labelled {
-        header.push("sensor_labels");
-    }
-    output::csv_bytes(
-        &header,
-        sets.iter().map(|s| {
-            let mut row = vec![
-                s.rank.to_string(),
-                s.tie_group.to_string(),
-                join(&s.eta.sensors),
-                s.eta.variables.join(" "),
-                csv_number(s.eta.eta),
-                csv_number(s.eta.eta_q1),
-                csv_number(s.eta.eta_q3),
-                csv_number(s.eta_ci.map(|c| c[0])),
-                csv_number(s.eta_ci.map(|c| c[1])),
-                csv_number(s.ratio_to_best),
-                csv_number(s.ratio_to_best_ci.map(|c| c[0])),
-                csv_number(s.ratio_to_best_ci.map(|c| c[1])),
-                s.indistinguishable_from_best
-                    .map_or_else(String::new, |b| b.to_string()),
-                s.eta.runs.to_string(),
-                s.eta.diverged.to_string(),
-                csv_number(output::health(&s.eta.health)),
-                csv_number(s.path_length),
-                csv_number(s.p_center),
-                csv_number(s.dynamical_mismatch),
-                csv_number(Some(s.closeness)),
-                csv_number(Some(s.degree)),
-                csv_number(s.delta_o),
-                csv_number(s.gramian_lambda_min),
-            ];
-            if bounded {
-                row.extend([csv_number(s.bound), csv_number(s.efficiency)]);
-            }
-            if graph.directed {
-                row.extend([csv_number(s.out_closeness), csv_number(s.out_degree)]);
-            }
-            if graph.structure.is_some() {
-                row.push(join(&s.missed_sinks));
-            }
-            if let Some(labels) = &s.eta.sensor_labels {
-                row.push(labels.join(";"));
-            }
-            row
-        }),
-    )
-}
-
 /// The correlation block: the objective's primary score (η, or the bound) against
 /// every measure the ranking has.
 fn correlations(t: &mut String, ranking: &Ranking, observed: bool) {
@@ -317,7 +219,7 @@ fn bound_table(ranking: &Ranking, layout: &StateLayout, graph: &Graph, doc: &Ran
 }
 
 fn table(ranking: &Ranking, layout: &StateLayout, graph: &Graph, doc: &RankDocument) -> String {
-    if ranking.objective == netobs_search::Objective::Bound {
+    if ranking.objective == netobs::engine::Objective::Bound {
         return bound_table(ranking, layout, graph, doc);
     }
     let c = &doc.config;

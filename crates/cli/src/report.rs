@@ -248,7 +248,8 @@ pub fn write(dir: &Path, doc: &Value) -> Result<()> {
     let by = |key: &str| -> Vec<Option<f64>> { sets.iter().map(|s| s[key].as_f64()).collect() };
     let (path, mismatch) = (by("path_length"), by("dynamical_mismatch"));
     if path.iter().chain(&mismatch).all(Option::is_some) && sets.len() > 2 {
-        let rank_of = |v: &[Option<f64>]| netobs_search::ranks(&v.iter().map(|x| x.unwrap_or(0.0)).collect::<Vec<_>>());
+        let rank_of =
+            |v: &[Option<f64>]| netobs::engine::ranks(&v.iter().map(|x| x.unwrap_or(0.0)).collect::<Vec<_>>());
         let (rp, rm) = (rank_of(&path), rank_of(&mismatch));
         let mut order: Vec<usize> = (0..sets.len()).collect();
         order.sort_by(|&a, &b| (rp[b] - rm[b]).abs().total_cmp(&(rp[a] - rm[a]).abs()));

@@ -7,8 +7,8 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use netobs::Session;
 
+pub use netobs::engine::shown;
 pub use netobs::setup::{MAX_RUNS, read_input};
-pub use netobs_topology::shown;
 
 /// A problem with the user's input that no library check covers (exit code 2).
 #[derive(Debug)]
@@ -41,13 +41,9 @@ pub fn cli_error(e: netobs::Error) -> anyhow::Error {
         netobs::Error::Interrupted { journal } => {
             crate::interrupt::Interrupted::new(journal.as_deref().and_then(Path::parent)).into()
         }
-        netobs::Error::Unfinished { dir, blocks } => input_error(format!(
-            "{shown} holds an unfinished run ({blocks} finished blocks in {file}); continue it with --resume {shown}: \
-             {} (or delete {file} to start over)",
-            crate::interrupt::resume_command(&dir),
-            shown = dir.display(),
-            file = netobs::journal::FILE,
-        )),
+        netobs::Error::Unfinished { ref dir, .. } => input_error(e.render(&flag, &|setting, value| {
+            format!("{} {value}: {}", flag(setting), crate::interrupt::resume_command(dir))
+        })),
         input @ (netobs::Error::Missing { .. } | netobs::Error::Input(_)) => {
             input_error(input.render(&flag, &|setting, value| format!("{} {value}", flag(setting))))
         }

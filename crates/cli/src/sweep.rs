@@ -9,9 +9,7 @@ use std::fmt::Write as _;
 
 use anyhow::Result;
 use clap::Args;
-use netobs::{
-    DEFAULT_DRAWS, InterventionDocument, InterventionRequest, RankRequest, SweepDocument, SweepRequest, Vary,
-};
+use netobs::{InterventionDocument, InterventionRequest, RankRequest, SweepDocument, SweepRequest, Vary};
 
 use crate::args::{FilterArgs, ModelArgs, OutputArgs, RacingArgs};
 use crate::output::{self, cell, csv_number};
@@ -35,12 +33,12 @@ pub struct SweepArgs {
     #[arg(long, value_name = "NAME=VALUE", requires = "sensors")]
     pub against: Vec<String>,
     /// Independent draws; draw d runs with seed --seed + d − 1.
-    #[arg(long, default_value_t = DEFAULT_DRAWS)]
+    #[arg(long, default_value_t = SweepRequest::default().draws)]
     pub draws: usize,
     /// What changes between draws besides the seed: seed (random ω, the truth's
     /// start, the noise), or graph (a random family's spec without its seed,
     /// e.g. er:15:0.3, gets the draw number as its seed).
-    #[arg(long, value_enum, default_value_t = Vary::Seed)]
+    #[arg(long, value_enum, default_value_t = SweepRequest::default().vary)]
     pub vary: Vary,
     /// Bootstrap replicates for the 95% intervals (within each draw and over the draws).
     #[arg(long, default_value_t = RankRequest::default().bootstrap)]

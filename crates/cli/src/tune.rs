@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use anyhow::Result;
-use netobs::{CandidateRecord, MEASUREMENT_FACTORS, PROCESS_FACTORS, TUNE_RUNS, TruthStart, TuneDocument, TuneRequest};
+use netobs::{CandidateRecord, TUNE_RUNS, TruthStart, TuneDocument, TuneRequest};
 
 use crate::args::OutputArgs;
 use crate::output::{self, cell, csv_number};
@@ -35,20 +35,20 @@ pub struct TuneArgs {
     #[arg(long)]
     pub seed: Option<u64>,
     /// Where the truth starts: gaussian (x(0) ~ N(0, I)) or attractor (that draw integrated 100 s first).
-    #[arg(long, value_enum, default_value_t = TruthStart::Gaussian)]
+    #[arg(long, value_enum, default_value_t = TuneRequest::default().start)]
     pub start: TruthStart,
     /// Candidate process variances, as factors on each row's Σ_w (comma-separated).
-    #[arg(long, value_delimiter = ',', value_name = "F,F,..", default_values_t = PROCESS_FACTORS.to_vec())]
+    #[arg(long, value_delimiter = ',', value_name = "F,F,..", default_values_t = TuneRequest::default().process_factors)]
     pub process_factors: Vec<f64>,
     /// Candidate measurement variances the filter assumes, as factors on each row's Σ_v (the
     /// sensors' noise stays the row's).
-    #[arg(long, value_delimiter = ',', value_name = "F,F,..", default_values_t = MEASUREMENT_FACTORS.to_vec())]
+    #[arg(long, value_delimiter = ',', value_name = "F,F,..", default_values_t = TuneRequest::default().measurement_factors)]
     pub measurement_factors: Vec<f64>,
     /// Lags (in steps) of the Ljung–Box whiteness test.
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, default_value_t = TuneRequest::default().lags)]
     pub lags: usize,
     /// Steps per window of the weighted sum-squared residuals test.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = TuneRequest::default().window)]
     pub window: usize,
     #[command(flatten)]
     pub output: OutputArgs,

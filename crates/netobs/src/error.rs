@@ -23,10 +23,7 @@ pub enum Error {
     #[error("interrupted")]
     Interrupted { journal: Option<PathBuf> },
     /// A fresh run would overwrite an unfinished journal.
-    #[error(
-        "{} holds an unfinished run ({blocks} finished blocks in {}); resume it or delete {} to start over",
-        .dir.display(), crate::journal::FILE, crate::journal::FILE
-    )]
+    #[error("{}", unfinished(.dir, *.blocks, &|setting, value| format!("{setting} {value}")))]
     Unfinished { dir: PathBuf, blocks: usize },
     /// A file could not be read or written (not the caller's input).
     #[error("{context}: {cause}")]
@@ -83,6 +80,7 @@ impl Error {
                 format!("{} is required (e.g. {}){or}", name(setting), example(setting, value))
             }
             Error::Input(message) => render_names(message, name),
+            Error::Unfinished { dir, blocks } => unfinished(dir, *blocks, example),
             other => other.to_string(),
         }
     }
@@ -91,6 +89,17 @@ impl Error {
         let context = context.into();
         move |cause| Error::Io { context, cause }
     }
+}
+
+/// [`Error::Unfinished`]'s message, resuming as the front end spells it (`example("resume", dir)`).
+fn unfinished(dir: &std::path::Path, blocks: usize, example: &dyn Fn(&str, &str) -> String) -> String {
+    let shown = dir.display().to_string();
+    let file = crate::journal::FILE;
+    format!(
+        "{shown} holds an unfinished run ({blocks} finished blocks in {file}); continue it with {} (or delete {file} \
+         to start over)",
+        example("resume", &shown)
+    )
 }
 
 /// An [`Error::Input`].

@@ -43,10 +43,17 @@ pub use eval::{EvalConfig, EvalDocument, Evaluation, evaluate};
 pub use greedy::{Comparison, GreedyConfig, GreedyDocument, GreedyOutcome, SetEtaRecord, StepRecord, greedy};
 pub use rank::{CorrelationRecord, MAX_SETS, RankConfig, RankDocument, RankOutcome, SetRecord, rank, rank_recalled};
 pub use records::{
-    EtaRecord, GraphRecord, HealthRecord, StructureRecord, Timing, VERSION, sensor_labels, sensors_and_variables,
-    to_json,
+    EtaRecord, GraphRecord, HealthRecord, StructureRecord, Timing, VERSION, csv_number, sensor_labels,
+    sensors_and_variables, to_json,
 };
 pub use session::Session;
+/// The engine's types a front end meets in an outcome or a progress report.
+pub mod engine {
+    pub use netobs_dynamics::{SensorSet, StateLayout};
+    pub use netobs_filter::quantile_sorted;
+    pub use netobs_search::{Objective, Progress, Ranking, ranks};
+    pub use netobs_topology::{Graph, shown};
+}
 pub use settings::{
     DeltaoRequest, Distance, Dynamics, EdgesInput, Estimator, EvalRequest, FilterSettings, GraphInput, GreedyRequest,
     ModelSettings, Normalize, PrecisionChoice, RacingSettings, RankRequest, Resample, WindowSettings,

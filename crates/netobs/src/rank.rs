@@ -13,7 +13,9 @@ use serde::Serialize;
 use crate::convergence::{self, ConvergenceRecord};
 use crate::error::{Error, Result, input, setting};
 use crate::journal::{Header, JournalFile, ShardRecord};
-use crate::records::{EtaRecord, GraphRecord, Timing, VERSION, degeneracy_warning, unobservable_warning};
+use crate::records::{
+    EtaRecord, GraphRecord, HealthRecord, Timing, VERSION, csv_number, degeneracy_warning, unobservable_warning,
+};
 use crate::session::Session;
 use crate::settings::RankRequest;
 use crate::setup::{
@@ -125,6 +127,114 @@ pub struct RankDocument {
     pub convergence: Option<ConvergenceRecord>,
     pub version: &'static str,
     pub timing: Timing,
+}
+
+impl RankDocument {
+    /// result.csv's columns. The filter's health is `ess_fraction` or
+    /// `spread_ratio` ([`HealthRecord::column`]); the information bound adds
+    /// `bound` and `efficiency` where computed, a directed graph the
+    /// out-centralities, a graph a set can miss a sink component of
+    /// `missed_sinks`, and a graph file's graph the sensors' labels.
+    pub fn csv_columns(&self) -> Vec<&'static str> {
+        let mut columns = vec![
+            "rank",
+            "tie_group",
+            "sensors",
+            "variables",
+            "eta",
+            "eta_q1",
+            "eta_q3",
+            "eta_ci_lo",
+            "eta_ci_hi",
+            "ratio_to_best",
+            "ratio_ci_lo",
+            "ratio_ci_hi",
+            "indistinguishable_from_best",
+            "runs",
+            "diverged",
+            HealthRecord::column(self.config.filter.filter),
+            "path_length",
+            "p_center",
+            "dynamical_mismatch",
+            "closeness",
+            "degree",
+            "delta_o",
+            "gramian_lambda_min",
+        ];
+        if self.bounded() {
+            columns.extend(["bound", "efficiency"]);
+        }
+        if self.graph.directed {
+            columns.extend(["out_closeness", "out_degree"]);
+        }
+        if self.graph.structure.is_some() {
+            columns.push("missed_sinks");
+        }
+        if self.labelled() {
+            columns.push("sensor_labels");
+        }
+        columns
+    }
+
+    /// result.csv's rows, one per set in rank order, cells as [`Self::csv_columns`]
+    /// names them: numbers in shortest round-trip form, empty when undefined;
+    /// lists joined by a space (labels by `;`).
+    pub fn csv_rows(&self) -> Vec<Vec<String>> {
+        let join = |v: &[usize]| v.iter().map(usize::to_string).collect::<Vec<_>>().join(" ");
+        let (bounded, labelled) = (self.bounded(), self.labelled());
+        self.sets
+            .iter()
+            .map(|s| {
+                let mut row = vec![
+                    s.rank.to_string(),
+                    s.tie_group.to_string(),
+                    join(&s.eta.sensors),
+                    s.eta.variables.join(" "),
+                    csv_number(s.eta.eta),
+                    csv_number(s.eta.eta_q1),
+                    csv_number(s.eta.eta_q3),
+                    csv_number(s.eta_ci.map(|c| c[0])),
+                    csv_number(s.eta_ci.map(|c| c[1])),
+                    csv_number(s.ratio_to_best),
+                    csv_number(s.ratio_to_best_ci.map(|c| c[0])),
+                    csv_number(s.ratio_to_best_ci.map(|c| c[1])),
+                    s.indistinguishable_from_best
+                        .map_or_else(String::new, |b| b.to_string()),
+                    s.eta.runs.to_string(),
+                    s.eta.diverged.to_string(),
+                    csv_number(s.eta.health.value()),
+                    csv_number(s.path_length),
+                    csv_number(s.p_center),
+                    csv_number(s.dynamical_mismatch),
+                    csv_number(Some(s.closeness)),
+                    csv_number(Some(s.degree)),
+                    csv_number(s.delta_o),
+                    csv_number(s.gramian_lambda_min),
+                ];
+                if bounded {
+                    row.extend([csv_number(s.bound), csv_number(s.efficiency)]);
+                }
+                if self.graph.directed {
+                    row.extend([csv_number(s.out_closeness), csv_number(s.out_degree)]);
+                }
+                if self.graph.structure.is_some() {
+                    row.push(join(&s.missed_sinks));
+                }
+                if labelled {
+                    row.push(s.eta.sensor_labels.as_deref().map_or_else(String::new, |l| l.join(";")));
+                }
+                row
+            })
+            .collect()
+    }
+
+    fn bounded(&self) -> bool {
+        self.sets.iter().any(|s| s.bound.is_some())
+    }
+
+    fn labelled(&self) -> bool {
+        self.sets.iter().any(|s| s.eta.sensor_labels.is_some())
+    }
 }
 
 /// A ranking: the document, and the search's own result it was made from.

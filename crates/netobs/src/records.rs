@@ -176,6 +176,21 @@ pub struct HealthRecord {
 }
 
 impl HealthRecord {
+    /// The CSV column and JSON field of the filter's health: `ess_fraction`
+    /// (particle filter) or `spread_ratio` (EnKF).
+    pub fn column(filter: &str) -> &'static str {
+        if filter == "enkf" {
+            "spread_ratio"
+        } else {
+            "ess_fraction"
+        }
+    }
+
+    /// The value of whichever health measure the filter has.
+    pub fn value(&self) -> Option<f64> {
+        self.ess_fraction.or(self.spread_ratio)
+    }
+
     pub fn of(score: &EtaScore) -> Self {
         HealthRecord {
             ess_fraction: score.ess_fraction,
@@ -263,4 +278,9 @@ pub fn divergence_warning(score: &EtaScore) -> Option<String> {
             score.diverged, score.runs
         )
     })
+}
+
+/// A number for a CSV cell (shortest round-trip form), empty when undefined.
+pub fn csv_number(value: Option<f64>) -> String {
+    value.map_or_else(String::new, |v| v.to_string())
 }

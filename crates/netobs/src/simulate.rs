@@ -15,6 +15,11 @@ pub struct Simulation {
     /// The state variables' names (`x1`, `y2`, …), in column order.
     #[serde(rename = "variables")]
     pub names: Vec<String>,
+    /// Each node's variables (`x`, `y`, `z`); the columns run node by node.
+    pub node_variables: Vec<String>,
+    /// A graph file's node labels, node 1 first.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub labels: Option<Vec<String>>,
     pub dt: f64,
     /// Sample times, t_0 = 0 first.
     #[serde(rename = "t")]
@@ -35,6 +40,8 @@ pub fn simulate(settings: &ModelSettings, session: &Session<'_>) -> Result<Simul
         times: (0..trajectory.len()).map(|k| trajectory.time(k)).collect(),
         states: trajectory.states().map(<[f64]>::to_vec).collect(),
         names: model.model.layout().state_names(),
+        node_variables: model.model.layout().variables().to_vec(),
+        labels: model.graph.labels().map(<[String]>::to_vec),
         dt: model.grid.dt(),
     })
 }

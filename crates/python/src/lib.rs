@@ -30,7 +30,7 @@ struct Counter {
     total: AtomicU64,
 }
 
-impl netobs_search::Progress for Counter {
+impl netobs::engine::Progress for Counter {
     fn advance(&self) {
         self.done.fetch_add(1, Ordering::Relaxed);
     }
@@ -58,13 +58,6 @@ fn exception(e: netobs::Error) -> PyErr {
     let message = e.render(&|s| s.to_string(), &|s, v| format!("{s}='{v}'"));
     match e {
         netobs::Error::Interrupted { journal } => PyKeyboardInterrupt::new_err(interrupted(journal.as_deref())),
-        netobs::Error::Unfinished { dir, blocks } => PyValueError::new_err(format!(
-            "{} holds an unfinished run ({blocks} finished blocks in {}); continue it with resume={:?} (or delete the \
-             file to start over)",
-            dir.display(),
-            netobs::journal::FILE,
-            dir.display().to_string()
-        )),
         e if e.is_input_error() => PyValueError::new_err(message),
         _ => PyRuntimeError::new_err(message),
     }
@@ -234,7 +227,7 @@ fn document<R: DeserializeOwned + Sync, T: Send, D: Serialize>(
     Ok((netobs::to_json(document(&outcome)).map_err(exception)?, warnings))
 }
 
-/// `rank`: (document JSON, warnings).
+/// `rank`: (document JSON, warnings, result.csv's columns).
 #[pyfunction]
 #[pyo3(signature = (request_json, threads=0, journal=None, resume=false, progress=None))]
 fn rank<'py>(
@@ -244,9 +237,12 @@ fn rank<'py>(
     journal: Option<PathBuf>,
     resume: bool,
     progress: Option<Bound<'py, PyAny>>,
-) -> PyResult<Document> {
+) -> PyResult<(String, Vec<String>, Vec<&'static str>)> {
+    let request: netobs::RankRequest = request(request_json)?;
     let supervision = Supervision::new(py, threads, journal, resume, progress);
-    document(supervision, request_json, netobs::rank, |o| &o.document)
+    let (outcome, warnings) = supervision.run(|session| netobs::rank(&request, session))?;
+    let json = netobs::to_json(&outcome.document).map_err(exception)?;
+    Ok((json, warnings, outcome.document.csv_columns()))
 }
 
 /// `greedy`: (document JSON, warnings).
@@ -341,17 +337,25 @@ type Trajectory<'py> = (
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray2<f64>>,
     Vec<String>,
+    Option<Vec<String>>,
     Vec<String>,
 );
 
-/// `simulate`: (times, states as samples × variables, variable names, warnings).
+/// `simulate`: (times, states as samples × variables, each node's variable
+/// names, a graph file's node labels, warnings).
 #[pyfunction]
 fn simulate<'py>(py: Python<'py>, request_json: &str) -> PyResult<Trajectory<'py>> {
     let settings: netobs::ModelSettings = request(request_json)?;
     let supervision = Supervision::new(py, 0, None, false, None);
     let (simulation, warnings) = supervision.run(|session| netobs::simulate(&settings, session))?;
     let states = matrix(py, simulation.states, simulation.names.len())?;
-    Ok((simulation.times.into_pyarray(py), states, simulation.names, warnings))
+    Ok((
+        simulation.times.into_pyarray(py),
+        states,
+        simulation.node_variables,
+        simulation.labels,
+        warnings,
+    ))
 }
 
 #[pymodule]

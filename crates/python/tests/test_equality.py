@@ -133,13 +133,14 @@ def test_tune_equals_cli() -> None:
 
 
 def test_simulate_equals_cli_csv() -> None:
-    t, states = netobs.simulate("ring3", horizon=2.0, seed=5)
+    frame = netobs.simulate("ring3", horizon=2.0, seed=5)
     text = cli("simulate", "--graph", "ring3", "--horizon", "2", "--seed", "5").stdout
     rows = list(csv.reader(io.StringIO(text)))
     assert rows[0] == ["t", "x1", "x2", "x3"]
     values = np.array([[float(v) for v in row[1:]] for row in rows[1:]])
-    np.testing.assert_array_equal(values, states)
-    assert t[1] == 0.1 and len(t) == len(rows) - 1
+    np.testing.assert_array_equal(values, frame.to_numpy())
+    np.testing.assert_allclose(frame.index.to_numpy(), [float(row[0]) for row in rows[1:]], rtol=1e-12)
+    assert list(frame.columns) == [(1, "x"), (2, "x"), (3, "x")] and frame.index.name == "t"
 
 
 def netobs_root():

@@ -67,17 +67,25 @@ class NetobsWarning(UserWarning):
 _GROUPS = ("model", "filter", "window", "racing")
 _DEFAULTS: dict[str, dict[str, Any]] = {
     kind: json.loads(_netobs.defaults(kind))
-    for kind in ("eval", "rank", "greedy", "deltao", "simulate", "benchmarks", "tune", "structure")
+    for kind in ("eval", "rank", "greedy", "deltao", "simulate", "benchmarks", "tune", "structure", "sweep",
+                 "intervention")
 }
 _TABLES = ("benchmarks", "tune")
 _BUILT_IN = ("kuramoto", "rossler")
 
 
 def settings(kind: str = "rank") -> dict[str, Any]:
-    """The keyword settings of ``kind`` (eval, rank, greedy, deltao, simulate, benchmarks, tune) with their defaults.
+    """The keyword settings of a command with their defaults: ``kind`` is eval, rank, greedy, deltao, structure,
+    simulate, benchmarks, tune, sweep (a ranking per draw) or intervention (``sweep(sensors=, against=)``).
 
     ``None`` means the model's own default (e.g. dt is 0.1 for Kuramoto, 0.01 for Rossler).
     """
+    if kind not in _DEFAULTS:
+        raise ValueError(f"settings: no command {kind!r} (one of {', '.join(_DEFAULTS)})")
+    nested = {"sweep": "rank", "intervention": "eval"}.get(kind)
+    if nested is not None:
+        outer = {key: value for key, value in _DEFAULTS[kind].items() if key not in (nested, "shard")}
+        return {**settings(nested), **outer}
     flat: dict[str, Any] = {}
     for key, value in _DEFAULTS[kind].items():
         if key in _GROUPS and kind not in ("simulate", *_TABLES):
@@ -438,6 +446,13 @@ def _supervised(call: Callable[..., Any], request: dict[str, Any], threads: int,
         bar.close()
 
 
+def _html(title: str, frame: Any) -> str:
+    """A notebook's view of a result: its repr above its DataFrame."""
+    from html import escape
+
+    return f"<p><code>{escape(title)}</code></p>{frame._repr_html_()}"
+
+
 def _pandas() -> Any:
     try:
         import pandas
@@ -508,32 +523,16 @@ class Evaluation:
     def __repr__(self) -> str:
         return f"Evaluation(sensors={self.sensors}, eta={self.eta}, runs={self.runs}, diverged={self.diverged})"
 
-
-def _csv_columns(filter_: str, graph: Mapping[str, Any], sets: list[dict[str, Any]]) -> list[str]:
-    """result.csv's columns; the filter's health is ess_fraction (particle filter) or spread_ratio (EnKF); the
-    information bound adds its columns where computed, a directed graph the out-centralities, a graph a set can
-    miss a sink component of the missed sinks."""
-    health = "spread_ratio" if filter_ == "enkf" else "ess_fraction"
-    columns = [
-        "rank", "tie_group", "sensors", "variables", "eta", "eta_q1", "eta_q3",
-        "eta_ci_lo", "eta_ci_hi", "ratio_to_best", "ratio_ci_lo", "ratio_ci_hi", "indistinguishable_from_best",
-        "runs", "diverged", health,
-        "path_length", "p_center", "dynamical_mismatch", "closeness", "degree", "delta_o", "gramian_lambda_min",
-    ]
-    if any("bound" in record for record in sets):
-        columns += ["bound", "efficiency"]
-    if graph.get("directed"):
-        columns += ["out_closeness", "out_degree"]
-    if "structure" in graph:
-        columns.append("missed_sinks")
-    return columns
+    def _repr_html_(self) -> str:
+        return _html(repr(self), self.to_frame())
 
 
 class Ranking:
     """Every sensor set of the requested size(s), best first."""
 
-    def __init__(self, document_json: str, graph: _Graph, warnings_: list[str]) -> None:
+    def __init__(self, document_json: str, columns: list[str], graph: _Graph, warnings_: list[str]) -> None:
         self._json = document_json
+        self._columns = columns  # result.csv's, from the engine
         self.document: dict[str, Any] = json.loads(document_json)
         self.labels = graph.labels(self.document)
         self.config: dict[str, Any] = self.document["config"]
@@ -554,12 +553,13 @@ class Ranking:
     def table(self) -> Any:
         """The columns of result.csv, one row per set; sensors as tuples of node labels."""
         pd = _pandas()
-        columns = _csv_columns(self.config["filter"], self.document["graph"], self.sets)
+        columns = self._columns
         rows = []
         for record in self.sets:
             row = {column: record.get(column) for column in columns}
-            if "missed_sinks" in columns:
-                row["missed_sinks"] = tuple(record.get("missed_sinks", ()))
+            for listed in ("missed_sinks", "sensor_labels"):
+                if listed in columns:
+                    row[listed] = tuple(record.get(listed, ()))
             row["sensors"] = self.sensors(record)
             row["variables"] = tuple(record["variables"])
             for name, key in (("eta_ci", "eta_ci"), ("ratio_ci", "ratio_to_best_ci")):
@@ -595,12 +595,21 @@ class Ranking:
         frame.index.name = "measure"
         return frame
 
+    def to_frame(self) -> Any:
+        """``table`` indexed by the sets' order (1 = best)."""
+        frame = self.table
+        frame.index = _pandas().RangeIndex(1, len(frame) + 1, name="order")
+        return frame
+
     def to_json(self) -> str:
         """The result document, byte for byte the CLI's result.json apart from ``timing``."""
         return self._json
 
     def __repr__(self) -> str:
         return f"Ranking({len(self.sets)} sets, k={self.config['k']}, best={self.best})"
+
+    def _repr_html_(self) -> str:
+        return _html(repr(self), self.to_frame().head(10))
 
 
 class GreedySearch:
@@ -616,6 +625,9 @@ class GreedySearch:
         self.warnings = warnings_
         last = self.document["steps"][-1]
         self.sensors: tuple[Hashable, ...] = tuple(labels[i - 1] for i in last["sensors"])
+        # The search's answer: the set of its last step (k sensors) and that set's score.
+        self.best: tuple[Hashable, ...] = self.sensors
+        self.eta: float | None = last.get("eta")
 
     @property
     def steps(self) -> Any:
@@ -638,11 +650,19 @@ class GreedySearch:
             out[name] = dict(record, sensors=tuple(self.labels[i - 1] for i in record["sensors"]))
         return out
 
+    def to_frame(self) -> Any:
+        """``steps``: one row per step, indexed by the step."""
+        return self.steps
+
     def to_json(self) -> str:
+        """The result document, byte for byte the CLI's greedy.json apart from ``timing``."""
         return self._json
 
     def __repr__(self) -> str:
-        return f"GreedySearch(k={self.config['k']}, sensors={self.sensors})"
+        return f"GreedySearch(k={self.config['k']}, best={self.best}, eta={self.eta})"
+
+    def _repr_html_(self) -> str:
+        return _html(repr(self), self.to_frame())
 
 
 class Sweep:
@@ -685,12 +705,19 @@ class Sweep:
         frame.index.name = "statistic"
         return frame
 
+    def to_frame(self) -> Any:
+        """``draws``: one row per draw, indexed by the draw."""
+        return self.draws
+
     def to_json(self) -> str:
         """The result document, byte for byte the CLI's sweep.json apart from ``timing``."""
         return self._json
 
     def __repr__(self) -> str:
         return f"Sweep(draws={self.config['draws']}, graph={self.config['graph']!r}, verdicts={len(self.verdicts)})"
+
+    def _repr_html_(self) -> str:
+        return _html(repr(self), self.summary)
 
 
 class Benchmarks:
@@ -708,6 +735,10 @@ class Benchmarks:
     def table(self) -> Any:
         """One row per (system, variable), indexed by both."""
         return _pandas().DataFrame(self.rows).set_index(["system", "variable"])
+
+    def to_frame(self) -> Any:
+        """``table``: one row per (system, variable)."""
+        return self.table
 
     def to_json(self) -> str:
         """The result document, as ``sensor-search benchmarks --json`` writes it."""
@@ -752,6 +783,10 @@ class Tuning:
             (r["system"], r["variable"]): r["candidates"][r["proposed"]] for r in self.rows if r["proposed"] is not None
         }
 
+    def to_frame(self) -> Any:
+        """``candidates``: one row per candidate, indexed by system and variable."""
+        return self.candidates
+
     def to_json(self) -> str:
         """The result document, as ``sensor-search tune --json`` writes it."""
         return self._json
@@ -763,10 +798,13 @@ class Tuning:
 class DeltaO:
     """delta_o (eigenvalue and SVD forms), the Gramian and the structural check of one set."""
 
-    def __init__(self, document_json: str, warnings_: list[str]) -> None:
+    def __init__(self, document_json: str, graph: _Graph, warnings_: list[str]) -> None:
         self._json = document_json
         self.document: dict[str, Any] = json.loads(document_json)
         d = self.document
+        labels = graph.labels(d["config"]) if isinstance(d["config"].get("graph"), dict) else graph._labels
+        numbers = d["config"]["sensors"]
+        self.sensors: tuple[Hashable, ...] = tuple(labels[i - 1] if labels else i for i in numbers)
         self.delta_o: float = d["delta_o"]
         self.delta_o_svd: float = d["delta_o_svd"]
         self.resolvable: bool = d["resolvable"]
@@ -776,7 +814,22 @@ class DeltaO:
         self.config: dict[str, Any] = d["config"]
         self.warnings = warnings_
 
+    def to_frame(self) -> Any:
+        """One row (the set, by its sensors' labels or numbers): delta_o, its SVD form, whether it resolves,
+        the Gramian's measures and the structural check."""
+        pd = _pandas()
+        row = {
+            "delta_o": self.delta_o,
+            "delta_o_svd": self.delta_o_svd,
+            "resolvable": self.resolvable,
+            **{f"gramian_{key}": value for key, value in self.gramian.items() if not isinstance(value, (list, dict))},
+            "structurally_observable": self.structurally_observable,
+            "minimum_sensors": self.minimum_sensors,
+        }
+        return pd.DataFrame([row], index=pd.Index([self.sensors], name="sensors", tupleize_cols=False))
+
     def to_json(self) -> str:
+        """The result document, as ``sensor-search deltao --json`` writes it."""
         return self._json
 
     def __repr__(self) -> str:
@@ -853,9 +906,9 @@ def rank(graph: Any = None, k: Any = None, *, threads: int = 0, out: Any = None,
     """Every sensor set of size ``k`` (an int, ``range(a, b + 1)``, ``(a, b)`` or ``"all"``) ranked by eta."""
     g = _graph(graph, settings)
     request = _request("rank", g, dict(settings, k=k))
-    document, warnings_ = _supervised(_netobs.rank, request, threads, out, resume, progress, "filter runs")
+    document, warnings_, columns = _supervised(_netobs.rank, request, threads, out, resume, progress, "filter runs")
     _warn(warnings_)
-    return Ranking(document, g, warnings_)
+    return Ranking(document, columns, g, warnings_)
 
 
 def greedy(graph: Any = None, k: int = 1, *, threads: int = 0, out: Any = None, resume: Any = None,
@@ -907,7 +960,7 @@ def deltao(graph: Any = None, sensors: Any = None, **settings: Any) -> DeltaO:
     request["sensors"] = _sensors(g, sensors)
     document, warnings_ = _netobs.deltao(json.dumps(request))
     _warn(warnings_)
-    return DeltaO(document, warnings_)
+    return DeltaO(document, g, warnings_)
 
 
 def structure(graph: Any = None, sensors: Any = None, **settings: Any) -> Structure:
@@ -921,13 +974,22 @@ def structure(graph: Any = None, sensors: Any = None, **settings: Any) -> Struct
     return Structure(document, g, warnings_)
 
 
-def simulate(graph: Any = None, **settings: Any) -> tuple[np.ndarray, np.ndarray]:
-    """The RK4 truth: times (samples,) and states (samples x variables, node 1's variables first)."""
+def simulate(graph: Any = None, **settings: Any) -> Any:
+    """The truth trajectory as a DataFrame: index ``t`` (every dt from 0), one column per state, named
+    (node label, variable) on a network and by the variable on a single system; ``.to_numpy()`` is the
+    samples x states matrix, node 1's variables first, as ``sensor-search simulate`` writes it."""
+    pd = _pandas()
     g = _graph(graph, settings)
     request = _request("simulate", g, settings)
-    times, states, _names, warnings_ = _netobs.simulate(json.dumps(request))
+    times, states, variables, file_labels, warnings_ = _netobs.simulate(json.dumps(request))
     _warn(warnings_)
-    return times, states
+    index = pd.Index(times, name="t")
+    if request["graph"] is None:
+        return pd.DataFrame(states, index=index, columns=pd.Index(variables, name="variable"))
+    nodes = states.shape[1] // len(variables)
+    labels = g._labels or file_labels or list(range(1, nodes + 1))
+    columns = pd.MultiIndex.from_product([labels, variables], names=["node", "variable"])
+    return pd.DataFrame(states, index=index, columns=columns)
 
 
 def benchmarks(*, threads: int = 0, progress: Progress = True, **settings: Any) -> Benchmarks:
@@ -957,3 +1019,7 @@ def tune(*, threads: int = 0, progress: Progress = True, **settings: Any) -> Tun
         bar.close()
     _warn(warnings_)
     return Tuning(document, tuned_config, warnings_)
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)
