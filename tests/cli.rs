@@ -573,7 +573,8 @@ fn resume_refuses_a_graph_whose_weights_or_direction_changed() {
 }
 
 /// The information bound and the particle-count check give the same bits for
-/// any thread count, and a resumed check recalls its journal in `converge/`.
+/// any thread count, with or without the ranking's journal to take the N_p runs
+/// from, and a resumed check recalls its journal in `converge/`.
 #[test]
 fn the_bound_and_the_particle_count_check_ignore_threads_and_resume() {
     let bound = |threads: &str| {
@@ -618,6 +619,8 @@ fn the_bound_and_the_particle_count_check_ignore_threads_and_resume() {
     assert_eq!(first["convergence"]["sets"].as_array().unwrap().len(), 3);
     assert_eq!(first["convergence"]["check_particles"], 128);
     assert!(std::path::Path::new(out).join("converge/progress.jsonl").exists());
+    // The N_p side comes from the ranking's journal; without --out it runs again, to the same bits.
+    assert!(!std::path::Path::new(out).join("converge/base").exists());
     assert_eq!(check("2", &[]), first);
     let resumed = sensor_search()
         .args(base)

@@ -63,7 +63,7 @@ pub struct ConvergenceRecord {
 
 /// Runs `sets` (with their N_p runs `outcomes`, or `None` to run them again)
 /// at FACTOR·N_p and judges the change; `ranges` normalise η as the result's
-/// do. The check's runs are journalled in `DIR/converge/` (and the N_p runs it
+/// do. The check's runs are journalled in `DIR/converge/` (and N_p runs it
 /// repeats in `DIR/converge/base/`) beside the result's own journal.
 pub(crate) fn check(
     model: &ModelSetup,

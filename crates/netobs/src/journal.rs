@@ -392,6 +392,24 @@ impl Journal for JournalFile {
     }
 }
 
+impl Recorded {
+    /// The outcomes of runs `0..runs` of `set`, in order, if the journal's blocks
+    /// of that set cover them without a gap.
+    pub fn runs_of(&self, set: &SensorSet, layout: &StateLayout, runs: u64) -> Option<Vec<RunOutcome>> {
+        let label = set.label(layout);
+        let mut blocks: Vec<(&BlockKey, &Vec<RunOutcome>)> = self.blocks.iter().filter(|(k, _)| k.0 == label).collect();
+        blocks.sort_by_key(|(k, _)| k.1);
+        let mut outcomes = Vec::with_capacity(runs as usize);
+        for ((_, start, end), block) in blocks {
+            if *start != outcomes.len() as u64 || *end > runs {
+                return None;
+            }
+            outcomes.extend(block.iter().cloned());
+        }
+        (outcomes.len() as u64 == runs).then_some(outcomes)
+    }
+}
+
 /// Writes a journal holding `header` and every block of `sources` (the merge of
 /// shards), for a resume that then runs nothing.
 pub fn write_merged(dir: &Path, header: &Header, sources: &[Recorded]) -> Result<()> {
