@@ -216,16 +216,8 @@ pub struct RacingArgs {
     /// Racing: the best this many candidates always get the full --runs (default: rank 10, greedy 3).
     #[arg(long)]
     pub keep: Option<usize>,
-    /// Racing: a candidate is dropped once each of the --keep leaders beats it over the full --runs at level (1 − confidence)/keep
-    ///
-    /// Racing judges η itself. After n of the R runs it completes the R − n missing runs 200 times by a
-    /// Pólya urn (each added run copies one of those had or added), one completion for every candidate so
-    /// that runs stay paired, and a leader beats c when the completions' differences η_R(c) − η_R(leader)
-    /// have mean − z·sd > 0, z the normal quantile at 1 − (1 − confidence)/keep. Promise: at the
-    /// confidence, no set among the best --keep of the --fixed-runs ranking is dropped, and survivors get
-    /// every run, so their η is the fixed-runs η bit for bit. Assumes the runs are exchangeable (they are
-    /// independent given the truth) and that the runs had represent those to come (at small n the urn
-    /// understates the tails); the repeated looks over rounds are not corrected for.
+    /// Racing: a candidate is dropped once each of the --keep leaders beats it over the full --runs
+    /// at level (1 − confidence)/keep, judged on Pólya-urn completions of the runs (docs/PERFORMANCE.md, "Racing").
     #[arg(long, default_value_t = RacingSettings::default().confidence)]
     pub confidence: f64,
     /// Racing: runs per round between decisions.
