@@ -634,6 +634,33 @@ fn the_bound_and_the_particle_count_check_ignore_threads_and_resume() {
     assert_eq!(without_timing(resumed), first);
 }
 
+/// greedy's check takes its steps' N_p runs from the search's journal: the same
+/// bits as running them again without one.
+#[test]
+fn greedy_converge_reuses_its_journal_to_the_same_bits() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("g");
+    let out = out.to_str().unwrap();
+    let base = [
+        "greedy",
+        "--graph",
+        "chain5",
+        "--k",
+        "2",
+        "--horizon",
+        "10",
+        "--particles",
+        "32",
+        "--runs",
+        "4",
+        "--converge",
+    ];
+    let with_journal = without_timing(run_json(&[&base[..], &["--out", out]].concat()));
+    assert_eq!(with_journal["convergence"]["sets"].as_array().unwrap().len(), 2);
+    assert!(!std::path::Path::new(out).join("converge/base").exists());
+    assert_eq!(without_timing(run_json(&base)), with_journal);
+}
+
 /// Bad input: one line on stderr naming the problem, exit code 2, never a panic.
 #[test]
 fn bad_input_gets_a_one_line_error_and_exit_code_2() {

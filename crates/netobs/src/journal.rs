@@ -333,6 +333,16 @@ impl JournalFile {
         })
     }
 
+    /// Runs `0..runs` of each of `sets` as the file holds them now, if it holds
+    /// them all (a result's sets taken from its journal rather than run again).
+    pub(crate) fn runs_of_all(&self, sets: &[SensorSet], runs: u64) -> Result<Option<Vec<Vec<RunOutcome>>>> {
+        let recorded = Recorded::read(&self.path)?;
+        Ok(sets
+            .iter()
+            .map(|set| recorded.runs_of(set, &self.layout, runs))
+            .collect())
+    }
+
     /// Blocks recalled from the earlier attempt.
     pub fn recalled(&self) -> usize {
         self.recalled.len()

@@ -12,7 +12,7 @@ use serde::Serialize;
 
 use crate::convergence::{self, ConvergenceRecord};
 use crate::error::{Error, Result, input, setting};
-use crate::journal::{Header, JournalFile, Recorded, ShardRecord};
+use crate::journal::{Header, JournalFile, ShardRecord};
 use crate::records::{
     EtaRecord, GraphRecord, HealthRecord, Timing, VERSION, csv_number, degeneracy_warning, unobservable_warning,
 };
@@ -423,15 +423,11 @@ fn execute(request: &RankRequest, session: &Session<'_>, recall_only: bool) -> R
             .collect();
         let ranges = Ranges::of(experiment.truth(), &layout, filter.normalization)?;
         // Their N_p runs are in the ranking's journal; without one they run again.
-        let outcomes = match &journal {
-            Some(journal) => {
-                let recorded = Recorded::read(journal.path())?;
-                top.iter()
-                    .map(|set| recorded.runs_of(set, &layout, filter.runs))
-                    .collect::<Option<Vec<_>>>()
-            }
-            None => None,
-        };
+        let outcomes = journal
+            .as_ref()
+            .map(|j| j.runs_of_all(&top, filter.runs))
+            .transpose()?
+            .flatten();
         let record = convergence::check(
             &model,
             &request.filter,
