@@ -169,3 +169,16 @@ def test_intervention_equals_cli() -> None:
     ratios = result.draws["eta_after"] / result.draws["eta_before"]
     np.testing.assert_array_equal(ratios.to_numpy(), result.draws["ratio"].to_numpy())
     assert list(result.summary.index) == ["log_ratio"]
+
+
+def test_the_committed_example_output_equals_the_cli_result_it_cites() -> None:
+    """examples/python/chain15/ranking.csv (chain15.py, full defaults) has results/chain15-k2-f32's η, set by set."""
+    from conftest import ROOT
+
+    def etas(path, parse) -> dict:
+        with open(path) as f:
+            return {parse(row["sensors"]): float(row["eta"]) for row in csv.DictReader(f)}
+
+    example = etas(ROOT / "examples/python/chain15/ranking.csv", lambda s: tuple(int(v) for v in s.strip("()").split(",")))
+    cli_result = etas(ROOT / "results/chain15-k2-f32/result.csv", lambda s: tuple(int(v) for v in s.split()))
+    assert len(example) == 105 and example == cli_result
