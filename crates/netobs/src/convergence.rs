@@ -15,7 +15,7 @@ use netobs_search::{paired_ratio, spearman};
 use serde::Serialize;
 
 use crate::error::Result;
-use crate::journal::Header;
+use crate::journal::{Header, JournalFile};
 use crate::records::sensors_and_variables;
 use crate::session::Session;
 use crate::settings::FilterSettings;
@@ -61,22 +61,39 @@ pub struct ConvergenceRecord {
     pub verdict: String,
 }
 
-/// Runs `sets` (with their N_p runs `outcomes`, or `None` to run them again)
-/// at FACTOR·N_p and judges the change; `ranges` normalise η as the result's
-/// do. The check's runs are journalled in `DIR/converge/` (and N_p runs it
-/// repeats in `DIR/converge/base/`) beside the result's own journal.
+/// Where the check finds the N_p side of its pairs.
+pub(crate) enum Base<'a> {
+    /// The sets' runs, in order.
+    Runs(Vec<Vec<RunOutcome>>),
+    /// The result's journal, where it holds every run of every set; else (or
+    /// with no journal) the sets run again.
+    Journal(&'a Option<JournalFile>),
+}
+
+/// Runs `sets` at FACTOR·N_p beside their N_p runs (`base`) and judges the
+/// change, warning when η has not converged; `ranges` normalise η as the
+/// result's do. The check's runs are journalled in `DIR/converge/` (and N_p runs
+/// it repeats in `DIR/converge/base/`) beside the result's own journal.
 pub(crate) fn check(
     model: &ModelSetup,
     filter_settings: &FilterSettings,
     filter: &FilterSetup,
     ranges: &Ranges,
     sets: &[SensorSet],
-    outcomes: Option<Vec<Vec<RunOutcome>>>,
+    base: Base<'_>,
     bootstrap: usize,
     session: &Session<'_>,
 ) -> Result<ConvergenceRecord> {
     let layout = model.model.layout();
     let runs = filter.runs;
+    let outcomes = match base {
+        Base::Runs(outcomes) => Some(outcomes),
+        Base::Journal(journal) => journal
+            .as_ref()
+            .map(|j| j.runs_of_all(sets, runs))
+            .transpose()?
+            .flatten(),
+    };
     let monte_carlo = MonteCarlo::new(session.threads)?;
     let journal_dir: Option<PathBuf> = session.journal.map(|d| d.join("converge"));
     fn sub_session<'s>(session: &Session<'s>, dir: &'s Option<PathBuf>) -> Session<'s> {
@@ -245,6 +262,9 @@ pub(crate) fn check(
             why.join(", and ")
         )
     };
+    if !converged {
+        (session.warn)(&verdict);
+    }
     Ok(ConvergenceRecord {
         particles,
         check_particles,

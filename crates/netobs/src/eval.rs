@@ -164,15 +164,12 @@ pub fn evaluate(request: &EvalRequest, session: &Session<'_>) -> Result<Evaluati
                 &filter,
                 &ranges,
                 std::slice::from_ref(&set),
-                Some(vec![outcomes.clone()]),
+                convergence::Base::Runs(vec![outcomes.clone()]),
                 1000,
                 session,
             )
         })
         .transpose()?;
-    if let Some(c) = convergence.as_ref().filter(|c| !c.converged) {
-        (session.warn)(&c.verdict);
-    }
     for warning in [
         divergence_warning(&score),
         degeneracy_warning([&score], filter.config.particles(), layout.dim(), "sets"),

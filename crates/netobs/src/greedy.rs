@@ -350,24 +350,16 @@ pub fn greedy(request: &GreedyRequest, session: &Session<'_>) -> Result<GreedyOu
     let convergence = if request.converge && objective.needs_eta() {
         let chosen: Vec<SensorSet> = result.steps.iter().map(|s| s.set.clone()).collect();
         // The steps' N_p runs are in the search's journal where it has them all; else they run again.
-        let outcomes = journal
-            .as_ref()
-            .map(|j| j.runs_of_all(&chosen, filter.runs))
-            .transpose()?
-            .flatten();
         let record = convergence::check(
             &model,
             &request.filter,
             &filter,
             &ranges,
             &chosen,
-            outcomes,
+            convergence::Base::Journal(&journal),
             1000,
             session,
         )?;
-        if !record.converged {
-            (session.warn)(&record.verdict);
-        }
         Some(record)
     } else {
         None

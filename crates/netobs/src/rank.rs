@@ -423,24 +423,16 @@ fn execute(request: &RankRequest, session: &Session<'_>, recall_only: bool) -> R
             .collect();
         let ranges = Ranges::of(experiment.truth(), &layout, filter.normalization)?;
         // Their N_p runs are in the ranking's journal; without one they run again.
-        let outcomes = journal
-            .as_ref()
-            .map(|j| j.runs_of_all(&top, filter.runs))
-            .transpose()?
-            .flatten();
         let record = convergence::check(
             &model,
             &request.filter,
             &filter,
             &ranges,
             &top,
-            outcomes,
+            convergence::Base::Journal(&journal),
             request.bootstrap,
             session,
         )?;
-        if !record.converged {
-            (session.warn)(&record.verdict);
-        }
         Some(record)
     } else {
         None
