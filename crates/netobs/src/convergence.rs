@@ -67,7 +67,7 @@ pub(crate) enum Base<'a> {
     Runs(Vec<Vec<RunOutcome>>),
     /// The result's journal, where it holds every run of every set; else (or
     /// with no journal) the sets run again.
-    Journal(&'a Option<JournalFile>),
+    Journal(Option<&'a JournalFile>),
 }
 
 /// Runs `sets` at FACTOR·N_p beside their N_p runs (`base`) and judges the

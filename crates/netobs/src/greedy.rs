@@ -350,17 +350,16 @@ pub fn greedy(request: &GreedyRequest, session: &Session<'_>) -> Result<GreedyOu
     let convergence = if request.converge && objective.needs_eta() {
         let chosen: Vec<SensorSet> = result.steps.iter().map(|s| s.set.clone()).collect();
         // The steps' N_p runs are in the search's journal where it has them all; else they run again.
-        let record = convergence::check(
+        Some(convergence::check(
             &model,
             &request.filter,
             &filter,
             &ranges,
             &chosen,
-            convergence::Base::Journal(&journal),
+            convergence::Base::Journal(journal.as_ref()),
             1000,
             session,
-        )?;
-        Some(record)
+        )?)
     } else {
         None
     };

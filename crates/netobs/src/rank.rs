@@ -423,17 +423,16 @@ fn execute(request: &RankRequest, session: &Session<'_>, recall_only: bool) -> R
             .collect();
         let ranges = Ranges::of(experiment.truth(), &layout, filter.normalization)?;
         // Their N_p runs are in the ranking's journal; without one they run again.
-        let record = convergence::check(
+        Some(convergence::check(
             &model,
             &request.filter,
             &filter,
             &ranges,
             &top,
-            convergence::Base::Journal(&journal),
+            convergence::Base::Journal(journal.as_ref()),
             request.bootstrap,
             session,
-        )?;
-        Some(record)
+        )?)
     } else {
         None
     };

@@ -802,9 +802,8 @@ class DeltaO:
         self._json = document_json
         self.document: dict[str, Any] = json.loads(document_json)
         d = self.document
-        labels = graph.labels(d["config"]) if isinstance(d["config"].get("graph"), dict) else graph._labels
-        numbers = d["config"]["sensors"]
-        self.sensors: tuple[Hashable, ...] = tuple(labels[i - 1] if labels else i for i in numbers)
+        labels = graph._labels  # the caller's; a spec or a file's graph keeps the node numbers
+        self.sensors: tuple[Hashable, ...] = tuple(labels[i - 1] if labels else i for i in d["config"]["sensors"])
         self.delta_o: float = d["delta_o"]
         self.delta_o_svd: float = d["delta_o_svd"]
         self.resolvable: bool = d["resolvable"]
