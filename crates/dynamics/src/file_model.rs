@@ -1,12 +1,13 @@
 //! A model file bound to a graph: the compiled network loop around the
 //! interpreted node and edge programs.
 //!
-//! f runs in two passes. Each aggregate's edge program runs over blocks of the
-//! graph's pairs of opposite arcs with one weight and data (one evaluation per pair
-//! a < b, with `_i` = a and `_j` = b; two for a general aggregate), then over
-//! blocks of its lone arcs j → i (one evaluation each, `_i` = i, into i's sum
-//! only), and its values are added into the sums in that order (the graph's
-//! summing order, as every built-in model's). Then the node program runs over
+//! f runs in two passes. Each aggregate's node-side program (its one-ended
+//! subexpressions) runs over blocks of nodes; then its edge program runs over
+//! blocks of the graph's pairs of opposite arcs with one weight and data (one
+//! evaluation per pair a < b, with `_i` = a and `_j` = b; two for a general
+//! aggregate), then over blocks of its lone arcs j → i (one evaluation each,
+//! `_i` = i, into i's sum only), and its values are added into the sums in that
+//! order (the graph's summing order, as every built-in model's). Then the node program runs over
 //! blocks of nodes and writes every variable's rate. Per-node parameters and the
 //! arcs' quantities (weight, edge parameters) are bound here; scalars were folded
 //! at compile time.
@@ -42,6 +43,8 @@ pub struct FileModel {
     arcs: usize,
     /// Registers of the largest program.
     registers: usize,
+    /// Outputs of the largest node-side program.
+    end_values: usize,
 }
 
 impl ModelSpec {
@@ -68,8 +71,14 @@ impl ModelSpec {
         let registers = self
             .aggregates
             .iter()
-            .map(|a| a.program.registers())
+            .flat_map(|a| [a.program.registers(), a.ends.registers()])
             .chain([self.node_program.registers()])
+            .max()
+            .unwrap_or(0);
+        let end_values = self
+            .aggregates
+            .iter()
+            .map(|a| a.ends.outputs().len())
             .max()
             .unwrap_or(0);
         let arcs = graph.arc_count();
@@ -95,6 +104,7 @@ impl ModelSpec {
             arc_values,
             arcs,
             registers,
+            end_values,
         })
     }
 }
@@ -231,14 +241,16 @@ impl FileModel {
     }
 
     fn scratch_len(&self) -> usize {
-        self.registers * BLOCK + self.spec.aggregates.len() * self.nodes
+        self.registers * BLOCK + (self.spec.aggregates.len() + self.end_values) * self.nodes
     }
 }
 
 /// Loads for a block of edges (own end, other end) and their arcs' indices;
-/// `flip` swaps which end is `_i`.
+/// `flip` swaps which end is `_i`. Node-side value k of node i is at
+/// `ends[k · N + i]`.
 struct EdgeBlock<'a, S> {
     x: &'a [S],
+    ends: &'a [S],
     edges: &'a [(usize, usize)],
     arcs: &'a [usize],
     flip: bool,
@@ -271,6 +283,12 @@ impl<S: Scalar> Loader<S> for EdgeBlock<'_, S> {
                     *o = S::constant(values[a]);
                 }
             }
+            Source::End(k, side) => {
+                let values = &self.ends[k * self.model.nodes..(k + 1) * self.model.nodes];
+                for (o, e) in out.iter_mut().zip(self.edges) {
+                    *o = values[end(e, side)];
+                }
+            }
             Source::Aggregate(_) => unreachable!("edge programs read no aggregates"),
         }
     }
@@ -301,7 +319,7 @@ impl<S: Scalar> Loader<S> for NodeBlock<'_, S> {
                 }
             }
             Source::Aggregate(a) => out.copy_from_slice(&self.sums[a * n + start..a * n + start + out.len()]),
-            Source::Edge(_) => unreachable!("node programs read no arc quantities"),
+            Source::Edge(_) | Source::End(..) => unreachable!("node programs read no arc quantities"),
         }
     }
 }
@@ -323,16 +341,35 @@ impl VectorField for FileModel {
         if scratch.len() != len {
             scratch.resize(len, S::constant(0.0));
         }
-        let (registers, sums) = scratch.split_at_mut(self.registers * BLOCK);
-        let (regs, _) = registers.as_chunks_mut::<BLOCK>();
-        sums.fill(S::constant(0.0));
         let n = self.nodes;
+        let (registers, rest) = scratch.split_at_mut(self.registers * BLOCK);
+        let (regs, _) = registers.as_chunks_mut::<BLOCK>();
+        let (sums, ends) = rest.split_at_mut(self.spec.aggregates.len() * n);
+        sums.fill(S::constant(0.0));
         for (a, aggregate) in self.spec.aggregates.iter().enumerate() {
+            for start in (0..n).step_by(BLOCK) {
+                let count = BLOCK.min(n - start);
+                aggregate.ends.run(
+                    regs,
+                    count,
+                    &NodeBlock {
+                        x,
+                        sums: &[],
+                        start,
+                        model: self,
+                    },
+                );
+                for (k, &r) in aggregate.ends.outputs().iter().enumerate() {
+                    ends[k * n + start..k * n + start + count].copy_from_slice(&regs[r][..count]);
+                }
+            }
+            let ends = &*ends;
             let sum = &mut sums[a * n..(a + 1) * n];
             let out = aggregate.program.outputs()[0];
             for (block, arcs) in self.pairs.chunks(BLOCK).zip(self.pair_arcs.chunks(BLOCK)) {
                 let loader = |flip| EdgeBlock {
                     x,
+                    ends,
                     edges: block,
                     arcs,
                     flip,
@@ -367,6 +404,7 @@ impl VectorField for FileModel {
             for (block, arcs) in self.lone.chunks(BLOCK).zip(self.lone_arcs.chunks(BLOCK)) {
                 let loader = EdgeBlock {
                     x,
+                    ends,
                     edges: block,
                     arcs,
                     flip: false,

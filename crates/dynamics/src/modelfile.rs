@@ -45,12 +45,14 @@ impl Symmetry {
     }
 }
 
-/// A named edge aggregate, compiled.
+/// A named edge aggregate, compiled: `program` runs per edge, loading the
+/// values `ends` computes once per node ([`Builder::split_ends`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Aggregate {
     pub name: String,
     pub symmetry: Symmetry,
     pub program: Program,
+    pub ends: Program,
 }
 
 /// How a per-node parameter gets its N values.
@@ -634,13 +636,20 @@ impl Doc<'_> {
             let e = expr::parse(text).map_err(|e| self.error(self.at(base, e.span.start), e.message))?;
             let mut b = Builder::default();
             let id = self.lower(&mut b, &e, &Scope { edge: true, ..scope }, base)?;
-            let program = b.finish(&[id]);
-            check_symmetry(&program, *symmetry, variables.len(), &parameters, &edge_parameters)
-                .map_err(|reason| self.error(base, format!("aggregate `{aname}`: {reason}")))?;
+            check_symmetry(
+                &b.finish(&[id]),
+                *symmetry,
+                variables.len(),
+                &parameters,
+                &edge_parameters,
+            )
+            .map_err(|reason| self.error(base, format!("aggregate `{aname}`: {reason}")))?;
+            let split = b.split_ends(id);
             aggregates.push(Aggregate {
                 name: aname.clone(),
                 symmetry: *symmetry,
-                program,
+                program: split.edge,
+                ends: split.ends,
             });
         }
 
@@ -1221,6 +1230,7 @@ impl Loader<f64> for PairLoader<'_> {
             Source::Param(p, Side::Neighbour) => self.neighbour_params[p],
             Source::Edge(k) => self.edge[k],
             Source::Aggregate(_) => unreachable!("edge programs read no aggregates"),
+            Source::End(..) => unreachable!("checked before the split"),
         };
         out.fill(v);
     }

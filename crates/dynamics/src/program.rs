@@ -39,6 +39,9 @@ pub enum Source {
     /// Quantity `k` of the arc (edge programs only): 0 its weight, k ≥ 1 edge
     /// parameter k − 1.
     Edge(usize),
+    /// Value `k` of the aggregate's node-side program at one end (edge programs
+    /// split by [`Builder::split_ends`] only).
+    End(usize, Side),
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -343,6 +346,135 @@ impl Builder {
     }
 }
 
+/// Which ends of an edge a value reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Ends {
+    /// Constants only.
+    Neither,
+    One(Side),
+    /// Both ends, or the arc's quantities.
+    Both,
+}
+
+impl Ends {
+    fn and(self, other: Ends) -> Ends {
+        match (self, other) {
+            (Ends::Neither, e) | (e, Ends::Neither) => e,
+            (Ends::One(a), Ends::One(b)) if a == b => Ends::One(a),
+            _ => Ends::Both,
+        }
+    }
+}
+
+/// An edge program split by [`Builder::split_ends`]: `ends` runs once per node
+/// and its outputs are what `edge` loads as [`Source::End`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SplitEdge {
+    pub edge: Program,
+    pub ends: Program,
+}
+
+impl Builder {
+    /// The edge program computing `output` with every one-ended subexpression
+    /// (an operation reading the variables and parameters of one end only, as
+    /// `1 / (1 + exp(−λ (v_j − Θ)))`) moved into a node program evaluated once per
+    /// node, so an edge pays a load instead of the expression. The values are
+    /// those of the same instructions on the same operands: the split program
+    /// computes the unsplit one's bits. f(x_i) and f(x_j) share one node value.
+    pub fn split_ends(&self, output: Id) -> SplitEdge {
+        // Children precede their parents in `nodes`.
+        let mut ends_of: Vec<Ends> = Vec::with_capacity(self.nodes.len());
+        for &node in &self.nodes {
+            let e = match node {
+                Node::Const(_) => Ends::Neither,
+                Node::Load(Source::Var(_, side) | Source::Param(_, side)) => Ends::One(side),
+                Node::Load(_) => Ends::Both,
+                node => children(node).into_iter().fold(Ends::Neither, |e, c| e.and(ends_of[c])),
+            };
+            ends_of.push(e);
+        }
+        let (mut edge, mut ends) = (Builder::default(), Builder::default());
+        let mut end_outputs: Vec<Id> = Vec::new();
+        let mut copied: HashMap<Id, Id> = HashMap::new();
+        let root = self.copy_edge(output, &ends_of, &mut edge, &mut ends, &mut end_outputs, &mut copied);
+        SplitEdge {
+            edge: edge.finish(&[root]),
+            ends: ends.finish(&end_outputs),
+        }
+    }
+
+    /// Node `id` copied into `edge`, its maximal one-ended operations into `ends`.
+    fn copy_edge(
+        &self,
+        id: Id,
+        ends_of: &[Ends],
+        edge: &mut Builder,
+        ends: &mut Builder,
+        end_outputs: &mut Vec<Id>,
+        copied: &mut HashMap<Id, Id>,
+    ) -> Id {
+        if let Some(&c) = copied.get(&id) {
+            return c;
+        }
+        let node = self.nodes[id];
+        let c = match (ends_of[id], node) {
+            (Ends::One(side), Node::Unary(..) | Node::Binary(..) | Node::WithConst(..) | Node::SinSub(..)) => {
+                let value = self.copy_one_ended(id, ends, &mut HashMap::new());
+                let k = end_outputs.iter().position(|&o| o == value).unwrap_or_else(|| {
+                    end_outputs.push(value);
+                    end_outputs.len() - 1
+                });
+                edge.push(Node::Load(Source::End(k, side)))
+            }
+            _ => {
+                let mut child = |c| self.copy_edge(c, ends_of, edge, ends, end_outputs, copied);
+                let node = match node {
+                    Node::Const(_) | Node::Load(_) => node,
+                    Node::Unary(op, a) => Node::Unary(op, child(a)),
+                    Node::WithConst(op, a, k) => Node::WithConst(op, child(a), k),
+                    Node::Binary(op, a, b) => {
+                        let a = child(a);
+                        Node::Binary(op, a, child(b))
+                    }
+                    Node::SinSub(a, b) => {
+                        let a = child(a);
+                        Node::SinSub(a, child(b))
+                    }
+                };
+                edge.push(node)
+            }
+        };
+        copied.insert(id, c);
+        c
+    }
+
+    /// One-ended node `id` copied into the node program, read at the node itself.
+    fn copy_one_ended(&self, id: Id, ends: &mut Builder, copied: &mut HashMap<Id, Id>) -> Id {
+        if let Some(&c) = copied.get(&id) {
+            return c;
+        }
+        let mut child = |c| self.copy_one_ended(c, ends, copied);
+        let node = match self.nodes[id] {
+            Node::Load(Source::Var(v, _)) => Node::Load(Source::Var(v, Side::Own)),
+            Node::Load(Source::Param(p, _)) => Node::Load(Source::Param(p, Side::Own)),
+            node @ (Node::Const(_) | Node::Load(_)) => node,
+            Node::Unary(op, a) => Node::Unary(op, child(a)),
+            Node::WithConst(op, a, k) => Node::WithConst(op, child(a), k),
+            Node::Binary(op, a, b) => {
+                let a = child(a);
+                Node::Binary(op, a, child(b))
+            }
+            Node::SinSub(a, b) => {
+                let a = child(a);
+                Node::SinSub(a, child(b))
+            }
+        };
+        let c = ends.push(node);
+        copied.insert(id, c);
+        c
+    }
+}
+
 fn children(node: Node) -> Vec<Id> {
     match node {
         Node::Const(_) | Node::Load(_) => vec![],
@@ -574,6 +706,89 @@ mod tests {
         );
         let minus = b.constant(-1.0);
         assert!(b.unary(Unary::Ln, minus, &S).unwrap_err().message.contains("NaN"));
+    }
+
+    /// Loads for one edge: each end's two variables and the arc's weight; the
+    /// node-side values of both ends when the program is split.
+    struct EdgeValues {
+        own: [f64; 2],
+        neighbour: [f64; 2],
+        weight: f64,
+        ends: [Vec<f64>; 2],
+    }
+
+    impl Loader<f64> for EdgeValues {
+        fn load(&self, source: Source, out: &mut [f64]) {
+            out.fill(match source {
+                Source::Var(v, Side::Own) => self.own[v],
+                Source::Var(v, Side::Neighbour) => self.neighbour[v],
+                Source::Edge(0) => self.weight,
+                Source::End(k, Side::Own) => self.ends[0][k],
+                Source::End(k, Side::Neighbour) => self.ends[1][k],
+                _ => panic!("not in this test"),
+            });
+        }
+    }
+
+    /// A split edge program computes the unsplit one's bits, pays one node value
+    /// for f(x_i) and f(x_j), and keeps bare loads and two-ended terms per edge.
+    #[test]
+    fn one_ended_subexpressions_move_to_the_nodes_with_the_same_bits() {
+        let mut b = Builder::default();
+        let (vi, wi) = (b.load(Source::Var(0, Side::Own)), b.load(Source::Var(1, Side::Own)));
+        let (vj, wj) = (
+            b.load(Source::Var(0, Side::Neighbour)),
+            b.load(Source::Var(1, Side::Neighbour)),
+        );
+        let weight = b.load(Source::Edge(0));
+        // weight / (1 + exp(−10 v_j)) + tanh(v_i · w_i) − tanh(v_j · w_j) + sin(v_j − v_i) · w_j
+        let minus_ten = b.constant(-10.0);
+        let scaled = b.binary(Binary::Mul, vj, minus_ten, &S).unwrap();
+        let e = b.unary(Unary::Exp, scaled, &S).unwrap();
+        let one = b.constant(1.0);
+        let denominator = b.binary(Binary::Add, one, e, &S).unwrap();
+        let sigmoid = b.binary(Binary::Div, weight, denominator, &S).unwrap();
+        let pi = b.binary(Binary::Mul, vi, wi, &S).unwrap();
+        let pj = b.binary(Binary::Mul, vj, wj, &S).unwrap();
+        let (ti, tj) = (
+            b.unary(Unary::Tanh, pi, &S).unwrap(),
+            b.unary(Unary::Tanh, pj, &S).unwrap(),
+        );
+        let difference = b.binary(Binary::Sub, ti, tj, &S).unwrap();
+        let d = b.binary(Binary::Sub, vj, vi, &S).unwrap();
+        let sine = b.unary(Unary::Sin, d, &S).unwrap();
+        let coupled = b.binary(Binary::Mul, sine, wj, &S).unwrap();
+        let partial = b.binary(Binary::Add, sigmoid, difference, &S).unwrap();
+        let g = b.binary(Binary::Add, partial, coupled, &S).unwrap();
+
+        let whole = b.finish(&[g]);
+        let split = b.split_ends(g);
+        // 1 + exp(−10 v) and tanh(v · w), once per node each.
+        assert_eq!(split.ends.outputs().len(), 2);
+        assert!(!split.edge.instructions.iter().any(|i| matches!(i, Instr::Unary { .. })));
+        let mut rng = crate::stream::seeded(7);
+        for _ in 0..100 {
+            let mut draw = || rand::RngExt::random_range(&mut rng, -3.0..3.0);
+            let (own, neighbour, weight) = ([draw(), draw()], [draw(), draw()], draw());
+            let node = |x: [f64; 2]| {
+                let p = &split.ends;
+                let mut regs = vec![[0.0; BLOCK]; p.registers()];
+                p.run(&mut regs, 1, &Values(&x));
+                p.outputs().iter().map(|&r| regs[r][0]).collect::<Vec<f64>>()
+            };
+            let values = EdgeValues {
+                own,
+                neighbour,
+                weight,
+                ends: [node(own), node(neighbour)],
+            };
+            let value = |p: &Program| {
+                let mut regs = vec![[0.0; BLOCK]; p.registers()];
+                p.run(&mut regs, 1, &values);
+                regs[p.outputs()[0]][0]
+            };
+            assert_eq!(value(&whole).to_bits(), value(&split.edge).to_bits());
+        }
     }
 
     /// Registers are reused once dead, never as the destination of an
