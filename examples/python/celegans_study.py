@@ -11,7 +11,7 @@ chemical synapses (configs/models/fhn-connectome.toml, the GraphML's `gap` and
   and for chemical synapses and gap junctions together: the sink components of the
   influence graph, the fewest sensor neurons that meet every one, one such set;
 - runs an EnKF greedy search for k = 1 … 20 (journalled in RESULTS_DIR/greedy/,
-  resumable), each step's candidates pre-screened to the 30 that lower the total
+  resumable), each step's candidates pre-screened to the 15 that lower the total
   path length most;
 - evaluates, on the same runs, the nested sets of the k neurons of highest
   in-degree, of highest out-degree and of highest closeness (toward the neuron:
@@ -43,7 +43,7 @@ K = 20
 # membrane potential measured; the EnKF with 50 members localised to 2 hops.
 SETTINGS: dict[str, Any] = dict(model=MODEL, measure="v", horizon=100.0, dt=0.1, filter="enkf", particles=50,
                                 localize=2, runs=10)
-SHORTLIST = 30
+SHORTLIST = 15
 
 
 def evaluate(out: Path, name: str, sensors: list[str]) -> tuple[float, float, float]:
