@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use anyhow::Result;
 use netobs::engine::{Graph, Ranking, StateLayout};
-use netobs::{RankDocument, RankOutcome, RankRequest, SetRecord};
+use netobs::{RankDocument, RankOutcome, SetRecord};
 
 use crate::args::RankArgs;
 use crate::output::{self, cell};
@@ -17,25 +17,17 @@ const OBSERVABILITY_MEASURES: [&str; 3] = ["delta_o", "gramian_lambda_min", "gra
 
 pub fn run(args: &RankArgs) -> Result<()> {
     let request = args.request()?;
-    execute(&request, &args.output, args.log_scale, netobs::rank)
+    execute(&args.output, args.log_scale, |session| netobs::rank(&request, session))
 }
 
-/// The ranking whose every block is in the `--resume` journal (written by
-/// `merge`): computing any run is an error.
-pub fn run_recalled(request: &RankRequest, output: &crate::args::OutputArgs) -> Result<()> {
-    execute(request, output, false, netobs::rank_recalled)
-}
-
-type Ranker = fn(&RankRequest, &netobs::Session<'_>) -> netobs::Result<RankOutcome>;
-
-fn execute(
-    request: &RankRequest,
+/// Runs `ranker` under the session `output_args` asks for; prints and writes its result.
+pub fn execute(
     output_args: &crate::args::OutputArgs,
     log_scale: bool,
-    ranker: Ranker,
+    ranker: impl FnOnce(&netobs::Session<'_>) -> netobs::Result<RankOutcome>,
 ) -> Result<()> {
     let bar = output::Bar(output::progress_bar(0, output_args.result.quiet, "filter runs"));
-    let outcome = ranker(request, &setup::session(output_args, &bar)).map_err(cli_error)?;
+    let outcome = ranker(&setup::session(output_args, &bar)).map_err(cli_error)?;
     bar.0.finish_and_clear();
     let RankOutcome {
         document,

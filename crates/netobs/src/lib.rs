@@ -22,6 +22,7 @@ mod error;
 mod eval;
 mod greedy;
 pub mod journal;
+mod merge;
 mod rank;
 mod records;
 mod session;
@@ -41,6 +42,7 @@ pub use deltao::{DeltaoConfig, DeltaoDocument, DeltaoOutcome, GramianRecord, del
 pub use error::{Error, Result, render_names};
 pub use eval::{EvalConfig, EvalDocument, Evaluation, evaluate};
 pub use greedy::{Comparison, GreedyConfig, GreedyDocument, GreedyOutcome, SetEtaRecord, StepRecord, greedy};
+pub use merge::merge;
 pub use rank::{CorrelationRecord, MAX_SETS, RankConfig, RankDocument, RankOutcome, SetRecord, rank, rank_recalled};
 pub use records::{
     EtaRecord, GraphRecord, HealthRecord, StructureRecord, Timing, VERSION, csv_number, sensor_labels,

@@ -245,6 +245,23 @@ fn rank<'py>(
     Ok((json, warnings, outcome.document.csv_columns()))
 }
 
+/// `merge`: the shards journalled in `shards` joined in `out`, ranked from the
+/// merged journal: (document JSON, warnings, result.csv's columns) as `rank`.
+#[pyfunction]
+#[pyo3(signature = (shards, out, threads=0, progress=None))]
+fn merge<'py>(
+    py: Python<'py>,
+    shards: Vec<PathBuf>,
+    out: PathBuf,
+    threads: usize,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<(String, Vec<String>, Vec<&'static str>)> {
+    let supervision = Supervision::new(py, threads, Some(out.clone()), true, progress);
+    let (outcome, warnings) = supervision.run(|session| netobs::merge(&shards, &out, session))?;
+    let json = netobs::to_json(&outcome.document).map_err(exception)?;
+    Ok((json, warnings, outcome.document.csv_columns()))
+}
+
 /// `greedy`: (document JSON, warnings).
 #[pyfunction]
 #[pyo3(signature = (request_json, threads=0, journal=None, resume=false, progress=None))]
@@ -364,6 +381,7 @@ fn _netobs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(defaults, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(rank, m)?)?;
+    m.add_function(wrap_pyfunction!(merge, m)?)?;
     m.add_function(wrap_pyfunction!(greedy, m)?)?;
     m.add_function(wrap_pyfunction!(deltao, m)?)?;
     m.add_function(wrap_pyfunction!(structure, m)?)?;

@@ -69,6 +69,24 @@ def test_rank_to_json_equals_result_json(tmp_path) -> None:
         assert str(row["indistinguishable_from_best"]).lower() == written_row["indistinguishable_from_best"]
 
 
+def test_merge_equals_cli_merge_and_the_unsharded_ranking(tmp_path) -> None:
+    settings = dict(k=2, bootstrap=50, fixed_runs=True, progress=False, **FAST)
+    whole = netobs.rank("chain5", **settings)
+    shards = [tmp_path / f"s{i}" for i in (1, 2)]
+    for i, shard in enumerate(shards, start=1):
+        netobs.rank("chain5", shard=f"{i}/2", out=shard, **settings)
+    merged = netobs.merge(shards, out=tmp_path / "py", progress=False)
+    cli("merge", *map(str, shards), "--out", str(tmp_path / "cli"), "--quiet")
+    written = json.loads((tmp_path / "cli" / "result.json").read_text())
+    assert without_timing(json.loads(merged.to_json())) == without_timing(written)
+    assert merged.document["sets"] == whole.document["sets"]
+    assert (tmp_path / "py" / "progress.jsonl").read_text() == (tmp_path / "cli" / "progress.jsonl").read_text()
+    with pytest.raises(ValueError, match="shards missing: 2/2"):
+        netobs.merge(shards[:1], out=tmp_path / "one", progress=False)
+    with pytest.raises(ValueError, match=r"is not a shard \(ran without shard\)"):
+        netobs.merge([tmp_path / "py"], out=tmp_path / "again", progress=False)
+
+
 def test_rossler_float_settings_equal_cli() -> None:
     settings = dict(model="rossler", coupling=0.2, sigma_w=0.02, sigma_v=0.05, precision="f64", **FAST)
     result = netobs.evaluate("ring4", [2], progress=False, **settings)

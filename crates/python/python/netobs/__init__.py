@@ -46,6 +46,7 @@ __all__ = [
     "deltao",
     "evaluate",
     "greedy",
+    "merge",
     "rank",
     "Sweep",
     "Tuning",
@@ -908,6 +909,20 @@ def rank(graph: Any = None, k: Any = None, *, threads: int = 0, out: Any = None,
     document, warnings_, columns = _supervised(_netobs.rank, request, threads, out, resume, progress, "filter runs")
     _warn(warnings_)
     return Ranking(document, columns, g, warnings_)
+
+
+def merge(shards: Iterable[Any], *, out: Any, threads: int = 0, progress: Progress = True) -> Ranking:
+    """The shards of one ranking (``rank(..., shard="I/N", out=DIR)`` for I = 1..N) joined in ``out``
+    (``sensor-search merge``): their journals checked and merged into ``out``'s, the ranking computed
+    from it without running anything. Node labels are the graph file's, else 1..N."""
+    bar = _ProgressBar(progress, "filter runs")
+    try:
+        document, warnings_, columns = _netobs.merge([os.fspath(s) for s in shards], os.fspath(out), threads,
+                                                     bar.callback)
+    finally:
+        bar.close()
+    _warn(warnings_)
+    return Ranking(document, columns, _Graph(None, None), warnings_)
 
 
 def greedy(graph: Any = None, k: int = 1, *, threads: int = 0, out: Any = None, resume: Any = None,

@@ -39,6 +39,12 @@ def rank(
     resume: bool = False,
     progress: _Callback = None,
 ) -> tuple[str, list[str], list[str]]: ...
+def merge(
+    shards: list[str],
+    out: str,
+    threads: int = 0,
+    progress: _Callback = None,
+) -> tuple[str, list[str], list[str]]: ...
 def greedy(
     request_json: str,
     threads: int = 0,
