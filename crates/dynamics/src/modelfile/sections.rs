@@ -16,7 +16,7 @@ use super::{
 use crate::DynamicsError;
 use crate::error::shown;
 use crate::expr;
-use crate::program::{Builder, Id};
+use crate::program::{Builder, Id, Program};
 
 const TOP_KEYS: &[&str] = &[
     "name",
@@ -44,18 +44,61 @@ impl Doc<'_> {
         if let Some(d) = get("description") {
             self.string(d, "description")?;
         }
+        let mut names = Names::default();
+        let variables = self.variables(get("variables"), root_at, &mut names)?;
+        let (mut scalars, mut parameters) = self.parameters(get("parameters"), &mut names)?;
+        self.apply_overrides(&name, &mut scalars, &mut parameters)?;
+        let edge_parameters = self.edge_parameters(get("edge_parameters"), &mut names)?;
+        let declared = self.aggregate_declarations(get("aggregates"), &mut names)?;
 
-        // Names: variables, parameters, aggregates, unique and not reserved.
-        let mut taken: HashMap<String, &'static str> = HashMap::new();
-        let mut claim = |name: &str, at: usize, kind: &'static str| -> Result<(), DynamicsError> {
-            self.check_name(name, at, kind)?;
-            if let Some(previous) = taken.insert(name.to_string(), kind) {
-                return Err(self.error(at, format!("`{}` is already a {previous}", shown(name))));
-            }
-            Ok(())
+        let aggregate_names: Vec<String> = declared.iter().map(|a| a.0.clone()).collect();
+        let edge_names: Vec<String> = edge_parameters.iter().map(|e| e.name.clone()).collect();
+        let parameter_names: Vec<String> = parameters.iter().map(|p| p.name.clone()).collect();
+        let scope = Scope {
+            edge: false,
+            variables: &variables,
+            parameters: &parameter_names,
+            edge_parameters: &edge_names,
+            scalars: &scalars,
+            aggregates: &aggregate_names,
         };
-        let variables_value = get("variables")
-            .ok_or_else(|| self.error(root_at, "no `variables` list (e.g. variables = [\"x\", \"y\"])"))?;
+        let aggregates = declared
+            .iter()
+            .map(|&(ref aname, sum, symmetry)| {
+                let edge_scope = Scope { edge: true, ..scope };
+                self.aggregate(aname, sum, symmetry, &edge_scope, &parameters, &edge_parameters)
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let node_program = self.equations(get("equations"), root_at, &scope)?;
+        let initial = self.initial(get("initial"), &variables)?;
+        let defaults = self.defaults(get("defaults"), &variables)?;
+        let mismatch = self.mismatch(get("mismatch"), &parameters)?;
+        Ok(ModelSpec {
+            file: self.file.to_string(),
+            name,
+            source: self.text.to_string(),
+            variables,
+            parameters,
+            edge_parameters,
+            scalars,
+            aggregates,
+            node_program,
+            initial,
+            defaults,
+            mismatch,
+            overrides: self.overrides.to_vec(),
+        })
+    }
+
+    /// `variables = [...]`: 1 to [`MAX_VARIABLES`] names, none ending in a digit.
+    fn variables(
+        &self,
+        value: Option<&Value<'_>>,
+        root_at: usize,
+        names: &mut Names,
+    ) -> Result<Vec<String>, DynamicsError> {
+        let variables_value =
+            value.ok_or_else(|| self.error(root_at, "no `variables` list (e.g. variables = [\"x\", \"y\"])"))?;
         let DeValue::Array(items) = variables_value.get_ref() else {
             return Err(self.error(variables_value.span().start, "`variables` must be a list of names"));
         };
@@ -68,7 +111,7 @@ impl Doc<'_> {
         let mut variables = Vec::new();
         for item in items.iter() {
             let v = self.string(item, "a variable name")?;
-            claim(v, self.content_start(item), "variable")?;
+            names.claim(self, v, self.content_start(item), "variable")?;
             if v.ends_with(|c: char| c.is_ascii_digit()) {
                 return Err(self.error(
                     self.content_start(item),
@@ -79,20 +122,33 @@ impl Doc<'_> {
             }
             variables.push(v.to_string());
         }
+        Ok(variables)
+    }
 
-        // Parameters: scalars fold into the programs; the rest are per node.
+    /// `[parameters]`: scalars (folded into the programs) and per-node parameters.
+    fn parameters(&self, table: Option<&Value<'_>>, names: &mut Names) -> Result<Parameters, DynamicsError> {
         let mut scalars = Vec::new();
         let mut parameters = Vec::new();
-        if let Some(table) = get("parameters") {
+        if let Some(table) = table {
             for (key, value) in sorted(self.table(table, "[parameters]")?) {
                 let pname = key.get_ref().to_string();
-                claim(&pname, key.span().start, "parameter")?;
+                names.claim(self, &pname, key.span().start, "parameter")?;
                 match self.parameter(&pname, value)? {
                     Parameter::Scalar(v) => scalars.push((pname, v)),
                     Parameter::PerNode(spec) => parameters.push(spec),
                 }
             }
         }
+        Ok((scalars, parameters))
+    }
+
+    /// The parameters set from outside the file (`--param NAME=VALUE`) over the file's values.
+    fn apply_overrides(
+        &self,
+        name: &str,
+        scalars: &mut [(String, f64)],
+        parameters: &mut [NodeParameterSpec],
+    ) -> Result<(), DynamicsError> {
         for (pname, value) in self.overrides {
             if !value.is_finite() {
                 return Err(DynamicsError::parameter(
@@ -117,19 +173,26 @@ impl Doc<'_> {
                     shown(pname),
                     format!(
                         "model `{}` has no such parameter (its parameters: {})",
-                        shown(&name),
+                        shown(name),
                         known.join(", ")
                     ),
                 ));
             }
         }
+        Ok(())
+    }
 
-        // Edge parameters: arc quantities from the graph's edge attributes.
+    /// `[edge_parameters]`: arc quantities from the graph's edge attributes.
+    fn edge_parameters(
+        &self,
+        table: Option<&Value<'_>>,
+        names: &mut Names,
+    ) -> Result<Vec<EdgeParameterSpec>, DynamicsError> {
         let mut edge_parameters = Vec::new();
-        if let Some(table) = get("edge_parameters") {
+        if let Some(table) = table {
             for (key, value) in sorted(self.table(table, "[edge_parameters]")?) {
                 let ename = key.get_ref().to_string();
-                claim(&ename, key.span().start, "edge parameter")?;
+                names.claim(self, &ename, key.span().start, "edge parameter")?;
                 let what = format!("edge parameter `{ename}`");
                 let t = self.table(value, &what)?;
                 self.known_keys(t, &["attribute", "default"], &what)?;
@@ -154,13 +217,20 @@ impl Doc<'_> {
                 });
             }
         }
+        Ok(edge_parameters)
+    }
 
-        // Aggregates.
+    /// `[aggregates]`: each name with its `sum` expression and declared symmetry.
+    fn aggregate_declarations<'a, 'i>(
+        &self,
+        table: Option<&'a Value<'i>>,
+        names: &mut Names,
+    ) -> Result<Vec<(String, &'a Value<'i>, Symmetry)>, DynamicsError> {
         let mut aggregate_decls = Vec::new();
-        if let Some(table) = get("aggregates") {
+        if let Some(table) = table {
             for (key, value) in sorted(self.table(table, "[aggregates]")?) {
                 let aname = key.get_ref().to_string();
-                claim(&aname, key.span().start, "aggregate")?;
+                names.claim(self, &aname, key.span().start, "aggregate")?;
                 let what = format!("aggregate `{aname}`");
                 let t = self.table(value, &what)?;
                 self.known_keys(t, &["sum", "symmetry"], &what)?;
@@ -192,45 +262,52 @@ impl Doc<'_> {
                 aggregate_decls.push((aname, sum, symmetry));
             }
         }
-        let aggregate_names: Vec<String> = aggregate_decls.iter().map(|a| a.0.clone()).collect();
-        let edge_names: Vec<String> = edge_parameters.iter().map(|e| e.name.clone()).collect();
-        let scope = Scope {
-            edge: false,
-            variables: &variables,
-            parameters: &parameters.iter().map(|p| p.name.clone()).collect::<Vec<_>>(),
-            edge_parameters: &edge_names,
-            scalars: &scalars,
-            aggregates: &aggregate_names,
-        };
+        Ok(aggregate_decls)
+    }
 
-        let mut aggregates = Vec::new();
-        for (aname, sum, symmetry) in &aggregate_decls {
-            let what = format!("the sum of aggregate `{aname}`");
-            let text = self.string(sum, &what)?;
-            let base = self.content_start(sum);
-            let e = expr::parse(text).map_err(|e| self.error(self.at(base, e.span.start), e.message))?;
-            let mut b = Builder::default();
-            let id = self.lower(&mut b, &e, &Scope { edge: true, ..scope }, base)?;
-            check_symmetry(
-                &b.finish(&[id]),
-                *symmetry,
-                variables.len(),
-                &parameters,
-                &edge_parameters,
-            )
-            .map_err(|reason| self.error(base, format!("aggregate `{aname}`: {reason}")))?;
-            let split = b.split_ends(id);
-            aggregates.push(Aggregate {
-                name: aname.clone(),
-                symmetry: *symmetry,
-                program: split.edge,
-                ends: split.ends,
-            });
-        }
+    /// One aggregate's sum compiled, its symmetry checked, its one-ended parts split off.
+    fn aggregate(
+        &self,
+        aname: &str,
+        sum: &Value<'_>,
+        symmetry: Symmetry,
+        scope: &Scope<'_>,
+        parameters: &[NodeParameterSpec],
+        edge_parameters: &[EdgeParameterSpec],
+    ) -> Result<Aggregate, DynamicsError> {
+        let what = format!("the sum of aggregate `{aname}`");
+        let text = self.string(sum, &what)?;
+        let base = self.content_start(sum);
+        let e = expr::parse(text).map_err(|e| self.error(self.at(base, e.span.start), e.message))?;
+        let mut b = Builder::default();
+        let id = self.lower(&mut b, &e, scope, base)?;
+        check_symmetry(
+            &b.finish(&[id]),
+            symmetry,
+            scope.variables.len(),
+            parameters,
+            edge_parameters,
+        )
+        .map_err(|reason| self.error(base, format!("aggregate `{aname}`: {reason}")))?;
+        let split = b.split_ends(id);
+        Ok(Aggregate {
+            name: aname.to_string(),
+            symmetry,
+            program: split.edge,
+            ends: split.ends,
+        })
+    }
 
-        // Equations, one per variable.
-        let equations_value = get("equations")
-            .ok_or_else(|| self.error(root_at, "no [equations] table (one expression per variable)"))?;
+    /// `[equations]`: one per variable, compiled into the node program.
+    fn equations(
+        &self,
+        value: Option<&Value<'_>>,
+        root_at: usize,
+        scope: &Scope<'_>,
+    ) -> Result<Program, DynamicsError> {
+        let variables = scope.variables;
+        let equations_value =
+            value.ok_or_else(|| self.error(root_at, "no [equations] table (one expression per variable)"))?;
         let equations = self.table(equations_value, "[equations]")?;
         let mut b = Builder::default();
         let mut outputs = vec![None; variables.len()];
@@ -250,7 +327,7 @@ impl Doc<'_> {
                 DeValue::String(text) => {
                     let base = self.content_start(value);
                     let e = expr::parse(text).map_err(|e| self.error(self.at(base, e.span.start), e.message))?;
-                    self.lower(&mut b, &e, &scope, base)?
+                    self.lower(&mut b, &e, scope, base)?
                 }
                 DeValue::Integer(_) | DeValue::Float(_) => b.constant(self.number(value, &what)?),
                 _ => {
@@ -263,45 +340,29 @@ impl Doc<'_> {
         }
         let outputs: Vec<Id> = outputs
             .iter()
-            .zip(&variables)
+            .zip(variables)
             .map(|(o, v)| {
                 o.ok_or_else(|| self.error(equations_value.span().start, format!("variable `{v}` has no equation")))
             })
             .collect::<Result<_, _>>()?;
-        let node_program = b.finish(&outputs);
+        Ok(b.finish(&outputs))
+    }
 
-        let initial = self.initial(get("initial"), &variables)?;
-        let defaults = self.defaults(get("defaults"), &variables)?;
-        let mismatch = match get("mismatch") {
-            None => None,
-            Some(m) => {
-                let pname = self.string(m, "mismatch")?;
-                match parameters.iter().position(|p| p.name == pname) {
-                    Some(i) => Some(i),
-                    None => {
-                        return Err(self.error(
-                            self.content_start(m),
-                            format!("mismatch `{}` is not a per-node parameter of this model", shown(pname)),
-                        ));
-                    }
-                }
-            }
-        };
-        Ok(ModelSpec {
-            file: self.file.to_string(),
-            name,
-            source: self.text.to_string(),
-            variables,
-            parameters,
-            edge_parameters,
-            scalars,
-            aggregates,
-            node_program,
-            initial,
-            defaults,
-            mismatch,
-            overrides: self.overrides.to_vec(),
-        })
+    /// `mismatch = "NAME"`: the per-node parameter the mismatch heuristic compares.
+    fn mismatch(
+        &self,
+        value: Option<&Value<'_>>,
+        parameters: &[NodeParameterSpec],
+    ) -> Result<Option<usize>, DynamicsError> {
+        let Some(m) = value else { return Ok(None) };
+        let pname = self.string(m, "mismatch")?;
+        match parameters.iter().position(|p| p.name == pname) {
+            Some(i) => Ok(Some(i)),
+            None => Err(self.error(
+                self.content_start(m),
+                format!("mismatch `{}` is not a per-node parameter of this model", shown(pname)),
+            )),
+        }
     }
 
     fn check_name(&self, name: &str, at: usize, kind: &str) -> Result<(), DynamicsError> {
@@ -572,6 +633,24 @@ impl Doc<'_> {
         Ok(d)
     }
 }
+
+/// The names a model file has taken (variables, parameters, edge parameters,
+/// aggregates): unique and not reserved.
+#[derive(Default)]
+struct Names(HashMap<String, &'static str>);
+
+impl Names {
+    fn claim(&mut self, doc: &Doc<'_>, name: &str, at: usize, kind: &'static str) -> Result<(), DynamicsError> {
+        doc.check_name(name, at, kind)?;
+        if let Some(previous) = self.0.insert(name.to_string(), kind) {
+            return Err(doc.error(at, format!("`{}` is already a {previous}", shown(name))));
+        }
+        Ok(())
+    }
+}
+
+/// A file's scalar parameters (name, value) and per-node parameters.
+type Parameters = (Vec<(String, f64)>, Vec<NodeParameterSpec>);
 
 enum Parameter {
     Scalar(f64),
