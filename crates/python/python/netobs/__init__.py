@@ -925,27 +925,31 @@ def merge(shards: Iterable[Any], *, out: Any, threads: int = 0, progress: Progre
     return Ranking(document, columns, _Graph(None, None), warnings_)
 
 
-def greedy(graph: Any = None, k: int = 1, *, threads: int = 0, out: Any = None, resume: Any = None,
+def greedy(graph: Any = None, k: int | None = None, *, threads: int = 0, out: Any = None, resume: Any = None,
            progress: Progress = True, **settings: Any) -> GreedySearch:
-    """Greedy forward selection of ``k`` sensors (for networks too large to enumerate)."""
+    """Greedy forward selection of ``k`` sensors (for networks too large to enumerate; ``None``: the
+    library's default)."""
     g = _graph(graph, settings)
-    request = _request("greedy", g, dict(settings, k=int(k)))
+    request = _request("greedy", g, dict(settings, k=int(k) if k is not None else None))
     document, warnings_ = _supervised(_netobs.greedy, request, threads, out, resume, progress, "filter runs")
     _warn(warnings_)
     return GreedySearch(document, g, warnings_)
 
 
 def sweep(graph: Any = None, k: Any = None, *, sensors: Any = None, against: Mapping[str, Any] | None = None,
-          draws: int = 20, vary: str = "seed", threads: int = 0, out: Any = None, resume: Any = None,
-          progress: Progress = True, **settings: Any) -> Sweep:
-    """The experiment over ``draws`` independent draws (``sensor-search sweep``): draw d runs with seed
+          draws: int | None = None, vary: str | None = None, threads: int = 0, out: Any = None,
+          resume: Any = None, progress: Progress = True, **settings: Any) -> Sweep:
+    """The experiment over ``draws`` independent draws (``sensor-search sweep``; ``None``: the library's
+    default, ``settings("sweep")``): draw d runs with seed
     ``seed + d - 1`` (``vary="graph"`` also draws a random family's member d, e.g. ``"er:15:0.3"``).
     With ``k``: a ranking per draw, rho of eta with each heuristic and the partial rho of eta with the
     mismatch given path length. With ``sensors`` and ``against`` (settings and their new values, e.g.
     ``{"sensors": [4, 12]}``): eta before and after the change in each draw, paired."""
     g = _graph(graph, settings)
+    draws = int(draws if draws is not None else _DEFAULTS["sweep"]["draws"])
+    vary = vary if vary is not None else _DEFAULTS["sweep"]["vary"]
     if k is not None and sensors is None and against is None:
-        request: dict[str, Any] = {"rank": _request("rank", g, dict(settings, k=k)), "draws": int(draws), "vary": vary}
+        request: dict[str, Any] = {"rank": _request("rank", g, dict(settings, k=k)), "draws": draws, "vary": vary}
         call = _netobs.sweep
     elif k is None and sensors is not None and against:
         bootstrap = settings.pop("bootstrap", _DEFAULTS["rank"]["bootstrap"])
@@ -958,7 +962,7 @@ def sweep(graph: Any = None, k: Any = None, *, sensors: Any = None, against: Map
             elif name == "omega" and not isinstance(value, str):
                 value = ",".join(repr(float(v)) for v in value)
             changes[name] = value
-        request = {"eval": before, "against": changes, "draws": int(draws), "vary": vary, "bootstrap": bootstrap}
+        request = {"eval": before, "against": changes, "draws": draws, "vary": vary, "bootstrap": bootstrap}
         call = _netobs.intervention
     else:
         raise ValueError("sweep() needs k= (a ranking in each draw) or sensors= with against= (an intervention)")

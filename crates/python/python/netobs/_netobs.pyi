@@ -14,6 +14,7 @@ __all__ = [
     "evaluate",
     "greedy",
     "intervention",
+    "merge",
     "rank",
     "simulate",
     "structure",
