@@ -144,6 +144,23 @@ enum Key {
 }
 
 impl Node {
+    /// The same operation on the operands `f` maps the children to (left first).
+    fn with_children(self, mut f: impl FnMut(Id) -> Id) -> Node {
+        match self {
+            Node::Const(_) | Node::Load(_) => self,
+            Node::Unary(op, a) => Node::Unary(op, f(a)),
+            Node::WithConst(op, a, k) => Node::WithConst(op, f(a), k),
+            Node::Binary(op, a, b) => {
+                let a = f(a);
+                Node::Binary(op, a, f(b))
+            }
+            Node::SinSub(a, b) => {
+                let a = f(a);
+                Node::SinSub(a, f(b))
+            }
+        }
+    }
+
     fn key(self) -> Key {
         match self {
             Node::Const(c) => Key::Const(c.to_bits()),
@@ -427,20 +444,7 @@ impl Builder {
                 edge.push(Node::Load(Source::End(k, side)))
             }
             _ => {
-                let mut child = |c| self.copy_edge(c, ends_of, edge, ends, end_outputs, copied);
-                let node = match node {
-                    Node::Const(_) | Node::Load(_) => node,
-                    Node::Unary(op, a) => Node::Unary(op, child(a)),
-                    Node::WithConst(op, a, k) => Node::WithConst(op, child(a), k),
-                    Node::Binary(op, a, b) => {
-                        let a = child(a);
-                        Node::Binary(op, a, child(b))
-                    }
-                    Node::SinSub(a, b) => {
-                        let a = child(a);
-                        Node::SinSub(a, child(b))
-                    }
-                };
+                let node = node.with_children(|c| self.copy_edge(c, ends_of, edge, ends, end_outputs, copied));
                 edge.push(node)
             }
         };
@@ -453,21 +457,10 @@ impl Builder {
         if let Some(&c) = copied.get(&id) {
             return c;
         }
-        let mut child = |c| self.copy_one_ended(c, ends, copied);
         let node = match self.nodes[id] {
             Node::Load(Source::Var(v, _)) => Node::Load(Source::Var(v, Side::Own)),
             Node::Load(Source::Param(p, _)) => Node::Load(Source::Param(p, Side::Own)),
-            node @ (Node::Const(_) | Node::Load(_)) => node,
-            Node::Unary(op, a) => Node::Unary(op, child(a)),
-            Node::WithConst(op, a, k) => Node::WithConst(op, child(a), k),
-            Node::Binary(op, a, b) => {
-                let a = child(a);
-                Node::Binary(op, a, child(b))
-            }
-            Node::SinSub(a, b) => {
-                let a = child(a);
-                Node::SinSub(a, child(b))
-            }
+            node => node.with_children(|c| self.copy_one_ended(c, ends, copied)),
         };
         let c = ends.push(node);
         copied.insert(id, c);
