@@ -337,6 +337,119 @@ pub fn heuristic_set(heuristics: &Heuristics, n: usize, k: usize, which: Heurist
     }
 }
 
+/// What an η step runs on: the experiment, the full runs, racing, laziness.
+struct EtaRuns<'a, F: VectorField> {
+    experiment: &'a Experiment<F>,
+    monte_carlo: &'a MonteCarlo,
+    ranges: &'a Ranges,
+    runs: u64,
+    racing: Option<Racing>,
+    lazy: bool,
+    control: Control<'a>,
+}
+
+impl<F: VectorField> EtaRuns<'_, F> {
+    /// One η step over `sets` (the `candidates`' sensor sets): every candidate
+    /// raced over the full runs, or, once `lazy`'s bounds can rule candidates
+    /// out, batches of [`LAZY_BATCH`] in order of their bound until the rest
+    /// cannot win. `before` runs precede the step and `after` follow it, for
+    /// progress. Returns each candidate's value and η, and the runs spent.
+    fn step(
+        &self,
+        lazy: &mut LazyBounds,
+        candidates: &[Vec<usize>],
+        sets: &[SensorSet],
+        before: u64,
+        after: u64,
+    ) -> Result<(Vec<Candidate>, u64), SearchError> {
+        let (runs, layout) = (self.runs, self.experiment.layout());
+        let added = lazy.added(candidates);
+        let mut order: Vec<usize> = (0..sets.len()).collect();
+        let lazy_step = self.lazy && lazy.active();
+        if lazy_step {
+            // Highest bound on the gain (lowest η bound) first; ties by node.
+            order.sort_by(|&a, &b| {
+                lazy.lower_bound(added[a])
+                    .total_cmp(&lazy.lower_bound(added[b]))
+                    .then(a.cmp(&b))
+            });
+        }
+        let batch_size = if lazy_step { LAZY_BATCH } else { sets.len() };
+        let mut scores: Vec<Option<(Option<f64>, EtaScore)>> = vec![None; sets.len()];
+        let mut best: Option<f64> = None;
+        let mut pending = &order[..];
+        let mut spent = 0u64;
+        while !pending.is_empty() {
+            // The rest have bounds no lower than the first's.
+            if lazy_step && best.is_some_and(|best| lazy.lower_bound(added[pending[0]]) >= best) {
+                break;
+            }
+            let (batch, rest) = pending.split_at(batch_size.min(pending.len()));
+            pending = rest;
+            let batch_sets: Vec<SensorSet> = batch.iter().map(|&i| sets[i].clone()).collect();
+            let batch_sink = PartProgress {
+                inner: self.control.progress,
+                before: before + spent,
+                after: after + rest.len() as u64 * runs,
+            };
+            let batch_control = self.control.with_progress(&batch_sink);
+            let batch_outcomes = match self.racing {
+                Some(racing) => race(
+                    self.experiment,
+                    self.monte_carlo,
+                    &batch_sets,
+                    runs,
+                    racing,
+                    self.ranges,
+                    batch_control,
+                )?,
+                None => {
+                    batch_sink.set_total(batch_sets.len() as u64 * runs);
+                    evaluate(self.experiment, self.monte_carlo, &batch_sets, 0..runs, batch_control)?
+                }
+            };
+            for (&i, o) in batch.iter().zip(batch_outcomes) {
+                spent += o.len() as u64;
+                let eta = EtaScore::from_runs(&o, layout, self.ranges);
+                // Only candidates with the full runs can win.
+                let value = eta.eta.filter(|_| o.len() as u64 == runs);
+                if let Some(v) = value {
+                    best = Some(best.map_or(v, |b: f64| b.min(v)));
+                }
+                scores[i] = Some((value, eta));
+            }
+        }
+        let scored_count = scores.iter().flatten().count();
+        let values: Vec<Option<f64>> = scores.iter().map(|s| s.as_ref().and_then(|s| s.0)).collect();
+        let winner = best_index(&values, false);
+        let lazy_check = match (lazy_step, &lazy.chosen, lazy.gains[added[winner]], values[winner]) {
+            (true, Some((_, chosen_eta)), Some(bound), Some(eta)) => Some(LazyCheck {
+                bound,
+                gain: chosen_eta - eta,
+            }),
+            _ => None,
+        };
+        let cost = StepCost {
+            runs: spent,
+            scored: scored_count,
+            skipped: sets.len() - scored_count,
+            lazy_check,
+        };
+        let scored: Vec<Candidate> = scores
+            .into_iter()
+            .map(|score| match score {
+                Some((value, eta)) => (value, Some((eta, cost))),
+                None => (None, None),
+            })
+            .collect();
+        let partial: Vec<Option<f64>> = scored.iter().map(|(_, d)| d.as_ref().and_then(|d| d.0.eta)).collect();
+        if let Some(best_eta) = values[winner] {
+            lazy.record(&added, &partial, &candidates[winner], best_eta);
+        }
+        Ok((scored, spent))
+    }
+}
+
 /// Greedy forward selection of `settings.k` sensors by `settings.objective`.
 /// `observability` is required for δ_o and the Gramian, `bound` for the
 /// information bound. Every step's chosen set has η over the full runs (no
@@ -403,90 +516,17 @@ pub fn greedy<F: VectorField>(
         let step_control = control.with_progress(&sink);
         let scored: Vec<Candidate> = match objective {
             Objective::Eta => {
-                let added = lazy.added(candidates);
-                let mut order: Vec<usize> = (0..sets.len()).collect();
-                let lazy_step = settings.lazy && lazy.active();
-                if lazy_step {
-                    // Highest bound on the gain (lowest η bound) first; ties by node.
-                    order.sort_by(|&a, &b| {
-                        lazy.lower_bound(added[a])
-                            .total_cmp(&lazy.lower_bound(added[b]))
-                            .then(a.cmp(&b))
-                    });
-                }
-                let batch_size = if lazy_step { LAZY_BATCH } else { sets.len() };
-                let mut scores: Vec<Option<(Option<f64>, EtaScore)>> = vec![None; sets.len()];
-                let mut best: Option<f64> = None;
-                let mut pending = &order[..];
-                let mut spent = 0u64;
-                while !pending.is_empty() {
-                    // The rest have bounds no lower than the first's.
-                    if lazy_step && best.is_some_and(|best| lazy.lower_bound(added[pending[0]]) >= best) {
-                        break;
-                    }
-                    let (batch, rest) = pending.split_at(batch_size.min(pending.len()));
-                    pending = rest;
-                    let batch_sets: Vec<SensorSet> = batch.iter().map(|&i| sets[i].clone()).collect();
-                    let batch_sink = PartProgress {
-                        inner: progress,
-                        before: finished + spent,
-                        after: after + rest.len() as u64 * runs,
-                    };
-                    let batch_control = control.with_progress(&batch_sink);
-                    let batch_outcomes = match settings.racing {
-                        Some(racing) => race(
-                            experiment,
-                            monte_carlo,
-                            &batch_sets,
-                            runs,
-                            racing,
-                            &ranges,
-                            batch_control,
-                        )?,
-                        None => {
-                            batch_sink.set_total(batch_sets.len() as u64 * runs);
-                            evaluate(experiment, monte_carlo, &batch_sets, 0..runs, batch_control)?
-                        }
-                    };
-                    for (&i, o) in batch.iter().zip(batch_outcomes) {
-                        spent += o.len() as u64;
-                        let eta = EtaScore::from_runs(&o, layout, &ranges);
-                        // Only candidates with the full runs can win.
-                        let value = eta.eta.filter(|_| o.len() as u64 == runs);
-                        if let Some(v) = value {
-                            best = Some(best.map_or(v, |b: f64| b.min(v)));
-                        }
-                        scores[i] = Some((value, eta));
-                    }
-                }
+                let eta_runs = EtaRuns {
+                    experiment,
+                    monte_carlo,
+                    ranges: &ranges,
+                    runs,
+                    racing: settings.racing,
+                    lazy: settings.lazy,
+                    control,
+                };
+                let (scored, spent) = eta_runs.step(&mut lazy, candidates, &sets, finished, after)?;
                 finished += spent;
-                let scored_count = scores.iter().flatten().count();
-                let values: Vec<Option<f64>> = scores.iter().map(|s| s.as_ref().and_then(|s| s.0)).collect();
-                let winner = best_index(&values, false);
-                let lazy_check = match (lazy_step, &lazy.chosen, lazy.gains[added[winner]], values[winner]) {
-                    (true, Some((_, chosen_eta)), Some(bound), Some(eta)) => Some(LazyCheck {
-                        bound,
-                        gain: chosen_eta - eta,
-                    }),
-                    _ => None,
-                };
-                let cost = StepCost {
-                    runs: spent,
-                    scored: scored_count,
-                    skipped: sets.len() - scored_count,
-                    lazy_check,
-                };
-                let scored: Vec<Candidate> = scores
-                    .into_iter()
-                    .map(|score| match score {
-                        Some((value, eta)) => (value, Some((eta, cost))),
-                        None => (None, None),
-                    })
-                    .collect();
-                let partial: Vec<Option<f64>> = scored.iter().map(|(_, d)| d.as_ref().and_then(|d| d.0.eta)).collect();
-                if let Some(best_eta) = values[winner] {
-                    lazy.record(&added, &partial, &candidates[winner], best_eta);
-                }
                 scored
             }
             Objective::DeltaO | Objective::Gramian | Objective::GramianLogDet => {
