@@ -7,6 +7,7 @@
 //! constant values get a padded axis range and a log scale falls back to a
 //! linear one when a value is not positive.
 
+use plotters::chart::MeshStyle;
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
@@ -35,6 +36,21 @@ const COLOURS: [RGBColor; 8] = [
 ];
 const OTHER_NODE: RGBColor = RGBColor(158, 202, 225);
 const SENSOR_NODE: RGBColor = RGBColor(253, 141, 60);
+
+/// Every figure's mesh: axis descriptions and labels in [`FONT`], faint major
+/// grid lines, no minor ones.
+trait HouseStyle {
+    fn house_style(&mut self) -> &mut Self;
+}
+
+impl<X: Ranged, Y: Ranged, DB: DrawingBackend> HouseStyle for MeshStyle<'_, '_, X, Y, DB> {
+    fn house_style(&mut self) -> &mut Self {
+        self.axis_desc_style((FONT, AXIS))
+            .label_style((FONT, LABEL))
+            .bold_line_style(BLACK.mix(0.12))
+            .light_line_style(TRANSPARENT)
+    }
+}
 
 /// Distribution of η_i at one node.
 #[derive(Debug, Clone, PartialEq)]
@@ -121,10 +137,7 @@ pub fn draw_statistics(title: &str, y_desc: &str, series: &[DrawSeries]) -> anyh
             .y_labels(8)
             .y_label_formatter(&fmt_num)
             .y_desc(y_desc)
-            .axis_desc_style((FONT, AXIS))
-            .label_style((FONT, LABEL))
-            .bold_line_style(BLACK.mix(0.12))
-            .light_line_style(TRANSPARENT)
+            .house_style()
             .draw()?;
         chart.draw_series(std::iter::once(PathElement::new(
             vec![(x_range.start, 0.0), (x_range.end, 0.0)],
@@ -248,10 +261,7 @@ pub fn node_boxplot(
                 .y_labels(4)
                 .y_label_formatter(&fmt_num)
                 .y_desc(name)
-                .axis_desc_style((FONT, AXIS))
-                .label_style((FONT, LABEL))
-                .bold_line_style(BLACK.mix(0.12))
-                .light_line_style(TRANSPARENT)
+                .house_style()
                 .draw()?;
             chart.draw_series(std::iter::once(PathElement::new(
                 vec![(x_range.start, baseline), (x_range.end, baseline)],
@@ -295,10 +305,7 @@ pub fn node_boxplot(
             .y_label_formatter(&fmt_num)
             .x_desc("node")
             .y_desc(ETA_LABEL)
-            .axis_desc_style((FONT, AXIS))
-            .label_style((FONT, LABEL))
-            .bold_line_style(BLACK.mix(0.12))
-            .light_line_style(TRANSPARENT)
+            .house_style()
             .draw()?;
 
         let whisker = BLACK.stroke_width(1);
@@ -453,10 +460,7 @@ where
         .y_label_formatter(&fmt_num)
         .x_desc("rank (best first)")
         .y_desc(y_desc)
-        .axis_desc_style((FONT, AXIS))
-        .label_style((FONT, LABEL))
-        .bold_line_style(BLACK.mix(0.12))
-        .light_line_style(TRANSPARENT);
+        .house_style();
     if log {
         // plotters puts only the powers of ten on a log axis; draw 1-2-5 ticks ourselves.
         mesh.y_labels(0).y_label_formatter(&|_| String::new()).disable_y_mesh();
@@ -645,10 +649,7 @@ pub fn eta_vs_count(title: &str, series: &[(String, Vec<CountPoint>)]) -> anyhow
             .y_label_formatter(&fmt_num)
             .x_desc("number of sensors")
             .y_desc(ETA_LABEL)
-            .axis_desc_style((FONT, AXIS))
-            .label_style((FONT, LABEL))
-            .bold_line_style(BLACK.mix(0.12))
-            .light_line_style(TRANSPARENT)
+            .house_style()
             .draw()?;
         for (i, (label, pts)) in series.iter().enumerate() {
             let colour = COLOURS[i % COLOURS.len()];
@@ -737,10 +738,7 @@ pub fn scatter(
             .y_label_formatter(&fmt_num)
             .x_desc(x.describe(measure))
             .y_desc(y.describe(ETA_LABEL))
-            .axis_desc_style((FONT, AXIS))
-            .label_style((FONT, LABEL))
-            .bold_line_style(BLACK.mix(0.12))
-            .light_line_style(TRANSPARENT);
+            .house_style();
         // On a log axis plotters would label log10 values; draw 1-2-5 ticks ourselves.
         if x.ticks.is_some() {
             mesh.x_labels(0).x_label_formatter(&|_| String::new()).disable_x_mesh();
