@@ -11,8 +11,9 @@ chemical synapses (configs/models/fhn-connectome.toml, the GraphML's `gap` and
   and for chemical synapses and gap junctions together: the sink components of the
   influence graph, the fewest sensor neurons that meet every one, one such set;
 - runs an EnKF greedy search for k = 1 … 20 (journalled in RESULTS_DIR/greedy/,
-  resumable), each step's candidates pre-screened to the 15 that lower the total
-  path length most;
+  resumable), each step's candidates pre-screened to the 15 that leave the
+  fewest neurons without a path to a sensor, then lower the total path length
+  most;
 - evaluates, on the same runs, the nested sets of the k neurons of highest
   in-degree, of highest out-degree and of highest closeness (toward the neuron:
   networkx's incoming distance), k = 1 … 20; each greedy set that misses the
@@ -104,7 +105,8 @@ def main() -> None:
     lines = ["# Sensor neurons for the C. elegans connectome", "",
              "Made by `python examples/python/celegans_study.py results/celegans` from `celegans.graphml`",
              "(`examples/python/celegans_graph.py`: Varshney et al. 2011 as shipped in cect).",
-             f"Settings {json.dumps(SETTINGS)}, greedy candidates pre-screened to {SHORTLIST} by path length.", "",
+             f"Settings {json.dumps(SETTINGS)}, greedy candidates pre-screened to {SHORTLIST} "
+             "by path length (the fewest neurons unseen first).", "",
              "## Structure", "",
              "| network | components | sink components | minimum sensors | one minimal set |", "|---|---|---|---|---|",
              f"| chemical synapses | {chemical.components} | {len(chemical.sink_components)} | "

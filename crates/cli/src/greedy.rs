@@ -26,9 +26,10 @@ pub struct GreedyArgs {
     /// chosen set is reported beside it, except by bound, which runs no filter.
     #[arg(long, value_name = "SCORE", default_value_t = GreedyRequest::default().score)]
     pub score: String,
-    /// Score at each step only the M unused nodes that lower the total path length
-    /// most (a pre-screen for large graphs; it leans toward the path-length
-    /// conjecture). Default: every unused node.
+    /// Score at each step only the M unused nodes that leave the fewest nodes
+    /// without a path to a sensor, then lower the total path length most (a
+    /// pre-screen for large graphs; it leans toward the path-length conjecture).
+    /// Default: every unused node.
     #[arg(long, value_name = "M")]
     pub shortlist: Option<usize>,
     /// Score every candidate at every step. By default η steps from the third on

@@ -353,7 +353,8 @@ pub struct GreedyRequest {
     pub k: usize,
     /// Each step adds the node that best improves this score.
     pub score: String,
-    /// Score only the M unused nodes that lower the total path length most.
+    /// Score only the M unused nodes that leave the fewest nodes without a path to
+    /// a sensor, then lower the total path length most.
     pub shortlist: Option<usize>,
     /// η steps from the third on skip candidates whose CELF bound (the gain they
     /// showed at an earlier step) cannot beat the best found (assumes gains only

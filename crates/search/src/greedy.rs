@@ -59,19 +59,33 @@ impl GreedySettings {
     }
 }
 
-/// The `m` unused nodes whose addition to `current` gives the lowest total path
-/// length (undefined counts as worst, ties to the smaller id), ascending.
+/// The `m` unused nodes whose addition to `current` leaves the fewest nodes with
+/// no path to a sensor, then gives the lowest total path length of the others
+/// (the path length itself once every node has one; ties to the smaller id),
+/// ascending. Counting the unseen first keeps the shortlist meaningful on a
+/// graph with sinks, where most sets have no path length at all.
 fn path_length_shortlist(heuristics: &Heuristics, current: &[usize], unused: Vec<usize>, m: usize) -> Vec<usize> {
     if unused.len() <= m {
         return unused;
     }
+    let distances = heuristics.distances();
     let cost = |v: usize| {
-        let mut c = current.to_vec();
-        c.push(v);
-        heuristics.score(&c).path_length.unwrap_or(f64::INFINITY)
+        let (mut unseen, mut total) = (0usize, 0.0);
+        for i in 0..distances.n() {
+            let nearest = current
+                .iter()
+                .chain([&v])
+                .filter_map(|&s| distances.get(i, s))
+                .min_by(f64::total_cmp);
+            match nearest {
+                Some(d) => total += d,
+                None => unseen += 1,
+            }
+        }
+        (unseen, total)
     };
-    let mut ranked: Vec<(f64, usize)> = unused.into_iter().map(|v| (cost(v), v)).collect();
-    ranked.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut ranked: Vec<((usize, f64), usize)> = unused.into_iter().map(|v| (cost(v), v)).collect();
+    ranked.sort_by(|a, b| a.0.0.cmp(&b.0.0).then(a.0.1.total_cmp(&b.0.1)).then(a.1.cmp(&b.1)));
     let mut chosen: Vec<usize> = ranked.into_iter().take(m).map(|(_, v)| v).collect();
     chosen.sort_unstable();
     chosen
@@ -724,6 +738,13 @@ mod tests {
         // Beside node 3, nodes 0, 1, 5, 6 all total 8 (the smaller ids win); 2 and 4 total 9.
         assert_eq!(path_length_shortlist(&h, &[3], vec![0, 1, 2, 4, 5, 6], 2), vec![0, 1]);
         assert_eq!(path_length_shortlist(&h, &[3], vec![0, 6], 5), vec![0, 6]);
+        // The directed chain 1 → 2 → … → 7: only node 7 (the sink) gives a set a
+        // path length; node k sees the nodes up to it, so the last ones see most.
+        let d = Graph::from_spec_str("dchain7").unwrap();
+        let h = Heuristics::new(&d, None);
+        assert_eq!(h.score(&[5]).path_length, None);
+        assert_eq!(path_length_shortlist(&h, &[], (0..7).collect(), 2), vec![5, 6]);
+        assert_eq!(path_length_shortlist(&h, &[2], vec![0, 1, 3, 4], 2), vec![3, 4]);
     }
 
     #[test]
