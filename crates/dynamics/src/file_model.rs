@@ -18,7 +18,7 @@ use netobs_topology::Graph;
 use rand_distr::{Distribution, Normal, Uniform};
 
 use crate::error::shown;
-use crate::modelfile::{Arrange, Initial, ModelSpec, Symmetry, Values};
+use crate::modelfile::{Aggregate, Arrange, Initial, ModelSpec, Symmetry, Values};
 use crate::program::{BLOCK, Loader, Side, Source};
 use crate::stream::{Purpose, stream};
 use crate::{DynamicsError, Scalar, StateLayout, VectorField};
@@ -324,6 +324,31 @@ impl<S: Scalar> Loader<S> for NodeBlock<'_, S> {
     }
 }
 
+impl FileModel {
+    /// `aggregate`'s node-side values at every node into `ends` (value k of node
+    /// i at `ends[k · N + i]`); nothing when its edge program has none.
+    #[inline(always)]
+    fn node_side_values<S: Scalar>(&self, aggregate: &Aggregate, x: &[S], regs: &mut [[S; BLOCK]], ends: &mut [S]) {
+        let (program, n) = (&aggregate.ends, self.nodes);
+        if program.outputs().is_empty() {
+            return;
+        }
+        for start in (0..n).step_by(BLOCK) {
+            let count = BLOCK.min(n - start);
+            let loader = NodeBlock {
+                x,
+                sums: &[],
+                start,
+                model: self,
+            };
+            program.run(regs, count, &loader);
+            for (k, &r) in program.outputs().iter().enumerate() {
+                ends[k * n + start..k * n + start + count].copy_from_slice(&regs[r][..count]);
+            }
+        }
+    }
+}
+
 impl VectorField for FileModel {
     fn dim(&self) -> usize {
         self.nodes * self.spec.variables.len()
@@ -347,22 +372,7 @@ impl VectorField for FileModel {
         let (sums, ends) = rest.split_at_mut(self.spec.aggregates.len() * n);
         sums.fill(S::constant(0.0));
         for (a, aggregate) in self.spec.aggregates.iter().enumerate() {
-            for start in (0..n).step_by(BLOCK) {
-                let count = BLOCK.min(n - start);
-                aggregate.ends.run(
-                    regs,
-                    count,
-                    &NodeBlock {
-                        x,
-                        sums: &[],
-                        start,
-                        model: self,
-                    },
-                );
-                for (k, &r) in aggregate.ends.outputs().iter().enumerate() {
-                    ends[k * n + start..k * n + start + count].copy_from_slice(&regs[r][..count]);
-                }
-            }
+            self.node_side_values(aggregate, x, regs, ends);
             let ends = &*ends;
             let sum = &mut sums[a * n..(a + 1) * n];
             let out = aggregate.program.outputs()[0];

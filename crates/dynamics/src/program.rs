@@ -410,60 +410,74 @@ impl Builder {
             };
             ends_of.push(e);
         }
-        let (mut edge, mut ends) = (Builder::default(), Builder::default());
-        let mut end_outputs: Vec<Id> = Vec::new();
-        let mut copied: HashMap<Id, Id> = HashMap::new();
-        let root = self.copy_edge(output, &ends_of, &mut edge, &mut ends, &mut end_outputs, &mut copied);
+        let mut split = Splitter {
+            source: self,
+            ends_of,
+            edge: Builder::default(),
+            ends: Builder::default(),
+            end_outputs: Vec::new(),
+            edge_copies: HashMap::new(),
+            end_copies: HashMap::new(),
+        };
+        let root = split.edge_copy(output);
         SplitEdge {
-            edge: edge.finish(&[root]),
-            ends: ends.finish(&end_outputs),
+            edge: split.edge.finish(&[root]),
+            ends: split.ends.finish(&split.end_outputs),
         }
     }
+}
 
-    /// Node `id` copied into `edge`, its maximal one-ended operations into `ends`.
-    fn copy_edge(
-        &self,
-        id: Id,
-        ends_of: &[Ends],
-        edge: &mut Builder,
-        ends: &mut Builder,
-        end_outputs: &mut Vec<Id>,
-        copied: &mut HashMap<Id, Id>,
-    ) -> Id {
-        if let Some(&c) = copied.get(&id) {
+/// [`Builder::split_ends`] under way: the source DAG with which ends each node
+/// reads, the two programs being built, and what has been copied into each.
+struct Splitter<'a> {
+    source: &'a Builder,
+    ends_of: Vec<Ends>,
+    edge: Builder,
+    ends: Builder,
+    /// The node program's outputs: the values the edge program loads.
+    end_outputs: Vec<Id>,
+    edge_copies: HashMap<Id, Id>,
+    end_copies: HashMap<Id, Id>,
+}
+
+impl Splitter<'_> {
+    /// Source node `id` in the edge program, its maximal one-ended operations
+    /// loaded from the node program.
+    fn edge_copy(&mut self, id: Id) -> Id {
+        if let Some(&c) = self.edge_copies.get(&id) {
             return c;
         }
-        let node = self.nodes[id];
-        let c = match (ends_of[id], node) {
+        let node = self.source.nodes[id];
+        let c = match (self.ends_of[id], node) {
             (Ends::One(side), Node::Unary(..) | Node::Binary(..) | Node::WithConst(..) | Node::SinSub(..)) => {
-                let value = self.copy_one_ended(id, ends, &mut HashMap::new());
-                let k = end_outputs.iter().position(|&o| o == value).unwrap_or_else(|| {
-                    end_outputs.push(value);
-                    end_outputs.len() - 1
+                let value = self.end_copy(id);
+                let k = self.end_outputs.iter().position(|&o| o == value).unwrap_or_else(|| {
+                    self.end_outputs.push(value);
+                    self.end_outputs.len() - 1
                 });
-                edge.push(Node::Load(Source::End(k, side)))
+                self.edge.push(Node::Load(Source::End(k, side)))
             }
             _ => {
-                let node = node.with_children(|c| self.copy_edge(c, ends_of, edge, ends, end_outputs, copied));
-                edge.push(node)
+                let node = node.with_children(|c| self.edge_copy(c));
+                self.edge.push(node)
             }
         };
-        copied.insert(id, c);
+        self.edge_copies.insert(id, c);
         c
     }
 
-    /// One-ended node `id` copied into the node program, read at the node itself.
-    fn copy_one_ended(&self, id: Id, ends: &mut Builder, copied: &mut HashMap<Id, Id>) -> Id {
-        if let Some(&c) = copied.get(&id) {
+    /// One-ended source node `id` in the node program, read at the node itself.
+    fn end_copy(&mut self, id: Id) -> Id {
+        if let Some(&c) = self.end_copies.get(&id) {
             return c;
         }
-        let node = match self.nodes[id] {
+        let node = match self.source.nodes[id] {
             Node::Load(Source::Var(v, _)) => Node::Load(Source::Var(v, Side::Own)),
             Node::Load(Source::Param(p, _)) => Node::Load(Source::Param(p, Side::Own)),
-            node => node.with_children(|c| self.copy_one_ended(c, ends, copied)),
+            node => node.with_children(|c| self.end_copy(c)),
         };
-        let c = ends.push(node);
-        copied.insert(id, c);
+        let c = self.ends.push(node);
+        self.end_copies.insert(id, c);
         c
     }
 }

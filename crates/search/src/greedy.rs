@@ -68,21 +68,10 @@ fn path_length_shortlist(heuristics: &Heuristics, current: &[usize], unused: Vec
     if unused.len() <= m {
         return unused;
     }
-    let distances = heuristics.distances();
     let cost = |v: usize| {
-        let (mut unseen, mut total) = (0usize, 0.0);
-        for i in 0..distances.n() {
-            let nearest = current
-                .iter()
-                .chain([&v])
-                .filter_map(|&s| distances.get(i, s))
-                .min_by(f64::total_cmp);
-            match nearest {
-                Some(d) => total += d,
-                None => unseen += 1,
-            }
-        }
-        (unseen, total)
+        let mut c = current.to_vec();
+        c.push(v);
+        heuristics.coverage(&c)
     };
     let mut ranked: Vec<((usize, f64), usize)> = unused.into_iter().map(|v| (cost(v), v)).collect();
     ranked.sort_by(|a, b| a.0.0.cmp(&b.0.0).then(a.0.1.total_cmp(&b.0.1)).then(a.1.cmp(&b.1)));

@@ -73,6 +73,36 @@ impl Heuristics {
         &self.structure
     }
 
+    /// d(i, s) and |θ_i − θ_s| for the sensor s nearest to node i (ties to the
+    /// smallest mismatch); `None` when node i has no path to a sensor.
+    fn nearest(&self, i: usize, nodes: &[usize]) -> Option<(f64, f64)> {
+        let mut best: Option<(f64, f64)> = None;
+        for &s in nodes {
+            let Some(d) = self.distances.get(i, s) else {
+                continue;
+            };
+            let m = self.parameter.as_ref().map_or(0.0, |t| (t[i] - t[s]).abs());
+            if best.is_none_or(|(bd, bm)| d < bd || (d == bd && m < bm)) {
+                best = Some((d, m));
+            }
+        }
+        best
+    }
+
+    /// How far the set `nodes` is from seeing every node: the nodes with no path
+    /// to a sensor, and the total path length of the others (the path length
+    /// itself when the first is 0).
+    pub fn coverage(&self, nodes: &[usize]) -> (usize, f64) {
+        let (mut unseen, mut total) = (0, 0.0);
+        for i in 0..self.distances.n() {
+            match self.nearest(i, nodes) {
+                Some((d, _)) => total += d,
+                None => unseen += 1,
+            }
+        }
+        (unseen, total)
+    }
+
     /// Scores the set of sensor nodes `nodes` (0-based).
     pub fn score(&self, nodes: &[usize]) -> HeuristicScores {
         let n = self.distances.n();
@@ -81,17 +111,7 @@ impl Heuristics {
         let mut mismatch = 0.0;
         let mut reachable = true;
         for i in 0..n {
-            let mut best: Option<(f64, f64)> = None;
-            for &s in nodes {
-                let Some(d) = self.distances.get(i, s) else {
-                    continue;
-                };
-                let m = self.parameter.as_ref().map_or(0.0, |t| (t[i] - t[s]).abs());
-                if best.is_none_or(|(bd, bm)| d < bd || (d == bd && m < bm)) {
-                    best = Some((d, m));
-                }
-            }
-            match best {
+            match self.nearest(i, nodes) {
                 Some((d, m)) => {
                     total += d;
                     worst = worst.max(d);
