@@ -1250,6 +1250,42 @@ fn greedy_by_path_length_writes_json_and_csv_into_the_output_directory() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// `report DIR` reads result.json typed: the same report.md again from an intact
+/// document, and a one-line error naming the field when a field the report
+/// reads has another name (as a document of another version would).
+#[test]
+fn report_reads_the_document_back_and_refuses_a_renamed_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rank");
+    sensor_search()
+        .args(SMALL)
+        .args(["--k", "2", "--quiet", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    std::fs::remove_file(out.join("report.md")).unwrap();
+    sensor_search().arg("report").arg(&out).assert().success();
+    assert_eq!(std::fs::read_to_string(out.join("report.md")).unwrap(), report);
+    let json = std::fs::read_to_string(out.join("result.json")).unwrap();
+    for (field, renamed) in [
+        ("path_length", "path_len"),
+        ("ratio_to_best", "ratio"),
+        ("spearman", "rho"),
+    ] {
+        let key = format!("\"{field}\":");
+        assert!(json.contains(&key), "result.json has no {key}");
+        std::fs::write(out.join("result.json"), json.replace(&key, &format!("\"{renamed}\":"))).unwrap();
+        let refused = sensor_search().arg("report").arg(&out).output().unwrap();
+        assert_eq!(refused.status.code(), Some(2));
+        let stderr = String::from_utf8_lossy(&refused.stderr);
+        assert!(
+            stderr.contains(&format!("missing field `{field}`")) && stderr.lines().count() == 1,
+            "{stderr}"
+        );
+    }
+}
+
 #[test]
 fn out_directories_get_svg_figures() {
     let dir = tempfile::tempdir().unwrap();

@@ -825,9 +825,15 @@ row!(report_not_a_rank_result: files [("r/result.json", br#"{"node": [], "eta": 
     => 2, "result.json has no `sets`: is it a rank result?");
 row!(report_json_array: files [("r/result.json", b"[1, 2]")] ["report", "r"] => 2, "result.json has no `sets`");
 row!(report_older_version: files [("r/result.json", OLD_RESULT)] ["report", "r"]
-    => 2, "`r/result.json` was written by sensor-search 0.0.1 in another format (no `graph` object)");
+    => 2, "`r/result.json` is not a rank result of sensor-search 0.1.0 (schema 1): missing field `k` at `config` (written by sensor-search 0.0.1)");
 row!(report_no_version: files [("r/result.json", br#"{"sets": []}"#)] ["report", "r"]
-    => 2, "written by a program that records no `version` in another format");
+    => 2, "missing field `config` (written by a program that records no `version`)");
+row!(report_newer_schema: files [("r/result.json", br#"{"sets": [], "schema": 2, "version": "0.2.0"}"#)] ["report", "r"]
+    => 2, "`r/result.json` was written by sensor-search 0.2.0 (schema 2); this is sensor-search 0.1.0 (schema 1)");
+row!(report_an_evaluation: files [("r/result.json", br#"{"sensors": [1], "eta": 0.1}"#)] ["report", "r"]
+    => 2, "`r/result.json` is an evaluation of one set (`eval`): report reads rankings and greedy searches");
+row!(report_greedy_not_a_search: files [("g/greedy.json", br#"{"steps": 3}"#)] ["report", "g"]
+    => 2, "greedy.json has no `steps`: is it a greedy result?");
 row!(report_not_a_results_dir: files [("r/", b"")] ["report", "r"]
     => 2, "`r/result.json` does not exist: is `r` the --out directory of a ranking?");
 row!(report_nonexistent_dir: ["report", "nosuch"] => 2, "`nosuch` does not exist");

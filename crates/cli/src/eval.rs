@@ -6,8 +6,8 @@ use anyhow::Result;
 
 use crate::args::EvalArgs;
 use crate::output::{self, cell, csv_number};
-use crate::plots;
 use crate::setup::{self, cli_error};
+use netobs::report::plots;
 
 pub fn run(args: &EvalArgs) -> Result<()> {
     let bar = output::Bar(output::progress_bar(0, args.output.result.quiet, "filter runs"));
@@ -96,7 +96,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         model.graph.name(),
         model.model.name(),
         filter.measure,
-        output::particles(filter.particles, filter.precision, filter.filter),
+        output::particles(filter.particles, &filter.precision, &filter.filter),
         filter.runs,
         model.record.horizon,
         model.record.seed
@@ -136,7 +136,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             cell(score.eta_q3, 5),
             score.runs,
             score.diverged,
-            output::health_head(filter.filter),
+            output::health_head(&filter.filter),
             cell(score.ess_fraction.or(score.spread_ratio), 3),
         );
     }

@@ -8,8 +8,7 @@ use clap::Args;
 use netobs::{GreedyDocument, GreedyOutcome, GreedyRequest, SetEtaRecord};
 
 use crate::args::{FilterArgs, ModelArgs, OutputArgs, RacingArgs, WindowArgs};
-use crate::output::{self, cell, csv_number};
-use crate::plots;
+use crate::output::{self, cell};
 use crate::setup::{self, cli_error};
 
 #[derive(Debug, Clone, Args)]
@@ -71,27 +70,12 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
     let outcome = netobs::greedy(&args.request()?, &setup::session(&args.output, &bar)).map_err(cli_error)?;
     bar.0.finish_and_clear();
     let GreedyOutcome { document, model, .. } = &outcome;
-    let json = netobs::to_json(document)?;
-    let csv = greedy_csv(document)?;
-    setup::write_results(&args.output.result, args.output.dir(), "greedy", json.as_bytes(), &csv)?;
     if let Some(dir) = args.output.dir() {
-        let doc = serde_json::to_value(document)?;
-        let steps = doc["steps"].as_array().map_or(&[][..], Vec::as_slice);
-        let series = vec![(
-            format!("greedy by {}", document.config.score),
-            crate::report::greedy_curve(steps),
-        )];
-        let title = format!(
-            "{} ({}): η against the number of sensors",
-            model.graph.name(),
-            model.model.name()
-        );
-        output::write_to(
-            &dir.join("eta_vs_count.svg"),
-            plots::eta_vs_count(&title, &series)?.as_bytes(),
-        )?;
-        crate::report::write_greedy(dir, &doc)?;
+        netobs::report::write_greedy(dir, document)?;
     }
+    let json = netobs::to_json(document)?;
+    let csv = output::csv_bytes(&document.csv_columns(), document.csv_rows())?;
+    setup::write_results(&args.output.result, None, "greedy", json.as_bytes(), &csv)?;
     if args.output.result.prints_table() {
         let mut t = table(document, &model.graph);
         if let Some(c) = &document.convergence {
@@ -100,74 +84,6 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
         output::print(&t)?;
     }
     Ok(())
-}
-
-fn join(v: &[usize]) -> String {
-    v.iter().map(usize::to_string).collect::<Vec<_>>().join(" ")
-}
-
-fn greedy_csv(doc: &GreedyDocument) -> Result<Vec<u8>> {
-    let steps = doc.steps.iter().map(|s| {
-        vec![
-            "greedy".to_string(),
-            s.step.to_string(),
-            s.added.to_string(),
-            join(&s.sensors),
-            csv_number(s.eta),
-            csv_number(s.eta_q1),
-            csv_number(s.eta_q3),
-            csv_number(s.value),
-            s.runs.to_string(),
-            s.runs_spent.to_string(),
-            s.candidates.to_string(),
-            s.skipped.to_string(),
-            csv_number(s.path_length),
-            csv_number(s.health.value()),
-        ]
-    });
-    let heuristic = |name: &str, r: &SetEtaRecord| {
-        vec![
-            name.to_string(),
-            String::new(),
-            String::new(),
-            join(&r.sensors),
-            csv_number(r.eta),
-            csv_number(r.eta_q1),
-            csv_number(r.eta_q3),
-            String::new(),
-            r.runs.to_string(),
-            r.runs.to_string(),
-            "1".to_string(),
-            "0".to_string(),
-            csv_number(r.path_length),
-            csv_number(r.health.value()),
-        ]
-    };
-    let rows: Vec<Vec<String>> = steps
-        .chain([
-            heuristic("path_length", &doc.comparison.path_length),
-            heuristic("closeness", &doc.comparison.closeness),
-        ])
-        .collect();
-    output::csv_bytes(
-        &[
-            "method",
-            "step",
-            "added",
-            "sensors",
-            "eta",
-            "eta_q1",
-            "eta_q3",
-            "value",
-            "runs",
-            "runs_spent",
-            "candidates",
-            "skipped",
-            "path_length",
-            netobs::HealthRecord::column(doc.config.filter.filter),
-        ],
-        rows,
-    )
 }
 
 fn iqr(q1: Option<f64>, q3: Option<f64>) -> String {
@@ -189,7 +105,7 @@ fn table(doc: &GreedyDocument, graph: &netobs::engine::Graph) -> String {
         c.model.dynamics,
         c.score,
         c.filter.measure,
-        output::particles(c.filter.particles, c.filter.precision, c.filter.filter),
+        output::particles(c.filter.particles, &c.filter.precision, &c.filter.filter),
         c.filter.runs,
         c.model.horizon,
         c.model.dt,
@@ -247,13 +163,13 @@ fn table(doc: &GreedyDocument, graph: &netobs::engine::Graph) -> String {
         "runs spent",
         "candidates",
         "skipped",
-        output::health_head(c.filter.filter)
+        output::health_head(&c.filter.filter)
     );
     for (s, name) in doc.steps.iter().zip(&names) {
         let value = if eta_objective {
             String::new()
         } else {
-            let value = match c.score {
+            let value = match c.score.as_str() {
                 "path_length" => cell(s.value, 0),
                 "dynamical_mismatch" => cell(s.value, 4),
                 _ => s.value.map_or_else(|| "-".into(), |v| format!("{v:.3e}")),

@@ -10,7 +10,6 @@ mod greedy;
 mod interrupt;
 mod merge;
 mod output;
-mod plots;
 mod rank;
 mod report;
 mod run;

@@ -53,14 +53,9 @@ pub fn write_to(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
-/// CSV from a header and rows of cells.
+/// A table as CSV ([`netobs::report::csv_bytes`]).
 pub fn csv_bytes(header: &[&str], rows: impl IntoIterator<Item = Vec<String>>) -> Result<Vec<u8>> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(header)?;
-    for row in rows {
-        w.write_record(&row)?;
-    }
-    w.into_inner().context("cannot encode CSV")
+    Ok(netobs::report::csv_bytes(header, rows)?)
 }
 
 /// A progress bar on stderr with ETA, hidden when stderr is not a terminal or `quiet`.
@@ -93,16 +88,7 @@ impl netobs::engine::Progress for Bar {
     }
 }
 
-/// `500 particles`, or `500 f32 particles` when the particles are f32.
-pub fn particles(count: impl std::fmt::Display, precision: &str, filter: &str) -> String {
-    if filter == "enkf" {
-        format!("EnKF of {count} members")
-    } else if precision == "f32" {
-        format!("{count} f32 particles")
-    } else {
-        format!("{count} particles")
-    }
-}
+pub use netobs::report::particles;
 
 /// The column of the filter's health in tables: the particle filter's median
 /// N_eff/N_p, or the EnKF's median spread-to-error ratio.

@@ -1,6 +1,5 @@
 //! `sensor-search [rank]`: every set of the requested size(s), ranked by η.
 
-use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use anyhow::Result;
@@ -9,7 +8,6 @@ use netobs::{RankDocument, RankOutcome, SetRecord};
 
 use crate::args::RankArgs;
 use crate::output::{self, cell};
-use crate::plots;
 use crate::setup::{self, cli_error};
 
 /// Measures that exist only with `--observability`; the table omits them otherwise.
@@ -35,95 +33,18 @@ pub fn execute(
         layout,
         model,
     } = &outcome;
+    if let Some(dir) = output_args.dir() {
+        netobs::report::write_rank(dir, document, log_scale)?;
+    }
     let json = netobs::to_json(document)?;
     let csv = output::csv_bytes(&document.csv_columns(), document.csv_rows())?;
-    setup::write_results(&output_args.result, output_args.dir(), "result", json.as_bytes(), &csv)?;
-    if let Some(dir) = output_args.dir() {
-        write_plots(
-            dir,
-            ranking,
-            layout,
-            &model.graph,
-            &format!("{} ({})", model.graph.name(), model.model.name()),
-            log_scale,
-        )?;
-        crate::report::write(dir, &serde_json::to_value(document)?)?;
-    }
+    setup::write_results(&output_args.result, None, "result", json.as_bytes(), &csv)?;
     if output_args.result.prints_table() {
         let mut t = table(ranking, layout, &model.graph, document);
         if let Some(c) = &document.convergence {
             t.push_str(&output::convergence_table(c, &model.graph));
         }
         output::print(&t)?;
-    }
-    Ok(())
-}
-
-/// ranked.svg (η with IQR bars, best first), eta_vs_<measure>.svg per correlated
-/// measure, and eta_vs_count.svg (best set of each size) when sizes vary.
-fn write_plots(
-    dir: &std::path::Path,
-    ranking: &Ranking,
-    layout: &StateLayout,
-    graph: &Graph,
-    what: &str,
-    log_scale: bool,
-) -> Result<()> {
-    let points: Vec<plots::RankedPoint> = ranking
-        .sets
-        .iter()
-        .filter_map(|r| {
-            let e = &r.scored.eta;
-            Some(plots::RankedPoint {
-                label: output::set_name(&r.scored.set, layout, graph),
-                eta: e.eta?,
-                q1: e.eta_q1?,
-                q3: e.eta_q3?,
-                ci: r.scored.uncertainty.map(|u| u.eta_ci),
-                like_best: r
-                    .scored
-                    .uncertainty
-                    .and_then(|u| u.vs_best)
-                    .is_some_and(|v| v.indistinguishable_from_best()),
-            })
-        })
-        .collect();
-    let title = format!(
-        "{what}: {} sensor sets ranked by {}",
-        points.len(),
-        ranking.objective.measure()
-    );
-    output::write_to(
-        &dir.join("ranked.svg"),
-        plots::ranked_sets(&title, &points, log_scale)?.as_bytes(),
-    )?;
-    for (name, corr) in &ranking.correlations {
-        let Some(corr) = corr else { continue };
-        let pairs: Vec<(f64, f64)> = ranking
-            .sets
-            .iter()
-            .filter_map(|r| Some((r.scored.measure(name)?, r.scored.eta.eta?)))
-            .collect();
-        let svg = plots::scatter(name, &pairs, Some(corr.spearman), Some(corr.kendall))?;
-        output::write_to(&dir.join(format!("eta_vs_{name}.svg")), svg.as_bytes())?;
-    }
-    let mut best_per_size: BTreeMap<usize, plots::CountPoint> = BTreeMap::new();
-    for r in &ranking.sets {
-        let e = &r.scored.eta;
-        if let (Some(eta), Some(q1), Some(q3)) = (e.eta, e.eta_q1, e.eta_q3) {
-            let k = r.scored.set.len();
-            if best_per_size.get(&k).is_none_or(|best| eta < best.1) {
-                best_per_size.insert(k, (k, eta, q1, q3));
-            }
-        }
-    }
-    if best_per_size.len() > 1 {
-        let series = vec![(
-            "best set of each size".to_string(),
-            best_per_size.into_values().collect(),
-        )];
-        let svg = plots::eta_vs_count(&format!("{what}: η against the number of sensors"), &series)?;
-        output::write_to(&dir.join("eta_vs_count.svg"), svg.as_bytes())?;
     }
     Ok(())
 }
@@ -225,7 +146,7 @@ fn table(ranking: &Ranking, layout: &StateLayout, graph: &Graph, doc: &RankDocum
         doc.graph.nodes,
         c.model.dynamics,
         c.filter.measure,
-        output::particles(c.filter.particles, c.filter.precision, c.filter.filter),
+        output::particles(c.filter.particles, &c.filter.precision, &c.filter.filter),
         c.filter.runs,
         c.model.horizon,
         c.model.dt,
@@ -261,7 +182,7 @@ fn table(ranking: &Ranking, layout: &StateLayout, graph: &Graph, doc: &RankDocum
         "95% CI",
         "x best [95% CI]",
         "IQR",
-        output::health_head(c.filter.filter),
+        output::health_head(&c.filter.filter),
         "path_length",
         "mismatch"
     );

@@ -166,11 +166,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         crate::dispatch(parse(&argv, &path, part)?)?;
     }
     if file.command == "greedy" {
-        let dir = args.results.join(&name);
-        let parts = crate::report::greedy_parts(&dir)?;
-        if parts.len() >= 2 {
-            crate::report::write_greedy_parts(&dir, &parts)?;
-        }
+        netobs::report::write_greedy_parts(&args.results.join(&name))?;
     }
     Ok(())
 }

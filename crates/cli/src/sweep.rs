@@ -13,8 +13,8 @@ use netobs::{InterventionDocument, InterventionRequest, RankRequest, SweepDocume
 
 use crate::args::{FilterArgs, ModelArgs, OutputArgs, RacingArgs};
 use crate::output::{self, cell, csv_number};
-use crate::plots;
 use crate::setup::{self, cli_error, input_error};
+use netobs::report::plots;
 
 #[derive(Debug, Clone, Args)]
 pub struct SweepArgs {
@@ -215,11 +215,11 @@ fn rank_plot(doc: &SweepDocument) -> Result<String> {
         .into_iter()
         .map(|(name, values)| (short_name(&name), values.into_iter().flatten().collect()))
         .collect();
-    plots::draw_statistics(
+    Ok(plots::draw_statistics(
         &format!("{}: Spearman ρ of η over {} draws", doc.config.graph, doc.draws.len()),
         "ρ (η, heuristic)",
         &series,
-    )
+    )?)
 }
 
 fn summary_line(name: &str, s: Option<&netobs::SummaryRecord>) -> String {
@@ -412,11 +412,11 @@ fn intervention_plot(doc: &InterventionDocument) -> Result<String> {
         "ln η(after)/η(before)".to_string(),
         doc.draws.iter().filter_map(|d| d.ratio.map(f64::ln)).collect(),
     )];
-    plots::draw_statistics(
+    Ok(plots::draw_statistics(
         &format!("{}: {} over {} draws", doc.config.graph, changes(doc), doc.draws.len()),
         "ln η(after) / η(before)",
         &series,
-    )
+    )?)
 }
 
 fn changes(doc: &InterventionDocument) -> String {

@@ -12,7 +12,7 @@ use std::path::PathBuf;
 use netobs_dynamics::SensorSet;
 use netobs_filter::{EtaScore, MonteCarlo, Ranges, RunOutcome};
 use netobs_search::{paired_ratio, spearman};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
 use crate::journal::{Header, JournalFile};
@@ -29,16 +29,20 @@ pub const FACTOR: usize = 4;
 pub const TOLERANCE: f64 = 0.1;
 
 /// One set at both particle counts.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ConvergenceSetRecord {
     pub sensors: Vec<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sensor_labels: Option<Vec<String>>,
+    #[serde(deserialize_with = "Option::deserialize")]
     pub eta: Option<f64>,
     /// η at [`FACTOR`]·N_p on the same runs.
+    #[serde(deserialize_with = "Option::deserialize")]
     pub eta_check: Option<f64>,
     /// η(FACTOR·N_p)/η(N_p) over the runs both had, with its 95 % paired-bootstrap interval.
+    #[serde(deserialize_with = "Option::deserialize")]
     pub ratio: Option<f64>,
+    #[serde(deserialize_with = "Option::deserialize")]
     pub ratio_ci: Option<[f64; 2]>,
     /// The set's place among the checked sets at N_p and at FACTOR·N_p (1 = lowest η).
     pub order: usize,
@@ -46,16 +50,19 @@ pub struct ConvergenceSetRecord {
 }
 
 /// The check of a result's sets at [`FACTOR`]·N_p.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ConvergenceRecord {
     pub particles: usize,
     pub check_particles: usize,
     pub runs: u64,
     pub sets: Vec<ConvergenceSetRecord>,
     /// Spearman ρ of the checked sets' η at the two counts (their order kept).
+    #[serde(deserialize_with = "Option::deserialize")]
     pub spearman: Option<f64>,
     /// η(best at N_p)/η(best at FACTOR·N_p) at FACTOR·N_p, with its interval.
+    #[serde(deserialize_with = "Option::deserialize")]
     pub best_ratio: Option<f64>,
+    #[serde(deserialize_with = "Option::deserialize")]
     pub best_ratio_ci: Option<[f64; 2]>,
     pub converged: bool,
     pub verdict: String,

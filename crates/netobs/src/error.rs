@@ -40,6 +40,15 @@ pub enum Error {
     Observability(#[from] netobs_observability::ObservabilityError),
     #[error("cannot encode JSON: {0}")]
     Json(#[from] serde_json::Error),
+    /// A figure could not be drawn.
+    #[error("cannot draw a figure: {0}")]
+    Plot(String),
+}
+
+impl<E: std::error::Error + Send + Sync> From<plotters::drawing::DrawingAreaErrorKind<E>> for Error {
+    fn from(e: plotters::drawing::DrawingAreaErrorKind<E>) -> Self {
+        Error::Plot(e.to_string())
+    }
 }
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;
@@ -63,7 +72,7 @@ impl Error {
             Error::Filter(e) => e.is_input_error(),
             Error::Search(e) => e.is_input_error(),
             Error::Observability(e) => e.is_input_error(),
-            Error::Interrupted { .. } | Error::Io { .. } | Error::Json(_) => false,
+            Error::Interrupted { .. } | Error::Io { .. } | Error::Json(_) | Error::Plot(_) => false,
         }
     }
 

@@ -8,7 +8,7 @@ use netobs_filter::{EtaScore, MonteCarlo, Ranges};
 use netobs_search::{
     BoundScorer, Greedy, GreedySettings, HeuristicChoice, Heuristics, LazyCheck, Objective, PartProgress, heuristic_set,
 };
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::convergence::{self, ConvergenceRecord};
 use crate::error::{Result, input, setting};
@@ -24,14 +24,15 @@ use crate::setup::{
     observability_scorer, racing,
 };
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct GreedyConfig {
     #[serde(flatten)]
     pub model: ModelRecord,
     #[serde(flatten)]
     pub filter: FilterRecord,
     pub k: usize,
-    pub score: &'static str,
+    pub score: String,
+    #[serde(deserialize_with = "Option::deserialize")]
     pub shortlist: Option<usize>,
     /// η steps used CELF bounds.
     pub lazy: bool,
@@ -39,11 +40,12 @@ pub struct GreedyConfig {
     pub transient: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub stride: Option<usize>,
+    #[serde(deserialize_with = "Option::deserialize")]
     pub racing: Option<RacingRecord>,
 }
 
 /// One step of the search as recorded.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct StepRecord {
     pub step: usize,
     /// 1-based.
@@ -53,10 +55,14 @@ pub struct StepRecord {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sensor_labels: Option<Vec<String>>,
     pub variables: Vec<String>,
+    #[serde(deserialize_with = "Option::deserialize")]
     pub eta: Option<f64>,
+    #[serde(deserialize_with = "Option::deserialize")]
     pub eta_q1: Option<f64>,
+    #[serde(deserialize_with = "Option::deserialize")]
     pub eta_q3: Option<f64>,
     /// The objective's value of the set (η for score eta).
+    #[serde(deserialize_with = "Option::deserialize")]
     pub value: Option<f64>,
     /// Runs behind the set's η.
     pub runs: usize,
@@ -67,44 +73,49 @@ pub struct StepRecord {
     pub candidates: usize,
     /// Candidates lazy evaluation skipped by their bound.
     pub skipped: usize,
+    #[serde(deserialize_with = "Option::deserialize")]
     pub path_length: Option<f64>,
     /// The sink components (1-based) the set misses: structurally unobservable.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub missed_sinks: Vec<usize>,
     #[serde(flatten)]
     pub health: HealthRecord,
 }
 
 /// A heuristic's set with its η.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SetEtaRecord {
     pub sensors: Vec<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sensor_labels: Option<Vec<String>>,
+    #[serde(deserialize_with = "Option::deserialize")]
     pub eta: Option<f64>,
+    #[serde(deserialize_with = "Option::deserialize")]
     pub eta_q1: Option<f64>,
+    #[serde(deserialize_with = "Option::deserialize")]
     pub eta_q3: Option<f64>,
     pub runs: usize,
     pub diverged: usize,
+    #[serde(deserialize_with = "Option::deserialize")]
     pub path_length: Option<f64>,
     /// The information bound of the set, when the search is by the bound.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub bound: Option<f64>,
     /// The sink components (1-based) the set misses: structurally unobservable.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub missed_sinks: Vec<usize>,
     #[serde(flatten)]
     pub health: HealthRecord,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Comparison {
     pub path_length: SetEtaRecord,
     pub closeness: SetEtaRecord,
 }
 
 /// The result document (`greedy.json`).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct GreedyDocument {
     pub config: GreedyConfig,
     pub graph: GraphRecord,
@@ -113,7 +124,10 @@ pub struct GreedyDocument {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub convergence: Option<ConvergenceRecord>,
     pub comparison: Comparison,
-    pub version: &'static str,
+    /// The document's format ([`crate::report::SCHEMA`]).
+    #[serde(default = "crate::report::schema_one")]
+    pub schema: u32,
+    pub version: String,
     pub timing: Timing,
 }
 
@@ -288,7 +302,7 @@ pub fn greedy(request: &GreedyRequest, session: &Session<'_>) -> Result<GreedyOu
         model: model.record.clone(),
         filter: filter.record.clone(),
         k,
-        score: objective.measure(),
+        score: objective.measure().into(),
         shortlist: request.shortlist,
         lazy: settings.lazy && objective == Objective::Eta,
         transient: with_observability.then_some(transient),
@@ -372,7 +386,8 @@ pub fn greedy(request: &GreedyRequest, session: &Session<'_>) -> Result<GreedyOu
             path_length: set_eta_record(&compare[0], &etas[0], &model, &heuristics, bound.as_ref())?,
             closeness: set_eta_record(&compare[1], &etas[1], &model, &heuristics, bound.as_ref())?,
         },
-        version: VERSION,
+        schema: crate::report::SCHEMA,
+        version: VERSION.into(),
         timing: Timing {
             wall_seconds: started.elapsed().as_secs_f64(),
             threads: monte_carlo.threads(),

@@ -25,6 +25,7 @@ pub mod journal;
 mod merge;
 mod rank;
 mod records;
+pub mod report;
 mod session;
 mod settings;
 pub mod setup;

@@ -8,7 +8,7 @@ use netobs_dynamics::{SensorSet, StateLayout};
 use netobs_filter::{MonteCarlo, Ranges};
 use netobs_search::{Objective, RankCorrelation, RankSettings, RankedSet, Ranking, SizeRange, all_sets, rank_sets};
 use netobs_topology::Graph;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::convergence::{self, ConvergenceRecord};
 use crate::error::{Error, Result, input, setting};
@@ -26,7 +26,7 @@ use crate::setup::{
 /// Refuse enumerations beyond this many sets.
 pub const MAX_SETS: u128 = 5_000_000;
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RankConfig {
     #[serde(flatten)]
     pub model: ModelRecord,
@@ -34,16 +34,17 @@ pub struct RankConfig {
     pub filter: FilterRecord,
     pub k: String,
     pub bootstrap: usize,
-    pub score: &'static str,
+    pub score: String,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub transient: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub stride: Option<usize>,
+    #[serde(deserialize_with = "Option::deserialize")]
     pub racing: Option<RacingRecord>,
 }
 
 /// One ranked set as recorded.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SetRecord {
     pub rank: usize,
     /// The study's ties: sets whose interquartile range overlaps that of their
@@ -52,16 +53,24 @@ pub struct SetRecord {
     #[serde(flatten)]
     pub eta: EtaRecord,
     /// η's 95 % percentile-bootstrap interval over the set's runs.
+    #[serde(deserialize_with = "Option::deserialize")]
     pub eta_ci: Option<[f64; 2]>,
     /// η(set)/η(best) over the runs both had, with its 95 % paired-bootstrap
     /// interval ([`netobs_search::EtaUncertainty`]).
+    #[serde(deserialize_with = "Option::deserialize")]
     pub ratio_to_best: Option<f64>,
+    #[serde(deserialize_with = "Option::deserialize")]
     pub ratio_to_best_ci: Option<[f64; 2]>,
+    #[serde(deserialize_with = "Option::deserialize")]
     pub paired_runs: Option<usize>,
     /// The ratio's interval contains 1.
+    #[serde(deserialize_with = "Option::deserialize")]
     pub indistinguishable_from_best: Option<bool>,
+    #[serde(deserialize_with = "Option::deserialize")]
     pub path_length: Option<f64>,
+    #[serde(deserialize_with = "Option::deserialize")]
     pub p_center: Option<f64>,
+    #[serde(deserialize_with = "Option::deserialize")]
     pub dynamical_mismatch: Option<f64>,
     pub closeness: f64,
     pub degree: f64,
@@ -78,7 +87,7 @@ pub struct SetRecord {
     pub out_degree: Option<f64>,
     /// The sink components (1-based, as in the graph's `structure`) the set
     /// misses: structurally unobservable.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub missed_sinks: Vec<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub delta_o: Option<f64>,
@@ -86,13 +95,40 @@ pub struct SetRecord {
     pub delta_o_resolvable: Option<bool>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gramian_lambda_min: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
+    /// Absent: not computed; `null`: computed and undefined (a singular Gramian).
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::records::computed"
+    )]
     pub gramian_log_det: Option<Option<f64>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub structurally_observable: Option<bool>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+impl SetRecord {
+    /// The value of the measure `name` (a correlation's name) for this set; δ_o
+    /// only where it is resolvable.
+    pub fn measure(&self, name: &str) -> Option<f64> {
+        match name {
+            "eta" => self.eta.eta,
+            "path_length" => self.path_length,
+            "p_center" => self.p_center,
+            "dynamical_mismatch" => self.dynamical_mismatch,
+            "closeness" => Some(self.closeness),
+            "degree" => Some(self.degree),
+            "out_closeness" => self.out_closeness,
+            "out_degree" => self.out_degree,
+            "bound" => self.bound,
+            "delta_o" => self.delta_o.filter(|_| self.delta_o_resolvable == Some(true)),
+            "gramian_lambda_min" => self.gramian_lambda_min,
+            "gramian_log_det" => self.gramian_log_det.flatten(),
+            _ => None,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct CorrelationRecord {
     pub n: usize,
     pub spearman: f64,
@@ -114,18 +150,21 @@ impl From<&RankCorrelation> for CorrelationRecord {
 }
 
 /// The result document (`result.json` of `rank`).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RankDocument {
     pub config: RankConfig,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub shard: Option<ShardRecord>,
     pub graph: GraphRecord,
     pub sets: Vec<SetRecord>,
-    pub correlations: BTreeMap<&'static str, Option<CorrelationRecord>>,
+    pub correlations: BTreeMap<String, Option<CorrelationRecord>>,
     /// The particle-count check of the best sets (`converge`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub convergence: Option<ConvergenceRecord>,
-    pub version: &'static str,
+    /// The document's format ([`crate::report::SCHEMA`]).
+    #[serde(default = "crate::report::schema_one")]
+    pub schema: u32,
+    pub version: String,
     pub timing: Timing,
 }
 
@@ -152,7 +191,7 @@ impl RankDocument {
             "indistinguishable_from_best",
             "runs",
             "diverged",
-            HealthRecord::column(self.config.filter.filter),
+            HealthRecord::column(&self.config.filter.filter),
             "path_length",
             "p_center",
             "dynamical_mismatch",
@@ -349,7 +388,7 @@ fn execute(request: &RankRequest, session: &Session<'_>, recall_only: bool) -> R
         filter: filter.record.clone(),
         k: k_spec.to_string(),
         bootstrap: request.bootstrap,
-        score: objective.measure(),
+        score: objective.measure().into(),
         transient: with_observability.then_some(transient),
         stride: with_observability.then_some(request.window.stride),
         racing: racing.map(RacingRecord::from),
@@ -461,10 +500,11 @@ fn execute(request: &RankRequest, session: &Session<'_>, recall_only: bool) -> R
         correlations: ranking
             .correlations
             .iter()
-            .map(|(name, c)| (*name, c.as_ref().map(CorrelationRecord::from)))
+            .map(|(name, c)| (name.to_string(), c.as_ref().map(CorrelationRecord::from)))
             .collect(),
         convergence,
-        version: VERSION,
+        schema: crate::report::SCHEMA,
+        version: VERSION.into(),
         timing: Timing {
             wall_seconds: started.elapsed().as_secs_f64(),
             threads: monte_carlo.threads(),

@@ -1,11 +1,17 @@
 //! The parts of a result's JSON document that several commands share.
+//!
+//! Documents read back as they were written: an `Option` field that is always
+//! written (`null` when undefined) is required on reading
+//! (`deserialize_with = "Option::deserialize"`), so a renamed or missing field
+//! is an error, not a silent "undefined"; one written only when present
+//! (`skip_serializing_if`) is `None` when absent.
 
 use std::collections::BTreeMap;
 
 use netobs_dynamics::{SensorSet, StateLayout};
 use netobs_filter::{EtaScore, OVERCONFIDENT_SPREAD_RATIO};
 use netobs_topology::{Graph, Structure};
-use serde::Serialize;
+use serde::{Deserialize, Deserializer, Serialize};
 
 use crate::error::{Result, setting};
 
@@ -16,10 +22,18 @@ pub fn to_json<T: Serialize>(document: &T) -> Result<String> {
     Ok(text)
 }
 
+/// A field that is absent when not computed (`None`) and `null` when computed
+/// but undefined (`Some(None)`), read back as written.
+pub fn computed<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
+    d: D,
+) -> std::result::Result<Option<Option<T>>, D::Error> {
+    Option::<T>::deserialize(d).map(Some)
+}
+
 /// The version that wrote a result.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct GraphRecord {
     pub spec: String,
     pub nodes: usize,
@@ -33,9 +47,9 @@ pub struct GraphRecord {
     /// Arcs (an undirected edge is two), on a directed graph.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub arcs: Option<usize>,
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub directed: bool,
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub weighted: bool,
     /// The influence graph's sink components, where a set can miss one (a directed
     /// graph, or more than one sink).
@@ -44,7 +58,7 @@ pub struct GraphRecord {
 }
 
 /// The structural minimum of sensor nodes (METHOD.md §13).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StructureRecord {
     /// Strongly connected components of the influence graph.
     pub components: usize,
@@ -122,7 +136,7 @@ pub fn unobservable_warning(missed: &[&[usize]], graph: &Graph, what: &str) -> O
     ))
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Timing {
     pub wall_seconds: f64,
     pub threads: usize,
@@ -144,15 +158,18 @@ pub fn sensor_labels(sensors: &[usize], graph: &Graph) -> Option<Vec<String>> {
 }
 
 /// A sensor set's η with its quartiles, per node and per variable.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct EtaRecord {
     pub sensors: Vec<usize>,
     /// The sensors' labels, on a graph file's graph.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sensor_labels: Option<Vec<String>>,
     pub variables: Vec<String>,
+    #[serde(deserialize_with = "Option::deserialize")]
     pub eta: Option<f64>,
+    #[serde(deserialize_with = "Option::deserialize")]
     pub eta_q1: Option<f64>,
+    #[serde(deserialize_with = "Option::deserialize")]
     pub eta_q3: Option<f64>,
     pub eta_nodes: Vec<f64>,
     pub eta_nodes_q1: Vec<f64>,
@@ -167,7 +184,7 @@ pub struct EtaRecord {
 /// How well the filter's sample represented the posterior: the particle filter's
 /// median over runs of the mean N_eff / N_p, or the EnKF's median spread-to-error
 /// ratio.
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 pub struct HealthRecord {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ess_fraction: Option<f64>,

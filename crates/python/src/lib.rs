@@ -239,8 +239,11 @@ fn rank<'py>(
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<(String, Vec<String>, Vec<&'static str>)> {
     let request: netobs::RankRequest = request(request_json)?;
-    let supervision = Supervision::new(py, threads, journal, resume, progress);
+    let supervision = Supervision::new(py, threads, journal.clone(), resume, progress);
     let (outcome, warnings) = supervision.run(|session| netobs::rank(&request, session))?;
+    if let Some(dir) = &journal {
+        netobs::report::write_rank(dir, &outcome.document, false).map_err(exception)?;
+    }
     let json = netobs::to_json(&outcome.document).map_err(exception)?;
     Ok((json, warnings, outcome.document.csv_columns()))
 }
@@ -258,6 +261,7 @@ fn merge<'py>(
 ) -> PyResult<(String, Vec<String>, Vec<&'static str>)> {
     let supervision = Supervision::new(py, threads, Some(out.clone()), true, progress);
     let (outcome, warnings) = supervision.run(|session| netobs::merge(&shards, &out, session))?;
+    netobs::report::write_rank(&out, &outcome.document, false).map_err(exception)?;
     let json = netobs::to_json(&outcome.document).map_err(exception)?;
     Ok((json, warnings, outcome.document.csv_columns()))
 }
@@ -273,8 +277,13 @@ fn greedy<'py>(
     resume: bool,
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Document> {
-    let supervision = Supervision::new(py, threads, journal, resume, progress);
-    document(supervision, request_json, netobs::greedy, |o| &o.document)
+    let request: netobs::GreedyRequest = request(request_json)?;
+    let supervision = Supervision::new(py, threads, journal.clone(), resume, progress);
+    let (outcome, warnings) = supervision.run(|session| netobs::greedy(&request, session))?;
+    if let Some(dir) = &journal {
+        netobs::report::write_greedy(dir, &outcome.document).map_err(exception)?;
+    }
+    Ok((netobs::to_json(&outcome.document).map_err(exception)?, warnings))
 }
 
 /// `sweep`: (document JSON, warnings); a ranking in each draw.

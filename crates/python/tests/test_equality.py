@@ -69,6 +69,37 @@ def test_rank_to_json_equals_result_json(tmp_path) -> None:
         assert str(row["indistinguishable_from_best"]).lower() == written_row["indistinguishable_from_best"]
 
 
+def same_folder(python_dir, cli_dir, document: str) -> None:
+    """The two folders hold the same files, equal byte for byte apart from the document's timing."""
+    names = sorted(p.name for p in python_dir.iterdir())
+    assert names == sorted(p.name for p in cli_dir.iterdir())
+    assert {document, "report.md", "progress.jsonl"} <= set(names) and any(n.endswith(".svg") for n in names)
+    for name in names:
+        if name == "progress.jsonl":  # blocks in the order they finished
+            assert sorted((python_dir / name).read_text().splitlines()) == sorted(
+                (cli_dir / name).read_text().splitlines())
+        elif name == document:
+            assert without_timing(json.loads((python_dir / name).read_text())) == without_timing(
+                json.loads((cli_dir / name).read_text()))
+        else:
+            assert (python_dir / name).read_bytes() == (cli_dir / name).read_bytes(), name
+
+
+def test_out_writes_the_folder_the_cli_writes(tmp_path) -> None:
+    netobs.rank("chain5", k="1..2", bootstrap=50, out=tmp_path / "py", progress=False, **FAST)
+    cli("--graph", "chain5", "--k", "1..2", "--bootstrap", "50", *FAST_FLAGS, "--out", str(tmp_path / "cli"),
+        "--quiet")
+    same_folder(tmp_path / "py", tmp_path / "cli", "result.json")
+    netobs.greedy("chain6", k=2, out=tmp_path / "gpy", progress=False, **FAST)
+    cli("greedy", "--graph", "chain6", "--k", "2", *FAST_FLAGS, "--out", str(tmp_path / "gcli"), "--quiet")
+    same_folder(tmp_path / "gpy", tmp_path / "gcli", "greedy.json")
+    # `sensor-search report` reads the document back and writes the same report.md.
+    report = (tmp_path / "py" / "report.md").read_bytes()
+    (tmp_path / "py" / "report.md").unlink()
+    cli("report", str(tmp_path / "py"))
+    assert (tmp_path / "py" / "report.md").read_bytes() == report
+
+
 def test_merge_equals_cli_merge_and_the_unsharded_ranking(tmp_path) -> None:
     settings = dict(k=2, bootstrap=50, fixed_runs=True, progress=False, **FAST)
     whole = netobs.rank("chain5", **settings)
@@ -80,7 +111,7 @@ def test_merge_equals_cli_merge_and_the_unsharded_ranking(tmp_path) -> None:
     written = json.loads((tmp_path / "cli" / "result.json").read_text())
     assert without_timing(json.loads(merged.to_json())) == without_timing(written)
     assert merged.document["sets"] == whole.document["sets"]
-    assert (tmp_path / "py" / "progress.jsonl").read_text() == (tmp_path / "cli" / "progress.jsonl").read_text()
+    same_folder(tmp_path / "py", tmp_path / "cli", "result.json")
     with pytest.raises(ValueError, match="shards missing: 2/2"):
         netobs.merge(shards[:1], out=tmp_path / "one", progress=False)
     with pytest.raises(ValueError, match=r"is not a shard \(ran without shard\)"):

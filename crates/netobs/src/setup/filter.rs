@@ -6,7 +6,7 @@ use netobs_filter::{
     COLLAPSED_NORM, Experiment, FilterConfig, FilterKind, FilterParams, HopDistances, Normalization, Precision,
     ProcessNoise, Resampler, collapsed_norms,
 };
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::model::ModelSetup;
 use super::search::check_runs;
@@ -24,18 +24,18 @@ pub struct FilterSetup {
 }
 
 /// Every filter setting actually used.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct FilterRecord {
-    pub filter: &'static str,
+    pub filter: String,
     pub measure: String,
     pub particles: usize,
     pub runs: u64,
     pub sigma_w: SigmaRecord,
     pub sigma_v: f64,
-    pub resample: &'static str,
+    pub resample: String,
     pub threshold: f64,
-    pub normalize: &'static str,
-    pub precision: &'static str,
+    pub normalize: String,
+    pub precision: String,
     /// EnKF: the localisation half-width in hops (absent: global).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub localize: Option<f64>,
@@ -53,7 +53,7 @@ fn precision(kind: PrecisionChoice) -> Precision {
 }
 
 /// σ_w as recorded: one number, or one per node variable.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum SigmaRecord {
     One(f64),
@@ -157,7 +157,7 @@ impl FilterSetup {
         .check()?;
         let ensemble = matches!(kind, FilterKind::EnsembleKalman { .. });
         let record = FilterRecord {
-            filter: kind.name(),
+            filter: kind.name().into(),
             localize: args.localize,
             inflation: ensemble.then_some(args.inflation),
             measure: measure.letters(&layout),
@@ -165,10 +165,10 @@ impl FilterSetup {
             runs: args.runs,
             sigma_w: SigmaRecord::of(sigma_w, &layout),
             sigma_v: config.sigma_v(),
-            resample: resampler.name(),
+            resample: resampler.name().into(),
             threshold: config.threshold(),
-            normalize: normalization.name(),
-            precision: config.precision().name(),
+            normalize: normalization.name().into(),
+            precision: config.precision().name().into(),
         };
         Ok(FilterSetup {
             config,
@@ -199,7 +199,7 @@ pub fn experiment(model: &ModelSetup, filter: &mut FilterSetup, warn: &dyn Fn(&s
         }
         _ => experiment,
     };
-    filter.record.precision = experiment.precision().name();
+    filter.record.precision = experiment.precision().name().into();
     if let Some(warning) = collapsed_norm_warning(&experiment, filter.normalization) {
         warn(&warning);
     }

@@ -10,7 +10,7 @@ use netobs_dynamics::{
 };
 use netobs_search::Heuristics;
 use netobs_topology::{Graph, GraphSpec, PathLength, shown};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::input::{graph, read_input};
 use crate::error::{Error, Result, input, setting};
@@ -149,7 +149,7 @@ pub(crate) fn numbered_sensors(spec: &str, labels: &[String]) -> Result<String> 
 }
 
 /// Every model setting actually used.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ModelRecord {
     pub graph: String,
     /// A graph read from a file or given as edges: FNV-1a (64-bit, hex) of its
@@ -157,14 +157,14 @@ pub struct ModelRecord {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub graph_fingerprint: Option<String>,
     /// Some arc has no opposite with the same weight and data.
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub directed: bool,
     /// Some arc has a weight other than 1.
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub weighted: bool,
     /// The heuristics' path lengths, when not hops.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub distance: Option<&'static str>,
+    pub distance: Option<String>,
     pub dynamics: String,
     /// The model file (its name and text), for a model file.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -173,7 +173,7 @@ pub struct ModelRecord {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub coupling: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub couple: Option<&'static str>,
+    pub couple: Option<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub omega: Option<String>,
     /// The node parameter's values (ω_i or a_i), node 1 first.
@@ -184,7 +184,7 @@ pub struct ModelRecord {
     pub seed: u64,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct NodeParameterRecord {
     pub name: String,
     pub values: Vec<f64>,
@@ -192,12 +192,12 @@ pub struct NodeParameterRecord {
 
 /// A model file as recorded: the path given and the text read, so a result
 /// says exactly which equations produced it (and a resume refuses an edited file).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ModelFileRecord {
     pub path: String,
     pub source: String,
     /// Parameters set for every node, in the order given.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub params: Vec<(String, f64)>,
 }
 
@@ -269,7 +269,7 @@ impl ModelSetup {
             graph_fingerprint: (!from_a_generator).then(|| fingerprint(&graph)),
             directed: graph.is_directed(),
             weighted: graph.is_weighted(),
-            distance: (args.distance == Distance::Weighted).then_some("weighted"),
+            distance: (args.distance == Distance::Weighted).then(|| "weighted".into()),
             dynamics: model.name().to_string(),
             model_file: match &model {
                 Model::File(f) => Some(ModelFileRecord {
@@ -284,7 +284,7 @@ impl ModelSetup {
                 Model::File(_) => None,
                 Model::Kuramoto(_) | Model::Rossler(_) => Some(args.coupling),
             },
-            couple,
+            couple: couple.map(Into::into),
             omega,
             node_parameter: model.node_parameter().map(|p| NodeParameterRecord {
                 name: p.name.to_string(),

@@ -5,7 +5,7 @@ use netobs_dynamics::Model;
 use netobs_filter::{Experiment, Normalization};
 use netobs_search::{BoundScorer, Objective, ObservabilityScorer, Racing};
 use netobs_topology::shown;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::model::ModelSetup;
 use crate::error::{Result, input, setting};
@@ -27,7 +27,7 @@ pub fn racing(args: &RacingSettings, default_keep: usize) -> Result<Option<Racin
 }
 
 /// Racing settings as recorded in a result's `config`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RacingRecord {
     pub keep: usize,
     pub confidence: f64,

@@ -903,7 +903,10 @@ def evaluate(graph: Any = None, sensors: Any = None, *, threads: int = 0, out: A
 
 def rank(graph: Any = None, k: Any = None, *, threads: int = 0, out: Any = None, resume: Any = None,
          progress: Progress = True, **settings: Any) -> Ranking:
-    """Every sensor set of size ``k`` (an int, ``range(a, b + 1)``, ``(a, b)`` or ``"all"``) ranked by eta."""
+    """Every sensor set of size ``k`` (an int, ``range(a, b + 1)``, ``(a, b)`` or ``"all"``) ranked by eta.
+
+    ``out=DIR`` journals the runs in DIR/progress.jsonl and, when done, writes the folder
+    ``sensor-search rank --out DIR`` writes: result.json, result.csv, report.md and the figures."""
     g = _graph(graph, settings)
     request = _request("rank", g, dict(settings, k=k))
     document, warnings_, columns = _supervised(_netobs.rank, request, threads, out, resume, progress, "filter runs")
@@ -914,7 +917,8 @@ def rank(graph: Any = None, k: Any = None, *, threads: int = 0, out: Any = None,
 def merge(shards: Iterable[Any], *, out: Any, threads: int = 0, progress: Progress = True) -> Ranking:
     """The shards of one ranking (``rank(..., shard="I/N", out=DIR)`` for I = 1..N) joined in ``out``
     (``sensor-search merge``): their journals checked and merged into ``out``'s, the ranking computed
-    from it without running anything. Node labels are the graph file's, else 1..N."""
+    from it without running anything, and its folder written there as ``sensor-search merge`` writes it.
+    Node labels are the graph file's, else 1..N."""
     bar = _ProgressBar(progress, "filter runs")
     try:
         document, warnings_, columns = _netobs.merge([os.fspath(s) for s in shards], os.fspath(out), threads,
@@ -928,7 +932,8 @@ def merge(shards: Iterable[Any], *, out: Any, threads: int = 0, progress: Progre
 def greedy(graph: Any = None, k: int | None = None, *, threads: int = 0, out: Any = None, resume: Any = None,
            progress: Progress = True, **settings: Any) -> GreedySearch:
     """Greedy forward selection of ``k`` sensors (for networks too large to enumerate; ``None``: the
-    library's default)."""
+    library's default). ``out=DIR`` journals the runs and, when done, writes the folder
+    ``sensor-search greedy --out DIR`` writes: greedy.json, greedy.csv, report.md and eta_vs_count.svg."""
     g = _graph(graph, settings)
     request = _request("greedy", g, dict(settings, k=int(k) if k is not None else None))
     document, warnings_ = _supervised(_netobs.greedy, request, threads, out, resume, progress, "filter runs")

@@ -13,6 +13,8 @@ use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
+use crate::error::Result;
+
 const WIDTH: u32 = 900;
 const HEIGHT: u32 = 600;
 const BOX_HEIGHT: u32 = 700;
@@ -92,7 +94,7 @@ pub type DrawSeries = (String, Vec<f64>);
 
 /// A box (quartiles, median) per statistic with every draw as a dot, over a
 /// line at zero: how a statistic varies from draw to draw.
-pub fn draw_statistics(title: &str, y_desc: &str, series: &[DrawSeries]) -> anyhow::Result<String> {
+pub fn draw_statistics(title: &str, y_desc: &str, series: &[DrawSeries]) -> Result<String> {
     let series: Vec<(&str, Vec<f64>)> = series
         .iter()
         .map(|(name, v)| {
@@ -147,7 +149,7 @@ pub fn draw_statistics(title: &str, y_desc: &str, series: &[DrawSeries]) -> anyh
             let x = i as f64 + 1.0;
             let mut sorted = values.clone();
             sorted.sort_by(f64::total_cmp);
-            let q = |p: f64| netobs::engine::quantile_sorted(&sorted, p);
+            let q = |p: f64| crate::engine::quantile_sorted(&sorted, p);
             let (q1, median, q3) = (q(0.25), q(0.5), q(0.75));
             chart.draw_series(std::iter::once(Rectangle::new(
                 [(x - 0.3, q1), (x + 0.3, q3)],
@@ -188,7 +190,7 @@ pub fn node_boxplot(
     nodes: &[NodeBox],
     parameter: Option<(&str, &[f64])>,
     labels: Option<&[String]>,
-) -> anyhow::Result<String> {
+) -> Result<String> {
     let node_label = |x: &f64| match labels {
         Some(labels) if (x - x.round()).abs() < 1e-6 && x.round() >= 1.0 && x.round() as usize <= labels.len() => {
             labels[x.round() as usize - 1].clone()
@@ -350,7 +352,7 @@ pub fn node_boxplot(
 
 /// Ranked sensor sets: η (point) with IQR error bars, best first, x = rank, labels of the first sets; `log_y` for a
 /// log scale (linear if some value is not positive).
-pub fn ranked_sets(title: &str, sets: &[RankedPoint], log_y: bool) -> anyhow::Result<String> {
+pub fn ranked_sets(title: &str, sets: &[RankedPoint], log_y: bool) -> Result<String> {
     let points: Vec<(f64, &RankedPoint)> = sets
         .iter()
         .enumerate()
@@ -434,7 +436,7 @@ fn draw_ranked<Y>(
     listed: usize,
     y: Y,
     log_ticks: Option<&[f64]>,
-) -> anyhow::Result<()>
+) -> Result<()>
 where
     Y: AsRangedCoord<Value = f64>,
     Y::CoordDescType: ValueFormatter<f64>,
@@ -599,7 +601,7 @@ fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
 }
 
 /// η against number of sensors with IQR error bars, one series per label; each point is `(k, eta, q1, q3)`.
-pub fn eta_vs_count(title: &str, series: &[(String, Vec<CountPoint>)]) -> anyhow::Result<String> {
+pub fn eta_vs_count(title: &str, series: &[(String, Vec<CountPoint>)]) -> Result<String> {
     let series: Vec<(&str, Vec<CountPoint>)> = series
         .iter()
         .map(|(label, pts)| {
@@ -688,12 +690,7 @@ pub fn eta_vs_count(title: &str, series: &[(String, Vec<CountPoint>)]) -> anyhow
 /// Scatter of η (y) against a measure (x), with the rank correlations in the title.
 /// An axis whose values are all positive and span at least two decades is drawn
 /// on a log scale (δ_o and the Gramian often span many).
-pub fn scatter(
-    measure: &str,
-    points: &[(f64, f64)],
-    spearman: Option<f64>,
-    kendall: Option<f64>,
-) -> anyhow::Result<String> {
+pub fn scatter(measure: &str, points: &[(f64, f64)], spearman: Option<f64>, kendall: Option<f64>) -> Result<String> {
     let mut title = format!("η vs {measure}");
     let corr: Vec<String> = [("Spearman ρ", spearman), ("Kendall τ", kendall)]
         .into_iter()
@@ -828,7 +825,7 @@ impl ScatterAxis {
 fn legend<'a, X, Y>(
     chart: &mut ChartContext<'a, SVGBackend<'a>, Cartesian2d<X, Y>>,
     position: SeriesLabelPosition,
-) -> anyhow::Result<()>
+) -> Result<()>
 where
     X: Ranged,
     Y: Ranged,
@@ -851,7 +848,7 @@ fn caption_size(title: &str) -> u32 {
 }
 
 /// A figure with the title and "no data".
-fn no_data(title: &str, width: u32, height: u32) -> anyhow::Result<String> {
+fn no_data(title: &str, width: u32, height: u32) -> Result<String> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
