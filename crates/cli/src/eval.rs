@@ -5,9 +5,8 @@ use std::fmt::Write as _;
 use anyhow::Result;
 
 use crate::args::EvalArgs;
-use crate::output::{self, cell, csv_number};
+use crate::output::{self, cell};
 use crate::setup::{self, cli_error};
-use netobs::report::plots;
 
 pub fn run(args: &EvalArgs) -> Result<()> {
     let bar = output::Bar(output::progress_bar(0, args.output.result.quiet, "filter runs"));
@@ -24,67 +23,19 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let filter = &document.config.filter;
     let parameter = model.model.node_parameter();
     let measured = set.nodes();
-    let rows = (0..layout.nodes()).map(|i| {
-        let q = score.nodes.get(i);
-        vec![
-            model.graph.node_name(i),
-            csv_number(parameter.map(|p| p.values[i])),
-            csv_number(q.map(|q| q.median)),
-            csv_number(q.map(|q| q.q1)),
-            csv_number(q.map(|q| q.q3)),
-            measured.contains(&i).to_string(),
-        ]
-    });
     let parameter_name = parameter.map_or("parameter", |p| p.name);
     let bound = document.bound_nodes.as_deref();
-    let rows = rows.enumerate().map(|(i, mut row)| {
-        if let Some(bound) = bound {
-            row.push(csv_number(Some(bound[i])));
-        }
-        row
-    });
-    let mut header = vec!["node", parameter_name, "eta", "q1", "q3", "measured"];
-    if bound.is_some() {
-        header.push("bound");
+    if let Some(dir) = args.output.dir() {
+        netobs::report::write_eval(dir, document)?;
     }
-    let csv = output::csv_bytes(&header, rows)?;
+    let csv = output::csv_bytes(&document.csv_columns(), document.csv_rows())?;
     setup::write_results(
         &args.output.result,
-        args.output.dir(),
+        None,
         "result",
         netobs::to_json(document)?.as_bytes(),
         &csv,
     )?;
-    if let Some(dir) = args.output.dir().filter(|_| score.runs > 0) {
-        let boxes: Vec<plots::NodeBox> = score
-            .nodes
-            .iter()
-            .enumerate()
-            .map(|(i, q)| plots::NodeBox {
-                node: i + 1,
-                min: q.min,
-                q1: q.q1,
-                median: q.median,
-                q3: q.q3,
-                max: q.max,
-                sensor: measured.contains(&i),
-            })
-            .collect();
-        let title = format!(
-            "{} ({}), sensors {{{}}}: η_i over {} runs",
-            model.graph.name(),
-            model.model.name(),
-            output::set_name(set, layout, &model.graph),
-            score.runs - score.diverged
-        );
-        let svg = plots::node_boxplot(
-            &title,
-            &boxes,
-            parameter.map(|p| (p.name, p.values)),
-            model.graph.labels(),
-        )?;
-        output::write_to(&dir.join("boxplot.svg"), svg.as_bytes())?;
-    }
     if !args.output.result.prints_table() {
         return Ok(());
     }

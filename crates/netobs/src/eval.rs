@@ -5,20 +5,20 @@ use std::time::Instant;
 use netobs_dynamics::{SensorSet, StateLayout};
 use netobs_filter::{EtaScore, MonteCarlo, Ranges, RunOutcome};
 use netobs_topology::{Structure, shown};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::convergence::{self, ConvergenceRecord};
 use crate::error::{Result, input, setting};
 use crate::greedy::one_based;
 use crate::journal::Header;
 use crate::records::{
-    EtaRecord, GraphRecord, Timing, VERSION, degeneracy_warning, divergence_warning, unobservable_warning,
+    EtaRecord, GraphRecord, Timing, VERSION, csv_number, degeneracy_warning, divergence_warning, unobservable_warning,
 };
 use crate::session::Session;
 use crate::settings::EvalRequest;
 use crate::setup::{FilterRecord, FilterSetup, ModelRecord, ModelSetup, bound_scorer, experiment};
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct EvalConfig {
     #[serde(flatten)]
     pub model: ModelRecord,
@@ -27,13 +27,16 @@ pub struct EvalConfig {
 }
 
 /// The result document (`result.json` of `eval`).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct EvalDocument {
     #[serde(flatten)]
     pub eta: EtaRecord,
+    /// η_i's smallest and largest value over the runs, node 1 first (the boxplot's whiskers).
+    pub eta_nodes_min: Vec<f64>,
+    pub eta_nodes_max: Vec<f64>,
     /// The sink components (1-based, as in the graph's `structure`) the set
     /// misses: structurally unobservable.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub missed_sinks: Vec<usize>,
     /// The information bound (bound-η, METHOD.md §14) and its per-node values, where computed.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -48,8 +51,60 @@ pub struct EvalDocument {
     pub convergence: Option<ConvergenceRecord>,
     pub config: EvalConfig,
     pub graph: GraphRecord,
-    pub version: &'static str,
+    /// The document's format ([`crate::report::SCHEMA`]).
+    #[serde(default = "crate::report::schema_one")]
+    pub schema: u32,
+    pub version: String,
     pub timing: Timing,
+}
+
+impl EvalDocument {
+    /// result.csv's columns: one row per node, with the bound where computed.
+    pub fn csv_columns(&self) -> Vec<&str> {
+        let parameter = self.config.model.node_parameter.as_ref();
+        let mut columns = vec![
+            "node",
+            parameter.map_or("parameter", |p| p.name.as_str()),
+            "eta",
+            "q1",
+            "q3",
+            "measured",
+        ];
+        if self.bound_nodes.is_some() {
+            columns.push("bound");
+        }
+        columns
+    }
+
+    /// result.csv's rows, node 1 first, cells as [`Self::csv_columns`] names them.
+    pub fn csv_rows(&self) -> Vec<Vec<String>> {
+        let parameter = self.config.model.node_parameter.as_ref();
+        let e = &self.eta;
+        (0..self.graph.nodes)
+            .map(|i| {
+                let mut row = vec![
+                    self.node_name(i),
+                    csv_number(parameter.map(|p| p.values[i])),
+                    csv_number(e.eta_nodes.get(i).copied()),
+                    csv_number(e.eta_nodes_q1.get(i).copied()),
+                    csv_number(e.eta_nodes_q3.get(i).copied()),
+                    e.sensors.contains(&(i + 1)).to_string(),
+                ];
+                if let Some(bound) = &self.bound_nodes {
+                    row.push(csv_number(Some(bound[i])));
+                }
+                row
+            })
+            .collect()
+    }
+
+    /// Node `i` (from 0) as tables name it: its label, else its number.
+    pub fn node_name(&self, i: usize) -> String {
+        self.graph
+            .labels
+            .as_ref()
+            .map_or_else(|| (i + 1).to_string(), |labels| labels[i].clone())
+    }
 }
 
 /// An evaluated sensor set: the document, and what it was computed from.
@@ -181,6 +236,8 @@ pub fn evaluate(request: &EvalRequest, session: &Session<'_>) -> Result<Evaluati
     }
     let document = EvalDocument {
         eta: EtaRecord::of(&set, &score, &layout, &model.graph),
+        eta_nodes_min: score.nodes.iter().map(|q| q.min).collect(),
+        eta_nodes_max: score.nodes.iter().map(|q| q.max).collect(),
         missed_sinks: one_based(&missed),
         efficiency: bound.as_ref().zip(score.eta).map(|(b, eta)| b.eta / eta),
         bound: bound.as_ref().map(|b| b.eta),
@@ -188,7 +245,8 @@ pub fn evaluate(request: &EvalRequest, session: &Session<'_>) -> Result<Evaluati
         convergence,
         config,
         graph: GraphRecord::of(&model.graph),
-        version: VERSION,
+        schema: crate::report::SCHEMA,
+        version: VERSION.into(),
         timing: Timing {
             wall_seconds: started.elapsed().as_secs_f64(),
             threads: monte_carlo.threads(),

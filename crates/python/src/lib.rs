@@ -207,11 +207,30 @@ fn evaluate<'py>(
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<(String, Vec<String>, Bound<'py, PyArray2<f64>>)> {
     let request: netobs::EvalRequest = request(request_json)?;
-    let supervision = Supervision::new(py, threads, journal, resume, progress);
+    let supervision = Supervision::new(py, threads, journal.clone(), resume, progress);
     let (evaluation, warnings) = supervision.run(|session| netobs::evaluate(&request, session))?;
+    if let Some(dir) = &journal {
+        netobs::report::write_eval(dir, &evaluation.document).map_err(exception)?;
+    }
     let errors = matrix(py, evaluation.errors(), evaluation.layout.nodes())?;
     let json = netobs::to_json(&evaluation.document).map_err(exception)?;
     Ok((json, warnings, errors))
+}
+
+/// `save`: the folder of the result document `document_json` (of `kind` eval,
+/// rank or greedy) written in `dir`, as `out=DIR` and the CLI's `--out DIR` write it.
+#[pyfunction]
+fn save(kind: &str, document_json: &str, dir: PathBuf) -> PyResult<()> {
+    fn read<T: DeserializeOwned>(json: &str) -> PyResult<T> {
+        serde_json::from_str(json).map_err(|e| PyValueError::new_err(format!("not a result document: {e}")))
+    }
+    match kind {
+        "eval" => netobs::report::write_eval(&dir, &read(document_json)?),
+        "rank" => netobs::report::write_rank(&dir, &read(document_json)?, false),
+        "greedy" => netobs::report::write_greedy(&dir, &read(document_json)?),
+        other => return Err(PyValueError::new_err(format!("no folder for {other} results"))),
+    }
+    .map_err(exception)
 }
 
 /// Runs `work` on the request in `request_json` under `supervision`; returns the
@@ -389,6 +408,7 @@ fn _netobs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", netobs::VERSION)?;
     m.add_function(wrap_pyfunction!(defaults, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(save, m)?)?;
     m.add_function(wrap_pyfunction!(rank, m)?)?;
     m.add_function(wrap_pyfunction!(merge, m)?)?;
     m.add_function(wrap_pyfunction!(greedy, m)?)?;

@@ -73,7 +73,7 @@ def same_folder(python_dir, cli_dir, document: str) -> None:
     """The two folders hold the same files, equal byte for byte apart from the document's timing."""
     names = sorted(p.name for p in python_dir.iterdir())
     assert names == sorted(p.name for p in cli_dir.iterdir())
-    assert {document, "report.md", "progress.jsonl"} <= set(names) and any(n.endswith(".svg") for n in names)
+    assert {document, "progress.jsonl"} <= set(names) and any(n.endswith(".svg") for n in names)
     for name in names:
         if name == "progress.jsonl":  # blocks in the order they finished
             assert sorted((python_dir / name).read_text().splitlines()) == sorted(
@@ -93,6 +93,16 @@ def test_out_writes_the_folder_the_cli_writes(tmp_path) -> None:
     netobs.greedy("chain6", k=2, out=tmp_path / "gpy", progress=False, **FAST)
     cli("greedy", "--graph", "chain6", "--k", "2", *FAST_FLAGS, "--out", str(tmp_path / "gcli"), "--quiet")
     same_folder(tmp_path / "gpy", tmp_path / "gcli", "greedy.json")
+    result = netobs.evaluate("chain6", [1, 6], out=tmp_path / "epy", progress=False, **FAST)
+    cli("eval", "--graph", "chain6", "--sensors", "1,6", *FAST_FLAGS, "--out", str(tmp_path / "ecli"), "--quiet")
+    same_folder(tmp_path / "epy", tmp_path / "ecli", "result.json")
+    # .save(dir) writes the same folder from the document alone (no journal).
+    result.save(tmp_path / "esaved")
+    search = netobs.greedy("chain6", k=2, progress=False, **FAST)
+    search.save(tmp_path / "gsaved")
+    for saved, written in (("esaved", "ecli"), ("gsaved", "gcli")):
+        (tmp_path / saved / "progress.jsonl").write_bytes((tmp_path / written / "progress.jsonl").read_bytes())
+        same_folder(tmp_path / saved, tmp_path / written, "result.json" if saved == "esaved" else "greedy.json")
     # `sensor-search report` reads the document back and writes the same report.md.
     report = (tmp_path / "py" / "report.md").read_bytes()
     (tmp_path / "py" / "report.md").unlink()

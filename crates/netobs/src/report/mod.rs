@@ -12,12 +12,14 @@ use serde::de::DeserializeOwned;
 use crate::error::{Error, Result, input};
 use crate::greedy::GreedyDocument;
 use crate::rank::RankDocument;
-use crate::records::{VERSION, to_json};
+use crate::records::{EtaRecord, VERSION, to_json};
 
+mod eval;
 mod greedy;
 pub mod plots;
 mod rank;
 
+pub use eval::write_eval;
 pub use greedy::{greedy_parts, write_greedy, write_greedy_parts};
 pub use rank::write_rank;
 
@@ -216,6 +218,22 @@ pub fn particles(count: impl std::fmt::Display, precision: &str, filter: &str) -
     } else {
         format!("{count} particles")
     }
+}
+
+/// The set as figures label it: `1,15`, `1:xz,15:y` when the sensors measure
+/// different variables, or the graph file's labels.
+fn set_label(e: &EtaRecord) -> String {
+    if let Some(labels) = &e.sensor_labels {
+        return labels.join(",");
+    }
+    let uniform = e.variables.windows(2).all(|w| w[0] == w[1]);
+    let names: Vec<String> = e
+        .sensors
+        .iter()
+        .zip(&e.variables)
+        .map(|(id, v)| if uniform { id.to_string() } else { format!("{id}:{v}") })
+        .collect();
+    names.join(",")
 }
 
 /// A number to 5 decimals, or `-`.

@@ -9,7 +9,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::plots::{self, CountPoint, RankedPoint};
-use super::{csv_bytes, figures, filter_settings, num, number, sensors, write_document, write_file};
+use super::{csv_bytes, figures, filter_settings, num, number, sensors, set_label, write_document, write_file};
 use crate::error::Result;
 use crate::rank::{CorrelationRecord, RankDocument, SetRecord};
 
@@ -20,24 +20,6 @@ pub fn write_rank(dir: &Path, doc: &RankDocument, log_scale: bool) -> Result<()>
     write_report(dir, doc)
 }
 
-/// The set as figures label it: `1,15`, `1:xz,15:y` when the sensors measure
-/// different variables, or the graph file's labels.
-fn set_label(s: &SetRecord) -> String {
-    if let Some(labels) = &s.eta.sensor_labels {
-        return labels.join(",");
-    }
-    let vars = &s.eta.variables;
-    let uniform = vars.windows(2).all(|w| w[0] == w[1]);
-    let names: Vec<String> = s
-        .eta
-        .sensors
-        .iter()
-        .zip(vars)
-        .map(|(id, v)| if uniform { id.to_string() } else { format!("{id}:{v}") })
-        .collect();
-    names.join(",")
-}
-
 fn write_figures(dir: &Path, doc: &RankDocument, log_scale: bool) -> Result<()> {
     let what = format!("{} ({})", doc.graph.spec, doc.config.model.dynamics);
     let points: Vec<RankedPoint> = doc
@@ -45,7 +27,7 @@ fn write_figures(dir: &Path, doc: &RankDocument, log_scale: bool) -> Result<()> 
         .iter()
         .filter_map(|s| {
             Some(RankedPoint {
-                label: set_label(s),
+                label: set_label(&s.eta),
                 eta: s.eta.eta?,
                 q1: s.eta.eta_q1?,
                 q3: s.eta.eta_q3?,

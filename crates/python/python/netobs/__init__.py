@@ -521,6 +521,10 @@ class Evaluation:
         """The result document, byte for byte what ``sensor-search eval --json`` writes."""
         return self._json
 
+    def save(self, directory: Any) -> None:
+        """Writes the folder ``sensor-search eval --out DIR`` writes (result.json, the CSV, the figures)."""
+        _netobs.save("eval", self._json, os.fspath(directory))
+
     def __repr__(self) -> str:
         return f"Evaluation(sensors={self.sensors}, eta={self.eta}, runs={self.runs}, diverged={self.diverged})"
 
@@ -606,6 +610,10 @@ class Ranking:
         """The result document, byte for byte the CLI's result.json apart from ``timing``."""
         return self._json
 
+    def save(self, directory: Any) -> None:
+        """Writes the folder ``sensor-search rank --out DIR`` writes (result.json, the CSV, report.md, the figures)."""
+        _netobs.save("rank", self._json, os.fspath(directory))
+
     def __repr__(self) -> str:
         return f"Ranking({len(self.sets)} sets, k={self.config['k']}, best={self.best})"
 
@@ -658,6 +666,10 @@ class GreedySearch:
     def to_json(self) -> str:
         """The result document, byte for byte the CLI's greedy.json apart from ``timing``."""
         return self._json
+
+    def save(self, directory: Any) -> None:
+        """Writes the folder ``sensor-search greedy --out DIR`` writes (greedy.json, the CSV, report.md, the figures)."""
+        _netobs.save("greedy", self._json, os.fspath(directory))
 
     def __repr__(self) -> str:
         return f"GreedySearch(k={self.config['k']}, best={self.best}, eta={self.eta})"
@@ -889,8 +901,8 @@ def evaluate(graph: Any = None, sensors: Any = None, *, threads: int = 0, out: A
 
     ``sensors`` is an iterable of node labels (``{label: "xz"}`` also names the
     measured variables); a single system (``system="lorenz"``) may leave it out.
-    ``out=DIR`` journals every finished block into DIR/progress.jsonl;
-    ``resume=DIR`` continues such a run. Ctrl-C raises KeyboardInterrupt within a
+    ``out=DIR`` journals every finished block into DIR/progress.jsonl and, when done, writes
+    the folder ``sensor-search eval --out DIR`` writes; ``resume=DIR`` continues such a run. Ctrl-C raises KeyboardInterrupt within a
     second, keeping the journal.
     """
     g = _graph(graph, settings)

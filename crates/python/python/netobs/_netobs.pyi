@@ -16,6 +16,7 @@ __all__ = [
     "intervention",
     "merge",
     "rank",
+    "save",
     "simulate",
     "structure",
     "sweep",
@@ -40,6 +41,7 @@ def rank(
     resume: bool = False,
     progress: _Callback = None,
 ) -> tuple[str, list[str], list[str]]: ...
+def save(kind: str, document_json: str, dir: str) -> None: ...
 def merge(
     shards: list[str],
     out: str,
