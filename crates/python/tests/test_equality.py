@@ -86,7 +86,7 @@ def same_folder(python_dir, cli_dir, document: str) -> None:
 
 
 def test_out_writes_the_folder_the_cli_writes(tmp_path) -> None:
-    netobs.rank("chain5", k="1..2", bootstrap=50, out=tmp_path / "py", progress=False, **FAST)
+    ranking = netobs.rank("chain5", k="1..2", bootstrap=50, out=tmp_path / "py", progress=False, **FAST)
     cli("--graph", "chain5", "--k", "1..2", "--bootstrap", "50", *FAST_FLAGS, "--out", str(tmp_path / "cli"),
         "--quiet")
     same_folder(tmp_path / "py", tmp_path / "cli", "result.json")
@@ -100,9 +100,10 @@ def test_out_writes_the_folder_the_cli_writes(tmp_path) -> None:
     result.save(tmp_path / "esaved")
     search = netobs.greedy("chain6", k=2, progress=False, **FAST)
     search.save(tmp_path / "gsaved")
-    for saved, written in (("esaved", "ecli"), ("gsaved", "gcli")):
+    ranking.save(tmp_path / "rsaved")
+    for saved, written in (("esaved", "ecli"), ("gsaved", "gcli"), ("rsaved", "cli")):
         (tmp_path / saved / "progress.jsonl").write_bytes((tmp_path / written / "progress.jsonl").read_bytes())
-        same_folder(tmp_path / saved, tmp_path / written, "result.json" if saved == "esaved" else "greedy.json")
+        same_folder(tmp_path / saved, tmp_path / written, "greedy.json" if saved == "gsaved" else "result.json")
     # `sensor-search report` reads the document back and writes the same report.md.
     report = (tmp_path / "py" / "report.md").read_bytes()
     (tmp_path / "py" / "report.md").unlink()
