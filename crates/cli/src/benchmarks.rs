@@ -125,7 +125,7 @@ fn table(doc: &BenchmarksDocument) -> String {
         t,
         "chaotic benchmarks from {} · {} · {} runs · horizon {} s · seed {} · truth starts {} · noise variances ×{}",
         c.source,
-        output::particles(c.particles, c.precision, "pf"),
+        output::particles(c.particles, &c.precision, "pf"),
         c.runs,
         c.horizon,
         c.seed,
@@ -191,11 +191,11 @@ fn table(doc: &BenchmarksDocument) -> String {
     );
     let mut seen = Vec::new();
     for r in &doc.rows {
-        if seen.contains(&r.system) {
+        if seen.contains(&r.system.as_str()) {
             continue;
         }
-        seen.push(r.system);
-        let k = &doc.rankings[r.system];
+        seen.push(r.system.as_str());
+        let k = &doc.rankings[&r.system];
         let _ = writeln!(
             t,
             "{:<9} delta_o: {:<9}   eta: {:<9} {:<8}   eta/var: {:<9} {}",

@@ -113,7 +113,7 @@ pub(crate) struct RowSpec {
 }
 
 /// Every setting actually used.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ConfigRecord {
     pub source: String,
     pub particles: usize,
@@ -123,14 +123,14 @@ pub struct ConfigRecord {
     pub stride: usize,
     pub seed: u64,
     pub threshold: f64,
-    pub resample: &'static str,
-    pub normalize: &'static str,
-    pub precision: &'static str,
-    pub truth: &'static str,
+    pub resample: String,
+    pub normalize: String,
+    pub precision: String,
+    pub truth: String,
     pub start: TruthStart,
     pub noise_scale: f64,
-    pub filter_model: &'static str,
-    pub system: Option<&'static str>,
+    pub filter_model: String,
+    pub system: Option<String>,
 }
 
 /// One checked row of the table.
@@ -147,10 +147,10 @@ pub(crate) struct Row {
     pub filter: FilterConfig,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RowRecord {
-    pub system: &'static str,
-    pub variable: &'static str,
+    pub system: String,
+    pub variable: String,
     pub process_variance: f64,
     /// The sensors' noise variance.
     pub measurement_variance: f64,
@@ -178,7 +178,7 @@ pub struct RowRecord {
     pub diverged: usize,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RankingRecord {
     pub delta_o: String,
     pub eta: String,
@@ -188,12 +188,12 @@ pub struct RankingRecord {
 }
 
 /// The result document of the benchmarks table.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct BenchmarksDocument {
     pub config: ConfigRecord,
     pub rows: Vec<RowRecord>,
-    pub rankings: BTreeMap<&'static str, RankingRecord>,
-    pub version: &'static str,
+    pub rankings: BTreeMap<String, RankingRecord>,
+    pub version: String,
     pub timing: Timing,
 }
 
@@ -223,7 +223,7 @@ pub fn benchmarks(request: &BenchmarksRequest, session: &Session<'_>) -> Result<
         rankings: rankings(&records),
         config,
         rows: records,
-        version: VERSION,
+        version: VERSION.into(),
         timing: Timing {
             wall_seconds: started.elapsed().as_secs_f64(),
             threads: monte_carlo.threads(),
@@ -397,14 +397,14 @@ pub(crate) fn plan(args: &BenchmarksRequest, source: String, text: &str, delta_o
         stride,
         seed,
         threshold,
-        resample: resampler.name(),
-        normalize: "per-node and per-variable",
-        precision: precision.name(),
-        truth: "rk4",
+        resample: resampler.name().into(),
+        normalize: "per-node and per-variable".into(),
+        precision: precision.name().into(),
+        truth: "rk4".into(),
         start: args.start,
         noise_scale,
-        filter_model: "euler",
-        system: only,
+        filter_model: "euler".into(),
+        system: only.map(Into::into),
     };
     Ok(Plan { file, record, rows })
 }
@@ -458,8 +458,8 @@ fn evaluate(row: &Row, config: &ConfigRecord, monte_carlo: &MonteCarlo, done: &(
     })?;
     let (node, node_per_variable) = (score.nodes.first(), per_variable.nodes.first());
     Ok(RowRecord {
-        system: row.system.name(),
-        variable: VARIABLES[row.variable],
+        system: row.system.name().into(),
+        variable: VARIABLES[row.variable].into(),
         process_variance: row.process_variance,
         measurement_variance: row.measurement_variance,
         filter_measurement_variance: row.filter_measurement_variance,
@@ -486,7 +486,7 @@ fn evaluate(row: &Row, config: &ConfigRecord, monte_carlo: &MonteCarlo, done: &(
 
 /// Variables best first, e.g. `y > x = z`; those without a value (δ_o below what f64
 /// resolves, every run diverged) tie last.
-fn order(items: &[(&'static str, Option<f64>)], larger_is_better: bool) -> String {
+fn order(items: &[(&str, Option<f64>)], larger_is_better: bool) -> String {
     let mut sorted = items.to_vec();
     sorted.sort_by(|a, b| match (a.1, b.1) {
         (Some(x), Some(y)) if larger_is_better => y.total_cmp(&x),
@@ -504,20 +504,20 @@ fn order(items: &[(&'static str, Option<f64>)], larger_is_better: bool) -> Strin
 }
 
 /// Per system, the ranking δ_o (larger = more observable) and η (smaller = better) imply.
-fn rankings(rows: &[RowRecord]) -> BTreeMap<&'static str, RankingRecord> {
-    let mut by_system: BTreeMap<&'static str, Vec<&RowRecord>> = BTreeMap::new();
+fn rankings(rows: &[RowRecord]) -> BTreeMap<String, RankingRecord> {
+    let mut by_system: BTreeMap<&str, Vec<&RowRecord>> = BTreeMap::new();
     for r in rows {
-        by_system.entry(r.system).or_default().push(r);
+        by_system.entry(&r.system).or_default().push(r);
     }
     by_system
         .into_iter()
         .map(|(system, rows)| {
             let delta: Vec<_> = rows
                 .iter()
-                .map(|r| (r.variable, r.resolvable.then_some(r.delta_o)))
+                .map(|r| (r.variable.as_str(), r.resolvable.then_some(r.delta_o)))
                 .collect();
-            let eta: Vec<_> = rows.iter().map(|r| (r.variable, r.eta)).collect();
-            let per_variable: Vec<_> = rows.iter().map(|r| (r.variable, r.eta_per_variable)).collect();
+            let eta: Vec<_> = rows.iter().map(|r| (r.variable.as_str(), r.eta)).collect();
+            let per_variable: Vec<_> = rows.iter().map(|r| (r.variable.as_str(), r.eta_per_variable)).collect();
             let (delta_o, eta, eta_per_variable) =
                 (order(&delta, true), order(&eta, false), order(&per_variable, false));
             let record = RankingRecord {
@@ -527,7 +527,7 @@ fn rankings(rows: &[RowRecord]) -> BTreeMap<&'static str, RankingRecord> {
                 eta,
                 eta_per_variable,
             };
-            (system, record)
+            (system.to_string(), record)
         })
         .collect()
 }

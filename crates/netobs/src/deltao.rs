@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use netobs_dynamics::{SensorSet, VarMask, simulate};
 use netobs_observability::{DependencyGraph, global_delta_o, gramian};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
 use crate::records::{Timing, VERSION, sensors_and_variables};
@@ -13,7 +13,7 @@ use crate::session::Session;
 use crate::settings::DeltaoRequest;
 use crate::setup::{ModelRecord, ModelSetup};
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct DeltaoConfig {
     #[serde(flatten)]
     pub model: ModelRecord,
@@ -23,7 +23,7 @@ pub struct DeltaoConfig {
     pub stride: usize,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct GramianRecord {
     pub lambda_min: f64,
     pub lambda_max: f64,
@@ -33,7 +33,7 @@ pub struct GramianRecord {
 }
 
 /// The result document of `deltao`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct DeltaoDocument {
     pub delta_o: f64,
     pub delta_o_svd: f64,
@@ -46,10 +46,10 @@ pub struct DeltaoDocument {
     /// The fewest measured states (the state-level dependency graph's count).
     pub minimum_sensors: usize,
     /// The graph's sink components (1-based) the set's nodes miss.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub missed_sinks: Vec<usize>,
     pub config: DeltaoConfig,
-    pub version: &'static str,
+    pub version: String,
     pub timing: Timing,
 }
 
@@ -106,7 +106,7 @@ pub fn deltao(request: &DeltaoRequest, session: &Session<'_>) -> Result<DeltaoOu
             transient,
             stride: request.window.stride,
         },
-        version: VERSION,
+        version: VERSION.into(),
         timing: Timing {
             wall_seconds: started.elapsed().as_secs_f64(),
             threads: std::thread::available_parallelism().map_or(1, usize::from),

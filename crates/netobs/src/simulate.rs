@@ -1,6 +1,6 @@
 //! The RK4 truth trajectory of a model.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
 use crate::records::VERSION;
@@ -9,7 +9,7 @@ use crate::settings::ModelSettings;
 use crate::setup::{ModelRecord, ModelSetup};
 
 /// A trajectory sampled every dt (the document `simulate --json` writes).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Simulation {
     pub config: ModelRecord,
     /// The state variables' names (`x1`, `y2`, …), in column order.
@@ -26,7 +26,7 @@ pub struct Simulation {
     pub times: Vec<f64>,
     /// One row per sample, one column per state variable.
     pub states: Vec<Vec<f64>>,
-    pub version: &'static str,
+    pub version: String,
 }
 
 /// Simulates the truth `settings` describe.
@@ -36,7 +36,7 @@ pub fn simulate(settings: &ModelSettings, session: &Session<'_>) -> Result<Simul
     let trajectory = netobs_dynamics::simulate(&model.model, &model.x0, model.grid);
     Ok(Simulation {
         config: model.record.clone(),
-        version: VERSION,
+        version: VERSION.into(),
         times: (0..trajectory.len()).map(|k| trajectory.time(k)).collect(),
         states: trajectory.states().map(<[f64]>::to_vec).collect(),
         names: model.model.layout().state_names(),

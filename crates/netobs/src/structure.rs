@@ -23,7 +23,7 @@ pub struct StructureRequest {
 }
 
 /// A sensor set against the sink components.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SetStructureRecord {
     pub sensors: Vec<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -34,7 +34,7 @@ pub struct SetStructureRecord {
 }
 
 /// The result document of `structure`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct StructureDocument {
     pub graph: GraphRecord,
     pub structure: StructureRecord,
@@ -43,7 +43,7 @@ pub struct StructureDocument {
     pub out_degree: Vec<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub set: Option<SetStructureRecord>,
-    pub version: &'static str,
+    pub version: String,
 }
 
 /// The structure document, and the graph it describes.
@@ -84,7 +84,7 @@ pub fn structure(request: &StructureRequest, session: &Session<'_>) -> Result<St
         in_degree: (0..n).map(|i| graph.in_degree(i)).collect(),
         out_degree: (0..n).map(|i| graph.out_degree(i)).collect(),
         set,
-        version: VERSION,
+        version: VERSION.into(),
     };
     Ok(StructureOutcome { document, graph })
 }

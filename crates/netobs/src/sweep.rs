@@ -101,7 +101,7 @@ impl Default for InterventionRequest {
 }
 
 /// A statistic over the draws.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SummaryRecord {
     pub n: usize,
     pub mean: f64,
@@ -128,7 +128,7 @@ impl From<DrawSummary> for SummaryRecord {
 }
 
 /// One draw of a ranking sweep.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RankDrawRecord {
     pub draw: usize,
     pub seed: u64,
@@ -141,13 +141,13 @@ pub struct RankDrawRecord {
     /// Sets indistinguishable from the best (paired bootstrap, 95 %).
     pub indistinguishable_from_best: usize,
     /// Spearman's ρ of η with each heuristic (`None` where undefined).
-    pub spearman: BTreeMap<&'static str, Option<f64>>,
+    pub spearman: BTreeMap<String, Option<f64>>,
     /// Partial Spearman ρ of η with the dynamical mismatch given the path length.
     pub partial_mismatch_given_path_length: Option<f64>,
 }
 
 /// The result document of a ranking sweep (`sweep.json`).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SweepDocument {
     pub config: SweepConfig,
     pub draws: Vec<RankDrawRecord>,
@@ -155,12 +155,12 @@ pub struct SweepDocument {
     pub summary: BTreeMap<String, Option<SummaryRecord>>,
     /// What the summary says, one sentence per conjecture.
     pub verdicts: Vec<String>,
-    pub version: &'static str,
+    pub version: String,
     pub timing: Timing,
 }
 
 /// What a sweep ran: the request and the first draw's settings as recorded.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SweepConfig {
     pub draws: usize,
     pub vary: Vary,
@@ -173,7 +173,7 @@ pub struct SweepConfig {
 }
 
 /// One draw of an intervention sweep.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct InterventionDrawRecord {
     pub draw: usize,
     pub seed: u64,
@@ -185,7 +185,7 @@ pub struct InterventionDrawRecord {
 }
 
 /// The result document of an intervention sweep (`sweep.json`).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct InterventionDocument {
     pub config: SweepConfig,
     /// The set evaluated before the change.
@@ -199,7 +199,7 @@ pub struct InterventionDocument {
     pub ratio: Option<f64>,
     pub ratio_ci: Option<[f64; 2]>,
     pub verdicts: Vec<String>,
-    pub version: &'static str,
+    pub version: String,
     pub timing: Timing,
 }
 
@@ -359,8 +359,8 @@ pub fn sweep(request: &SweepRequest, session: &Session<'_>) -> Result<SweepDocum
         // The heuristics, and the information bound where the ranking computed it.
         let spearman = HEURISTICS
             .iter()
-            .map(|&name| (name, rho_of(name).flatten()))
-            .chain(rho_of(BOUND).map(|rho| (BOUND, rho)))
+            .map(|&name| (name.to_string(), rho_of(name).flatten()))
+            .chain(rho_of(BOUND).map(|rho| (BOUND.to_string(), rho)))
             .collect();
         draws.push(RankDrawRecord {
             draw: d + 1,
@@ -414,7 +414,7 @@ pub fn sweep(request: &SweepRequest, session: &Session<'_>) -> Result<SweepDocum
         draws,
         summary,
         verdicts,
-        version: VERSION,
+        version: VERSION.into(),
         timing: Timing {
             wall_seconds: started.elapsed().as_secs_f64(),
             threads,
@@ -623,7 +623,7 @@ pub fn intervention(request: &InterventionRequest, session: &Session<'_>) -> Res
         log_ratio,
         draws,
         verdicts,
-        version: VERSION,
+        version: VERSION.into(),
         timing: Timing {
             wall_seconds: started.elapsed().as_secs_f64(),
             threads,

@@ -79,7 +79,7 @@ impl Default for TuneRequest {
 }
 
 /// Every setting the tuning used.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TuneConfigRecord {
     pub source: String,
     pub particles: usize,
@@ -91,11 +91,11 @@ pub struct TuneConfigRecord {
     pub measurement_factors: Vec<f64>,
     pub lags: usize,
     pub window: usize,
-    pub filter_model: &'static str,
+    pub filter_model: String,
 }
 
 /// One (Σ_w, Σ_v) pair's tests, over the runs that did not diverge.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct CandidateRecord {
     pub process_variance: f64,
     /// The measurement variance the filter assumes.
@@ -126,10 +126,10 @@ impl CandidateRecord {
 }
 
 /// One tuned row: its configured noise, every candidate, and the proposal.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TuneRowRecord {
-    pub system: &'static str,
-    pub variable: &'static str,
+    pub system: String,
+    pub variable: String,
     pub process_variance: f64,
     /// The sensors' noise variance (the data's, which tuning leaves alone).
     pub measurement_variance: f64,
@@ -151,11 +151,11 @@ impl TuneRowRecord {
 
 /// The result document of `tune`; [`TuneOutcome::tuned_config`] is the config
 /// with the proposals in place.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TuneDocument {
     pub config: TuneConfigRecord,
     pub rows: Vec<TuneRowRecord>,
-    pub version: &'static str,
+    pub version: String,
     pub timing: Timing,
 }
 
@@ -279,7 +279,7 @@ pub fn tune(request: &TuneRequest, session: &Session<'_>) -> Result<TuneOutcome>
             filter_model: record.filter_model,
         },
         rows: tuned,
-        version: VERSION,
+        version: VERSION.into(),
         timing: Timing {
             wall_seconds: started.elapsed().as_secs_f64(),
             threads: monte_carlo.threads(),
@@ -422,8 +422,8 @@ fn tune_row(
         ));
     }
     Ok(TuneRowRecord {
-        system: row.system.name(),
-        variable: VARIABLES[row.variable],
+        system: row.system.name().into(),
+        variable: VARIABLES[row.variable].into(),
         process_variance: row.process_variance,
         measurement_variance: row.measurement_variance,
         candidates,
