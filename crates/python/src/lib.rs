@@ -233,16 +233,23 @@ fn save(kind: &str, document_json: &str, dir: PathBuf) -> PyResult<()> {
     .map_err(exception)
 }
 
-/// Runs `work` on the request in `request_json` under `supervision`; returns the
-/// document `document` picks from its outcome, as JSON, with the warnings.
+/// Runs `work` on the request in `request_json` under `supervision`; writes the
+/// results folder of the document `document` picks from its outcome with
+/// `folder` into `out` (the journal's directory), if any; returns the document
+/// as JSON, with the warnings.
 fn document<R: DeserializeOwned + Sync, T: Send, D: Serialize>(
     supervision: Supervision<'_>,
     request_json: &str,
     work: fn(&R, &netobs::Session<'_>) -> netobs::Result<T>,
     document: fn(&T) -> &D,
+    out: Option<PathBuf>,
+    folder: fn(&std::path::Path, &D) -> netobs::Result<()>,
 ) -> PyResult<Document> {
     let request: R = request(request_json)?;
     let (outcome, warnings) = supervision.run(|session| work(&request, session))?;
+    if let Some(dir) = &out {
+        folder(dir, document(&outcome)).map_err(exception)?;
+    }
     Ok((netobs::to_json(document(&outcome)).map_err(exception)?, warnings))
 }
 
@@ -296,13 +303,15 @@ fn greedy<'py>(
     resume: bool,
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Document> {
-    let request: netobs::GreedyRequest = request(request_json)?;
     let supervision = Supervision::new(py, threads, journal.clone(), resume, progress);
-    let (outcome, warnings) = supervision.run(|session| netobs::greedy(&request, session))?;
-    if let Some(dir) = &journal {
-        netobs::report::write_greedy(dir, &outcome.document).map_err(exception)?;
-    }
-    Ok((netobs::to_json(&outcome.document).map_err(exception)?, warnings))
+    document(
+        supervision,
+        request_json,
+        netobs::greedy,
+        |o| &o.document,
+        journal,
+        netobs::report::write_greedy,
+    )
 }
 
 /// `sweep`: (document JSON, warnings); a ranking in each draw.
@@ -316,8 +325,15 @@ fn sweep<'py>(
     resume: bool,
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Document> {
-    let supervision = Supervision::new(py, threads, journal, resume, progress);
-    document(supervision, request_json, netobs::sweep, |d| d)
+    let supervision = Supervision::new(py, threads, journal.clone(), resume, progress);
+    document(
+        supervision,
+        request_json,
+        netobs::sweep,
+        |d| d,
+        journal,
+        netobs::report::write_sweep,
+    )
 }
 
 /// `intervention`: (document JSON, warnings); one set before and after a change, in each draw.
@@ -331,22 +347,43 @@ fn intervention<'py>(
     resume: bool,
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Document> {
-    let supervision = Supervision::new(py, threads, journal, resume, progress);
-    document(supervision, request_json, netobs::intervention, |d| d)
+    let supervision = Supervision::new(py, threads, journal.clone(), resume, progress);
+    document(
+        supervision,
+        request_json,
+        netobs::intervention,
+        |d| d,
+        journal,
+        netobs::report::write_intervention,
+    )
 }
 
 /// `deltao`: (document JSON, warnings).
 #[pyfunction]
 fn deltao(py: Python<'_>, request_json: &str) -> PyResult<Document> {
     let supervision = Supervision::new(py, 0, None, false, None);
-    document(supervision, request_json, netobs::deltao, |o| &o.document)
+    document(
+        supervision,
+        request_json,
+        netobs::deltao,
+        |o| &o.document,
+        None,
+        |_, _| Ok(()),
+    )
 }
 
 /// `structure`: (document JSON, warnings).
 #[pyfunction]
 fn structure(py: Python<'_>, request_json: &str) -> PyResult<Document> {
     let supervision = Supervision::new(py, 0, None, false, None);
-    document(supervision, request_json, netobs::structure, |o| &o.document)
+    document(
+        supervision,
+        request_json,
+        netobs::structure,
+        |o| &o.document,
+        None,
+        |_, _| Ok(()),
+    )
 }
 
 /// `benchmarks`: (document JSON, warnings).
@@ -359,7 +396,14 @@ fn benchmarks<'py>(
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Document> {
     let supervision = Supervision::new(py, threads, None, false, progress);
-    document(supervision, request_json, netobs::benchmarks, |d| d)
+    document(
+        supervision,
+        request_json,
+        netobs::benchmarks,
+        |d| d,
+        None,
+        |_, _| Ok(()),
+    )
 }
 
 /// `tune`: (document JSON, the tuned benchmarks config as TOML, warnings).

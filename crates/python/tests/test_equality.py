@@ -73,9 +73,14 @@ def same_folder(python_dir, cli_dir, document: str) -> None:
     """The two folders hold the same files, equal byte for byte apart from the document's timing."""
     names = sorted(p.name for p in python_dir.iterdir())
     assert names == sorted(p.name for p in cli_dir.iterdir())
-    assert {document, "progress.jsonl"} <= set(names) and any(n.endswith(".svg") for n in names)
+    assert document in names and any(n.endswith(".svg") for n in names)
     for name in names:
-        if name == "progress.jsonl":  # blocks in the order they finished
+        if (python_dir / name).is_dir():  # a sweep's draw-NN journals
+            assert sorted(p.name for p in (python_dir / name).iterdir()) == ["progress.jsonl"]
+            journals = [sorted((d / name / "progress.jsonl").read_text().splitlines())
+                                   for d in (python_dir, cli_dir)]
+            assert journals[0] == journals[1]
+        elif name == "progress.jsonl":  # blocks in the order they finished
             assert sorted((python_dir / name).read_text().splitlines()) == sorted(
                 (cli_dir / name).read_text().splitlines())
         elif name == document:
@@ -96,6 +101,10 @@ def test_out_writes_the_folder_the_cli_writes(tmp_path) -> None:
     result = netobs.evaluate("chain6", [1, 6], out=tmp_path / "epy", progress=False, **FAST)
     cli("eval", "--graph", "chain6", "--sensors", "1,6", *FAST_FLAGS, "--out", str(tmp_path / "ecli"), "--quiet")
     same_folder(tmp_path / "epy", tmp_path / "ecli", "result.json")
+    netobs.sweep("chain5", k=1, draws=2, out=tmp_path / "spy", progress=False, **FAST)
+    cli("sweep", "--graph", "chain5", "--k", "1", "--draws", "2", *FAST_FLAGS, "--out", str(tmp_path / "scli"),
+        "--quiet")
+    same_folder(tmp_path / "spy", tmp_path / "scli", "sweep.json")
     # .save(dir) writes the same folder from the document alone (no journal).
     result.save(tmp_path / "esaved")
     search = netobs.greedy("chain6", k=2, progress=False, **FAST)

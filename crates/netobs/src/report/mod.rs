@@ -18,10 +18,14 @@ mod eval;
 mod greedy;
 pub mod plots;
 mod rank;
+mod sweep;
 
 pub use eval::write_eval;
 pub use greedy::{greedy_parts, write_greedy, write_greedy_parts};
 pub use rank::write_rank;
+pub use sweep::{
+    changes, intervention_csv, short_name, sweep_csv, sweep_statistics, vary_name, write_intervention, write_sweep,
+};
 
 /// The format of the result documents this version writes and reads. A document
 /// without `schema` is of format 1.
@@ -234,6 +238,11 @@ fn set_label(e: &EtaRecord) -> String {
         .map(|(id, v)| if uniform { id.to_string() } else { format!("{id}:{v}") })
         .collect();
     names.join(",")
+}
+
+/// A number to `decimals` decimals, or `-`.
+fn cell(value: Option<f64>, decimals: usize) -> String {
+    value.map_or_else(|| "-".into(), |v| format!("{v:.decimals$}"))
 }
 
 /// A number to 5 decimals, or `-`.
