@@ -40,14 +40,14 @@ pub enum Error {
     Observability(#[from] netobs_observability::ObservabilityError),
     #[error("cannot encode JSON: {0}")]
     Json(#[from] serde_json::Error),
-    /// A figure could not be drawn.
-    #[error("cannot draw a figure: {0}")]
-    Plot(String),
+    /// A results file could not be rendered (a figure drawn, a table encoded).
+    #[error("{0}")]
+    Render(String),
 }
 
 impl<E: std::error::Error + Send + Sync> From<plotters::drawing::DrawingAreaErrorKind<E>> for Error {
     fn from(e: plotters::drawing::DrawingAreaErrorKind<E>) -> Self {
-        Error::Plot(e.to_string())
+        Error::Render(format!("cannot draw a figure: {e}"))
     }
 }
 
@@ -72,7 +72,7 @@ impl Error {
             Error::Filter(e) => e.is_input_error(),
             Error::Search(e) => e.is_input_error(),
             Error::Observability(e) => e.is_input_error(),
-            Error::Interrupted { .. } | Error::Io { .. } | Error::Json(_) | Error::Plot(_) => false,
+            Error::Interrupted { .. } | Error::Io { .. } | Error::Json(_) | Error::Render(_) => false,
         }
     }
 

@@ -157,14 +157,14 @@ pub(crate) fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
 
 /// A table as CSV: the header, then the rows.
 pub fn csv_bytes(header: &[&str], rows: impl IntoIterator<Item = Vec<String>>) -> Result<Vec<u8>> {
-    let encode = |e: csv::Error| Error::Plot(format!("cannot encode CSV: {e}"));
+    let encode = |e: csv::Error| Error::Render(format!("cannot encode CSV: {e}"));
     let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record(header).map_err(encode)?;
     for row in rows {
         w.write_record(&row).map_err(encode)?;
     }
     w.into_inner()
-        .map_err(|e| Error::Plot(format!("cannot encode CSV: {}", e.error())))
+        .map_err(|e| Error::Render(format!("cannot encode CSV: {}", e.error())))
 }
 
 /// Writes DIR/NAME.json and DIR/NAME.csv.
