@@ -109,36 +109,41 @@ impl GreedyDocument {
             .collect()
     }
 
-    /// The greedy set against each heuristic's: which has the lower η and
-    /// whether their interquartile ranges overlap, one line per heuristic.
-    pub fn verdicts(&self) -> Vec<String> {
-        let greedy = self.steps.last().map(|s| (s.eta, s.eta_q1, s.eta_q3));
+    /// The heuristics' own sets, as reports name them.
+    pub fn heuristic_sets(&self) -> [(&'static str, &SetEtaRecord); 2] {
         [
             ("greedy p-median (path length)", &self.comparison.path_length),
             ("top-k closeness", &self.comparison.closeness),
         ]
-        .iter()
-        .map(|(name, h)| {
-            let iqr = |(eta, q1, q3): (Option<f64>, Option<f64>, Option<f64>)| Some((eta?, q1?, q3?));
-            match (greedy.and_then(iqr), iqr((h.eta, h.eta_q1, h.eta_q3))) {
-                (Some(g), Some(h)) => {
-                    let overlap = g.1 <= h.2 && h.1 <= g.2;
-                    format!(
-                        "- against {name}: η {:.5} vs {:.5} ({}){}",
-                        g.0,
-                        h.0,
-                        if g.0 < h.0 { "greedy lower" } else { "greedy not lower" },
-                        if overlap {
-                            "; the interquartile ranges overlap, η does not tell them apart"
-                        } else {
-                            "; the interquartile ranges do not overlap"
-                        }
-                    )
+    }
+
+    /// The greedy set against each heuristic's: which has the lower η and
+    /// whether their interquartile ranges overlap, one line per heuristic.
+    pub fn verdicts(&self) -> Vec<String> {
+        let greedy = self.steps.last().map(|s| (s.eta, s.eta_q1, s.eta_q3));
+        self.heuristic_sets()
+            .iter()
+            .map(|(name, h)| {
+                let iqr = |(eta, q1, q3): (Option<f64>, Option<f64>, Option<f64>)| Some((eta?, q1?, q3?));
+                match (greedy.and_then(iqr), iqr((h.eta, h.eta_q1, h.eta_q3))) {
+                    (Some(g), Some(h)) => {
+                        let overlap = g.1 <= h.2 && h.1 <= g.2;
+                        format!(
+                            "- against {name}: η {:.5} vs {:.5} ({}){}",
+                            g.0,
+                            h.0,
+                            if g.0 < h.0 { "greedy lower" } else { "greedy not lower" },
+                            if overlap {
+                                "; the interquartile ranges overlap, η does not tell them apart"
+                            } else {
+                                "; the interquartile ranges do not overlap"
+                            }
+                        )
+                    }
+                    _ => format!("- against {name}: η undefined (diverged runs)"),
                 }
-                _ => format!("- against {name}: η undefined (diverged runs)"),
-            }
-        })
-        .collect()
+            })
+            .collect()
     }
 }
 
@@ -223,10 +228,7 @@ pub(super) fn write_report(dir: &Path, doc: &GreedyDocument) -> Result<()> {
         ),
         None => row(&mut md, "greedy (η)", &[], [None; 3], None),
     }
-    for (name, h) in [
-        ("greedy p-median (path length)", &doc.comparison.path_length),
-        ("top-k closeness", &doc.comparison.closeness),
-    ] {
+    for (name, h) in doc.heuristic_sets() {
         row(&mut md, name, &h.sensors, [h.eta, h.eta_q1, h.eta_q3], h.path_length);
     }
     let _ = writeln!(md, "\n{}\n", doc.verdicts().join("\n"));
