@@ -3,12 +3,12 @@ information bound beside it.
 
     python examples/python/convergence.py RESULTS_DIR [--check-runs R]
 
-RESULTS_DIR holds the rankings `np500/` and `np2000/`, the `--out` folders of
-`sensor-search --graph chain15 --k 2 --particles N` (racing at its defaults, keep
-10, confidence 0.99; the 500 one with `--converge`, which runs its best ten again
-at 2000 particles on the same runs, journalled in `converge/`), and optionally
-`np8000/`, the whole ranking at 8000: `sensor-search run
-configs/chain15-convergence.toml` makes them. This script then
+RESULTS_DIR holds the rankings `np500/`, `np2000/` and `np8000/`, the `--out`
+folders of `sensor-search --graph chain15 --k 2 --particles N` (racing at its
+defaults, keep 10, confidence 0.99; the 500 one with `--converge`, which runs its
+best ten again at 2000 particles on the same runs, journalled in `converge/`):
+`sensor-search run configs/chain15-convergence.toml` makes them (`np8000/` may be
+missing). This script then
 - reads every set's per-run errors from the rankings' journals (progress.jsonl and
   converge/progress.jsonl);
 - ranks the reference ten: the 8000 ranking's best ten if it ran, else the 2000
