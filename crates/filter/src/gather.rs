@@ -8,13 +8,16 @@
 //! consecutive particles. For such a batch the offsets into that window are
 //! computed once, and each variable is then two vector loads and one
 //! two-register permute (`vpermt2ps`/`vpermt2pd`) instead of W dependent scalar
-//! loads; any other batch, and machines without AVX-512, copy element by
-//! element. A copy is a copy: every path gives the same bits.
+//! loads. Without AVX-512, f32 batches take the same shortcut with AVX2, half a
+//! batch at a time: 8 outputs from 16 consecutive particles are two loads, two
+//! one-register permutes (`vpermps`) and a blend. Any other batch, and f64
+//! without AVX-512, copies element by element. A copy is a copy: every path
+//! gives the same bits.
 
 use crate::lanes::{LANES, LANES32, Lanes, Lanes32};
 
 macro_rules! gather_impl {
-    ($lanes:ident, $elem:ty, $width:expr, $kernel:ident) => {
+    ($lanes:ident, $elem:ty, $width:expr, $kernel:ident $(, $avx2_kernel:ident)?) => {
         impl $lanes {
             /// One batch of selected particles: `to[v].0[l] = from[v * stride + a_l]`
             /// for every variable v < `to.len()`, with a_l = `ancestors[l]` for
@@ -41,6 +44,17 @@ macro_rules! gather_impl {
                         return;
                     }
                 }
+                $(
+                    #[cfg(target_arch = "x86_64")]
+                    if ancestors.len() == $width && std::arch::is_x86_feature_detected!("avx2") {
+                        // SAFETY: the kernel's only requirement beyond its safe
+                        // signature is AVX2, detected on this CPU just now.
+                        #[allow(unsafe_code)]
+                        if unsafe { avx2::$avx2_kernel(from, stride, ancestors, to) } {
+                            return;
+                        }
+                    }
+                )?
                 for (v, lanes) in to.iter_mut().enumerate() {
                     let from = &from[v * stride..(v + 1) * stride];
                     for (l, slot) in lanes.0.iter_mut().enumerate() {
@@ -52,7 +66,7 @@ macro_rules! gather_impl {
     };
 }
 
-gather_impl!(Lanes32, f32, LANES32, gather_f32);
+gather_impl!(Lanes32, f32, LANES32, gather_f32, gather_f32);
 gather_impl!(Lanes, f64, LANES, gather_f64);
 
 #[cfg(target_arch = "x86_64")]
@@ -131,6 +145,74 @@ pub(crate) mod avx512 {
         _mm512_permutex2var_ps
     );
     window_kernel!(gather_f64, Lanes, f64, LANES, __m512d, offsets8, _mm512_permutex2var_pd);
+}
+
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod avx2 {
+    use std::arch::x86_64::{
+        __m256, __m256i, _mm256_blendv_ps, _mm256_castsi256_ps, _mm256_cmpgt_epi32, _mm256_permutevar8x32_ps,
+        _mm256_set1_epi32,
+    };
+
+    use bytemuck::cast;
+
+    use crate::lanes::{LANES32, Lanes32};
+
+    /// Half a batch: 8 outputs.
+    const HALF: usize = LANES32 / 2;
+
+    /// `ancestors − base` as 32-bit lanes, or `None` when one lies outside
+    /// `base..base + 2 · HALF` (below `base` included: the subtraction wraps).
+    #[target_feature(enable = "avx2")]
+    fn offsets(ancestors: &[usize], base: usize) -> Option<__m256i> {
+        let mut offsets = [0i32; HALF];
+        for (o, &a) in offsets.iter_mut().zip(ancestors) {
+            let d = a.wrapping_sub(base);
+            if d >= 2 * HALF {
+                return None;
+            }
+            *o = d as i32;
+        }
+        Some(cast(offsets))
+    }
+
+    /// The kernel for a whole f32 batch: when each half's ancestors lie in the
+    /// 16 particles from its first one (clamped to a variable's last 16 slots),
+    /// each variable's half is the permutes of those two registers blended by
+    /// offset ≥ 8, and it returns true; otherwise it does nothing and returns
+    /// false.
+    #[target_feature(enable = "avx2")]
+    pub(crate) fn gather_f32(from: &[f32], stride: usize, ancestors: &[usize], to: &mut [Lanes32]) -> bool {
+        if stride < 2 * HALF {
+            return false;
+        }
+        let bases = [0, HALF].map(|first| ancestors[first].min(stride - 2 * HALF));
+        let (Some(low), Some(high)) = (
+            offsets(&ancestors[..HALF], bases[0]),
+            offsets(&ancestors[HALF..], bases[1]),
+        ) else {
+            return false;
+        };
+        let halves = [low, high].map(|idx| (idx, _mm256_castsi256_ps(_mm256_cmpgt_epi32(idx, _mm256_set1_epi32(7)))));
+        for (v, lanes) in to.iter_mut().enumerate() {
+            let variable = &from[v * stride..(v + 1) * stride];
+            let mut out = [[0.0f32; HALF]; 2];
+            for ((out, &(idx, second)), &base) in out.iter_mut().zip(&halves).zip(&bases) {
+                let first: [f32; HALF] = variable[base..base + HALF].try_into().expect("a whole register");
+                let next: [f32; HALF] = variable[base + HALF..base + 2 * HALF]
+                    .try_into()
+                    .expect("a whole register");
+                let (first, next) = (cast::<_, __m256>(first), cast::<_, __m256>(next));
+                *out = cast(_mm256_blendv_ps(
+                    _mm256_permutevar8x32_ps(first, idx),
+                    _mm256_permutevar8x32_ps(next, idx),
+                    second,
+                ));
+            }
+            *lanes = Lanes32(cast(out));
+        }
+        true
+    }
 }
 
 #[cfg(test)]
@@ -255,6 +337,45 @@ mod tests {
         }
         cases!(Lanes32, f32, LANES32, gather_f32);
         cases!(Lanes, f64, LANES, gather_f64);
+    }
+
+    /// The AVX2 f32 kernel itself (where the CPU has AVX2): it takes batches
+    /// whose halves each lie in 16 particles, clamped at the end of a variable,
+    /// and refuses a half wider than that, an ancestor below its half's window
+    /// and variables shorter than 16.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx2_kernel_takes_the_batches_it_should() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        let takes = |stride: usize, ancestors: Vec<usize>| {
+            let from: Vec<f32> = (0..2 * stride).map(|i| i as f32).collect();
+            let mut to = [Lanes32([f32::NAN; LANES32]); 2];
+            // SAFETY: AVX2 was detected above.
+            #[allow(unsafe_code)]
+            let taken = unsafe { avx2::gather_f32(&from, stride, &ancestors, &mut to) };
+            for v in 0..2 {
+                for l in 0..LANES32 {
+                    assert!(
+                        !taken || to[v].0[l] == from[v * stride + ancestors[l]],
+                        "variable {v}, lane {l}"
+                    );
+                }
+            }
+            taken
+        };
+        let batch = |a: fn(usize) -> usize| (0..LANES32).map(a).collect::<Vec<usize>>();
+        for stride in [32, 512] {
+            assert!(takes(stride, batch(|l| 3 + l * 3 / 2)));
+            assert!(takes(stride, batch(|l| 5 + l / 4)));
+            assert!(takes(stride, (0..LANES32).map(|l| stride - LANES32 + l).collect()));
+            // The first half spans 3 · 7 + 1 = 22 particles.
+            assert!(!takes(stride, batch(|l| 3 + l * 3)));
+            assert!(!takes(stride, batch(|l| if l == 5 { 2 } else { 10 + l })));
+            assert!(!takes(stride, batch(|l| if l == 12 { 2 } else { 10 + l })));
+        }
+        assert!(!takes(8, (0..LANES32).map(|l| l % 8).collect()));
     }
 
     #[test]
