@@ -6,10 +6,10 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use anyhow::Result;
-use netobs::{BenchmarksDocument, BenchmarksRequest, RowRecord, TablePrecision, TruthStart};
+use netobs::{BenchmarksDocument, BenchmarksRequest, TablePrecision, TruthStart};
 
 use crate::args::OutputArgs;
-use crate::output::{self, cell, csv_number};
+use crate::output::{self, cell};
 use crate::setup::{self, cli_error, input_error};
 
 #[derive(Debug, Clone, clap::Args)]
@@ -66,56 +66,16 @@ pub fn run(args: &BenchmarksArgs) -> Result<()> {
     let bar = output::Bar(output::progress_bar(0, args.output.result.quiet, "filter runs"));
     let document = netobs::benchmarks(&request, &setup::session(&args.output, &bar)).map_err(cli_error)?;
     bar.0.finish_and_clear();
+    if let Some(dir) = args.output.dir() {
+        netobs::report::write_benchmarks(dir, &document)?;
+    }
     let json = netobs::to_json(&document)?;
-    let csv = table_csv(&document.rows)?;
-    setup::write_results(&args.output.result, args.output.dir(), "result", json.as_bytes(), &csv)?;
+    let csv = output::csv_bytes(&BenchmarksDocument::CSV_COLUMNS, document.csv_rows())?;
+    setup::write_results(&args.output.result, None, "result", json.as_bytes(), &csv)?;
     if !args.output.result.prints_table() {
         return Ok(());
     }
     output::print(&table(&document))
-}
-
-fn table_csv(rows: &[RowRecord]) -> Result<Vec<u8>> {
-    output::csv_bytes(
-        &[
-            "system",
-            "variable",
-            "process_variance",
-            "measurement_variance",
-            "filter_measurement_variance",
-            "delta_o",
-            "delta_o_svd",
-            "resolvable",
-            "eta_q1",
-            "eta",
-            "eta_q3",
-            "eta_per_variable_q1",
-            "eta_per_variable",
-            "eta_per_variable_q3",
-            "runs",
-            "diverged",
-        ],
-        rows.iter().map(|r| {
-            vec![
-                r.system.to_string(),
-                r.variable.to_string(),
-                csv_number(Some(r.process_variance)),
-                csv_number(Some(r.measurement_variance)),
-                csv_number(Some(r.filter_measurement_variance)),
-                csv_number(Some(r.delta_o)),
-                csv_number(Some(r.delta_o_svd)),
-                r.resolvable.to_string(),
-                csv_number(r.eta_q1),
-                csv_number(r.eta),
-                csv_number(r.eta_q3),
-                csv_number(r.eta_per_variable_q1),
-                csv_number(r.eta_per_variable),
-                csv_number(r.eta_per_variable_q3),
-                r.runs.to_string(),
-                r.diverged.to_string(),
-            ]
-        }),
-    )
 }
 
 fn table(doc: &BenchmarksDocument) -> String {

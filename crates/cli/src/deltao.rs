@@ -40,15 +40,12 @@ pub fn run(args: &DeltaoArgs) -> Result<()> {
         measure,
         model,
     } = netobs::deltao(&request, &setup::plain_session()).map_err(cli_error)?;
+    if let Some(dir) = args.output.out.as_deref() {
+        netobs::report::write_deltao(dir, &document)?;
+    }
     let json = netobs::to_json(&document)?;
-    let csv = deltao_csv(&document)?;
-    setup::write_results(
-        &args.output,
-        args.output.out.as_deref(),
-        "result",
-        json.as_bytes(),
-        &csv,
-    )?;
+    let csv = output::csv_bytes(&netobs::DeltaoDocument::CSV_COLUMNS, document.csv_rows())?;
+    setup::write_results(&args.output, None, "result", json.as_bytes(), &csv)?;
     if !args.output.prints_table() {
         return Ok(());
     }
@@ -111,41 +108,4 @@ pub fn run(args: &DeltaoArgs) -> Result<()> {
         document.minimum_sensors
     );
     output::print(&t)
-}
-
-/// result.csv: one row, the document's scores.
-fn deltao_csv(d: &netobs::DeltaoDocument) -> Result<Vec<u8>> {
-    let g = &d.gramian;
-    output::csv_bytes(
-        &[
-            "delta_o",
-            "delta_o_svd",
-            "resolvable",
-            "svd_resolvable",
-            "resolvable_fraction",
-            "samples",
-            "gramian_lambda_min",
-            "gramian_lambda_max",
-            "gramian_trace",
-            "gramian_log_det",
-            "gramian_ratio",
-            "structurally_observable",
-            "minimum_sensors",
-        ],
-        std::iter::once(vec![
-            output::csv_number(Some(d.delta_o)),
-            output::csv_number(Some(d.delta_o_svd)),
-            d.resolvable.to_string(),
-            d.svd_resolvable.to_string(),
-            output::csv_number(Some(d.resolvable_fraction)),
-            d.samples.to_string(),
-            output::csv_number(Some(g.lambda_min)),
-            output::csv_number(Some(g.lambda_max)),
-            output::csv_number(Some(g.trace)),
-            output::csv_number(g.log_det),
-            output::csv_number(Some(g.ratio)),
-            d.structurally_observable.to_string(),
-            d.minimum_sensors.to_string(),
-        ]),
-    )
 }

@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-pub use netobs::csv_number;
 
 /// Whether `path` means standard output.
 pub fn is_stdout(path: &Path) -> bool {

@@ -29,30 +29,13 @@ pub fn run(args: &StructureArgs) -> Result<()> {
     };
     let StructureOutcome { document, graph } =
         netobs::structure(&request, &setup::plain_session()).map_err(cli_error)?;
+    if let Some(dir) = args.output.out.as_deref() {
+        netobs::report::write_structure(dir, &document)?;
+    }
     let json = netobs::to_json(&document)?;
+    let csv = output::csv_bytes(&netobs::StructureDocument::CSV_COLUMNS, document.csv_rows())?;
+    setup::write_results(&args.output, None, "result", json.as_bytes(), &csv)?;
     let s = &document.structure;
-    let sink_of: Vec<Option<usize>> = (1..=graph.node_count())
-        .map(|node| s.sink_components.iter().position(|c| c.contains(&node)).map(|k| k + 1))
-        .collect();
-    let csv = output::csv_bytes(
-        &["node", "label", "in_degree", "out_degree", "sink"],
-        (0..graph.node_count()).map(|i| {
-            vec![
-                (i + 1).to_string(),
-                graph.labels().map_or_else(String::new, |l| l[i].clone()),
-                document.in_degree[i].to_string(),
-                document.out_degree[i].to_string(),
-                sink_of[i].map_or_else(String::new, |k| k.to_string()),
-            ]
-        }),
-    )?;
-    setup::write_results(
-        &args.output,
-        args.output.out.as_deref(),
-        "result",
-        json.as_bytes(),
-        &csv,
-    )?;
     if !args.output.prints_table() {
         return Ok(());
     }

@@ -8,7 +8,7 @@ use anyhow::Result;
 use netobs::{CandidateRecord, TUNE_RUNS, TruthStart, TuneDocument, TuneRequest};
 
 use crate::args::OutputArgs;
-use crate::output::{self, cell, csv_number};
+use crate::output::{self, cell};
 use crate::setup::{self, cli_error, input_error};
 
 #[derive(Debug, Clone, clap::Args)]
@@ -77,67 +77,17 @@ pub fn run(args: &TuneArgs) -> Result<()> {
     let bar = output::Bar(output::progress_bar(0, args.output.result.quiet, "filter runs"));
     let outcome = netobs::tune(&request, &setup::session(&args.output, &bar)).map_err(cli_error)?;
     bar.0.finish_and_clear();
-    let json = netobs::to_json(&outcome.document)?;
-    let csv = table_csv(&outcome.document)?;
     let dir = args.output.dir();
-    setup::write_results(&args.output.result, dir, "result", json.as_bytes(), &csv)?;
     if let Some(dir) = dir {
-        output::write_to(&dir.join("tuned.toml"), outcome.tuned_config.as_bytes())?;
+        netobs::report::write_tune(dir, &outcome.document, &outcome.tuned_config)?;
     }
+    let json = netobs::to_json(&outcome.document)?;
+    let csv = output::csv_bytes(&TuneDocument::CSV_COLUMNS, outcome.document.csv_rows())?;
+    setup::write_results(&args.output.result, None, "result", json.as_bytes(), &csv)?;
     if !args.output.result.prints_table() {
         return Ok(());
     }
     output::print(&table(&outcome.document, dir.map(|d| d.join("tuned.toml"))))
-}
-
-/// One line per candidate of every row.
-fn table_csv(doc: &TuneDocument) -> Result<Vec<u8>> {
-    output::csv_bytes(
-        &[
-            "system",
-            "variable",
-            "process_variance",
-            "filter_measurement_variance",
-            "measurement_variance",
-            "proposed",
-            "runs",
-            "diverged",
-            "mean_z",
-            "nis",
-            "lag1_autocorrelation",
-            "ljung_box",
-            "wssr_exceeded",
-            "misfit",
-            "degrees_of_freedom",
-            "p_value",
-            "eta",
-            "eta_per_variable",
-        ],
-        doc.rows.iter().flat_map(|r| {
-            r.candidates.iter().enumerate().map(move |(i, c)| {
-                vec![
-                    r.system.to_string(),
-                    r.variable.to_string(),
-                    csv_number(Some(c.process_variance)),
-                    csv_number(Some(c.filter_measurement_variance)),
-                    csv_number(Some(r.measurement_variance)),
-                    (r.proposed == Some(i)).to_string(),
-                    c.runs.to_string(),
-                    c.diverged.to_string(),
-                    csv_number(c.mean_z),
-                    csv_number(c.nis),
-                    csv_number(c.lag1_autocorrelation),
-                    csv_number(c.ljung_box),
-                    csv_number(c.wssr_exceeded),
-                    csv_number(c.misfit),
-                    c.degrees_of_freedom.to_string(),
-                    csv_number(c.p_value),
-                    csv_number(c.eta),
-                    csv_number(c.eta_per_variable),
-                ]
-            })
-        }),
-    )
 }
 
 fn candidate_line(t: &mut String, label: &str, c: &CandidateRecord) {

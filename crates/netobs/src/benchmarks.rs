@@ -15,7 +15,7 @@ use netobs_observability::global_delta_o;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, input, setting};
-use crate::records::{Timing, VERSION};
+use crate::records::{Timing, VERSION, csv_number};
 use crate::session::Session;
 use crate::setup::{MAX_RUNS, read_input};
 
@@ -195,6 +195,55 @@ pub struct BenchmarksDocument {
     pub rankings: BTreeMap<String, RankingRecord>,
     pub version: String,
     pub timing: Timing,
+}
+
+impl BenchmarksDocument {
+    /// result.csv's header: one column per row field the table shows.
+    pub const CSV_COLUMNS: [&'static str; 16] = [
+        "system",
+        "variable",
+        "process_variance",
+        "measurement_variance",
+        "filter_measurement_variance",
+        "delta_o",
+        "delta_o_svd",
+        "resolvable",
+        "eta_q1",
+        "eta",
+        "eta_q3",
+        "eta_per_variable_q1",
+        "eta_per_variable",
+        "eta_per_variable_q3",
+        "runs",
+        "diverged",
+    ];
+
+    /// result.csv's rows, one per (system, variable), in [`Self::CSV_COLUMNS`]' order.
+    pub fn csv_rows(&self) -> Vec<Vec<String>> {
+        self.rows
+            .iter()
+            .map(|r| {
+                vec![
+                    r.system.clone(),
+                    r.variable.clone(),
+                    csv_number(Some(r.process_variance)),
+                    csv_number(Some(r.measurement_variance)),
+                    csv_number(Some(r.filter_measurement_variance)),
+                    csv_number(Some(r.delta_o)),
+                    csv_number(Some(r.delta_o_svd)),
+                    r.resolvable.to_string(),
+                    csv_number(r.eta_q1),
+                    csv_number(r.eta),
+                    csv_number(r.eta_q3),
+                    csv_number(r.eta_per_variable_q1),
+                    csv_number(r.eta_per_variable),
+                    csv_number(r.eta_per_variable_q3),
+                    r.runs.to_string(),
+                    r.diverged.to_string(),
+                ]
+            })
+            .collect()
+    }
 }
 
 /// Computes the table: every row's δ_o and η quartiles, then the rankings.

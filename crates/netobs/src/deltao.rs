@@ -8,7 +8,7 @@ use netobs_observability::{DependencyGraph, global_delta_o, gramian};
 use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
-use crate::records::{Timing, VERSION, sensors_and_variables};
+use crate::records::{Timing, VERSION, csv_number, sensors_and_variables};
 use crate::session::Session;
 use crate::settings::DeltaoRequest;
 use crate::setup::{ModelRecord, ModelSetup};
@@ -51,6 +51,45 @@ pub struct DeltaoDocument {
     pub config: DeltaoConfig,
     pub version: String,
     pub timing: Timing,
+}
+
+impl DeltaoDocument {
+    /// result.csv's header: the set's scores.
+    pub const CSV_COLUMNS: [&'static str; 13] = [
+        "delta_o",
+        "delta_o_svd",
+        "resolvable",
+        "svd_resolvable",
+        "resolvable_fraction",
+        "samples",
+        "gramian_lambda_min",
+        "gramian_lambda_max",
+        "gramian_trace",
+        "gramian_log_det",
+        "gramian_ratio",
+        "structurally_observable",
+        "minimum_sensors",
+    ];
+
+    /// result.csv's one row, in [`Self::CSV_COLUMNS`]' order.
+    pub fn csv_rows(&self) -> Vec<Vec<String>> {
+        let g = &self.gramian;
+        vec![vec![
+            csv_number(Some(self.delta_o)),
+            csv_number(Some(self.delta_o_svd)),
+            self.resolvable.to_string(),
+            self.svd_resolvable.to_string(),
+            csv_number(Some(self.resolvable_fraction)),
+            self.samples.to_string(),
+            csv_number(Some(g.lambda_min)),
+            csv_number(Some(g.lambda_max)),
+            csv_number(Some(g.trace)),
+            csv_number(g.log_det),
+            csv_number(Some(g.ratio)),
+            self.structurally_observable.to_string(),
+            self.minimum_sensors.to_string(),
+        ]]
+    }
 }
 
 /// δ_o of a set: the document, the set and what it measures.

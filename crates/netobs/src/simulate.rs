@@ -29,6 +29,41 @@ pub struct Simulation {
     pub version: String,
 }
 
+impl Simulation {
+    /// trajectory.csv's header: `t`, then the state variables.
+    pub fn csv_columns(&self) -> Vec<&str> {
+        std::iter::once("t")
+            .chain(self.names.iter().map(String::as_str))
+            .collect()
+    }
+
+    /// trajectory.csv's rows, one per sample: the time to the decimals that
+    /// print every multiple of dt exactly, then the state.
+    pub fn csv_rows(&self) -> Vec<Vec<String>> {
+        let decimals = step_decimals(self.dt);
+        self.times
+            .iter()
+            .zip(&self.states)
+            .map(|(t, x)| {
+                let mut row = Vec::with_capacity(x.len() + 1);
+                row.push(format!("{t:.decimals$}"));
+                row.extend(x.iter().map(f64::to_string));
+                row
+            })
+            .collect()
+    }
+}
+
+/// Decimals that print every multiple of `dt` exactly (0.1 → 1, 0.025 → 3).
+fn step_decimals(dt: f64) -> usize {
+    (0..12)
+        .find(|&p| {
+            let scaled = dt * 10f64.powi(p as i32);
+            (scaled - scaled.round()).abs() < 1e-9 * scaled.max(1.0)
+        })
+        .unwrap_or(12)
+}
+
 /// Simulates the truth `settings` describe.
 pub fn simulate(settings: &ModelSettings, session: &Session<'_>) -> Result<Simulation> {
     let model = ModelSetup::new(settings)?;

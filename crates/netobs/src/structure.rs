@@ -46,6 +46,29 @@ pub struct StructureDocument {
     pub version: String,
 }
 
+impl StructureDocument {
+    /// result.csv's header: one row per node.
+    pub const CSV_COLUMNS: [&'static str; 5] = ["node", "label", "in_degree", "out_degree", "sink"];
+
+    /// result.csv's rows, node 1 first: its number, its graph file's label (or
+    /// empty), its degrees and the number of its sink component (or empty).
+    pub fn csv_rows(&self) -> Vec<Vec<String>> {
+        let sinks = &self.structure.sink_components;
+        (0..self.graph.nodes)
+            .map(|i| {
+                let sink = sinks.iter().position(|c| c.contains(&(i + 1)));
+                vec![
+                    (i + 1).to_string(),
+                    self.graph.labels.as_ref().map_or_else(String::new, |l| l[i].clone()),
+                    self.in_degree[i].to_string(),
+                    self.out_degree[i].to_string(),
+                    sink.map_or_else(String::new, |k| (k + 1).to_string()),
+                ]
+            })
+            .collect()
+    }
+}
+
 /// The structure document, and the graph it describes.
 #[derive(Debug)]
 pub struct StructureOutcome {

@@ -23,7 +23,7 @@ use crate::benchmarks::{
     BenchmarksRequest, ConfigFile, Plan, Row, TruthStart, VARIABLES, config_text, plan, row_experiment, truth_start,
 };
 use crate::error::{Error, Result, input, setting};
-use crate::records::{Timing, VERSION};
+use crate::records::{Timing, VERSION, csv_number};
 use crate::session::Session;
 
 /// Filter runs per candidate unless a request says otherwise.
@@ -157,6 +157,61 @@ pub struct TuneDocument {
     pub rows: Vec<TuneRowRecord>,
     pub version: String,
     pub timing: Timing,
+}
+
+impl TuneDocument {
+    /// result.csv's header: a row's system, variable and noise, then one candidate's tests.
+    pub const CSV_COLUMNS: [&'static str; 18] = [
+        "system",
+        "variable",
+        "process_variance",
+        "filter_measurement_variance",
+        "measurement_variance",
+        "proposed",
+        "runs",
+        "diverged",
+        "mean_z",
+        "nis",
+        "lag1_autocorrelation",
+        "ljung_box",
+        "wssr_exceeded",
+        "misfit",
+        "degrees_of_freedom",
+        "p_value",
+        "eta",
+        "eta_per_variable",
+    ];
+
+    /// result.csv's rows, one per candidate of every row, in [`Self::CSV_COLUMNS`]' order.
+    pub fn csv_rows(&self) -> Vec<Vec<String>> {
+        self.rows
+            .iter()
+            .flat_map(|r| {
+                r.candidates.iter().enumerate().map(move |(i, c)| {
+                    vec![
+                        r.system.clone(),
+                        r.variable.clone(),
+                        csv_number(Some(c.process_variance)),
+                        csv_number(Some(c.filter_measurement_variance)),
+                        csv_number(Some(r.measurement_variance)),
+                        (r.proposed == Some(i)).to_string(),
+                        c.runs.to_string(),
+                        c.diverged.to_string(),
+                        csv_number(c.mean_z),
+                        csv_number(c.nis),
+                        csv_number(c.lag1_autocorrelation),
+                        csv_number(c.ljung_box),
+                        csv_number(c.wssr_exceeded),
+                        csv_number(c.misfit),
+                        c.degrees_of_freedom.to_string(),
+                        csv_number(c.p_value),
+                        csv_number(c.eta),
+                        csv_number(c.eta_per_variable),
+                    ]
+                })
+            })
+            .collect()
+    }
 }
 
 /// What `tune` returns: the document and the benchmarks config with each tuned

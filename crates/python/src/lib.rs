@@ -218,9 +218,11 @@ fn evaluate<'py>(
 }
 
 /// `save`: the folder of the result document `document_json` (of `kind` eval,
-/// rank or greedy) written in `dir`, as `out=DIR` and the CLI's `--out DIR` write it.
+/// rank, greedy, benchmarks, tune with its `tuned_config`, deltao or structure)
+/// written in `dir`, as `out=DIR` and the CLI's `--out DIR` write it.
 #[pyfunction]
-fn save(kind: &str, document_json: &str, dir: PathBuf) -> PyResult<()> {
+#[pyo3(signature = (kind, document_json, dir, tuned_config=None))]
+fn save(kind: &str, document_json: &str, dir: PathBuf, tuned_config: Option<&str>) -> PyResult<()> {
     fn read<T: DeserializeOwned>(json: &str) -> PyResult<T> {
         serde_json::from_str(json).map_err(|e| PyValueError::new_err(format!("not a result document: {e}")))
     }
@@ -228,6 +230,10 @@ fn save(kind: &str, document_json: &str, dir: PathBuf) -> PyResult<()> {
         "eval" => netobs::report::write_eval(&dir, &read(document_json)?),
         "rank" => netobs::report::write_rank(&dir, &read(document_json)?, false),
         "greedy" => netobs::report::write_greedy(&dir, &read(document_json)?),
+        "benchmarks" => netobs::report::write_benchmarks(&dir, &read(document_json)?),
+        "tune" => netobs::report::write_tune(&dir, &read(document_json)?, tuned_config.unwrap_or_default()),
+        "deltao" => netobs::report::write_deltao(&dir, &read(document_json)?),
+        "structure" => netobs::report::write_structure(&dir, &read(document_json)?),
         other => return Err(PyValueError::new_err(format!("no folder for {other} results"))),
     }
     .map_err(exception)
@@ -431,12 +437,17 @@ type Trajectory<'py> = (
 );
 
 /// `simulate`: (times, states as samples × variables, each node's variable
-/// names, a graph file's node labels, warnings).
+/// names, a graph file's node labels, warnings); writes the trajectory's folder
+/// into `out`, if given.
 #[pyfunction]
-fn simulate<'py>(py: Python<'py>, request_json: &str) -> PyResult<Trajectory<'py>> {
+#[pyo3(signature = (request_json, out=None))]
+fn simulate<'py>(py: Python<'py>, request_json: &str, out: Option<PathBuf>) -> PyResult<Trajectory<'py>> {
     let settings: netobs::ModelSettings = request(request_json)?;
     let supervision = Supervision::new(py, 0, None, false, None);
     let (simulation, warnings) = supervision.run(|session| netobs::simulate(&settings, session))?;
+    if let Some(dir) = &out {
+        netobs::report::write_simulation(dir, &simulation).map_err(exception)?;
+    }
     let states = matrix(py, simulation.states, simulation.names.len())?;
     Ok((
         simulation.times.into_pyarray(py),

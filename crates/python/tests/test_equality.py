@@ -7,6 +7,7 @@ import io
 import json
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import netobs
@@ -69,11 +70,11 @@ def test_rank_to_json_equals_result_json(tmp_path) -> None:
         assert str(row["indistinguishable_from_best"]).lower() == written_row["indistinguishable_from_best"]
 
 
-def same_folder(python_dir, cli_dir, document: str) -> None:
+def same_folder(python_dir, cli_dir, document: str, figures: bool = True) -> None:
     """The two folders hold the same files, equal byte for byte apart from the document's timing."""
     names = sorted(p.name for p in python_dir.iterdir())
     assert names == sorted(p.name for p in cli_dir.iterdir())
-    assert document in names and any(n.endswith(".svg") for n in names)
+    assert document in names and any(n.endswith(".svg") for n in names) == figures
     for name in names:
         if (python_dir / name).is_dir():  # a sweep's draw-NN journals
             assert sorted(p.name for p in (python_dir / name).iterdir()) == ["progress.jsonl"]
@@ -173,36 +174,60 @@ def test_eager_greedy_equals_cli() -> None:
     assert all(step["skipped"] == 0 for step in document["steps"])
 
 
-def test_deltao_equals_cli() -> None:
-    result = netobs.deltao("chain4", [1], horizon=20.0)
+def test_deltao_equals_cli(tmp_path) -> None:
+    result = netobs.deltao("chain4", [1], horizon=20.0, out=tmp_path / "py")
     document = cli_json("deltao", "--graph", "chain4", "--sensors", "1", "--horizon", "20")
     assert without_timing(json.loads(result.to_json())) == without_timing(document)
+    cli("deltao", "--graph", "chain4", "--sensors", "1", "--horizon", "20", "--out", str(tmp_path / "cli"), "--quiet")
+    same_folder(tmp_path / "py", tmp_path / "cli", "result.json", figures=False)
+    assert sorted(p.name for p in (tmp_path / "py").iterdir()) == ["result.csv", "result.json"]
+    (row,) = csv.DictReader(io.StringIO((tmp_path / "py" / "result.csv").read_text()))
+    assert float(row["delta_o"]) == result.delta_o and float(row["gramian_lambda_min"]) == result.gramian["lambda_min"]
+
+
+def test_structure_folder_equals_cli(tmp_path) -> None:
+    result = netobs.structure("dchain5", [2], out=tmp_path / "py")
+    cli("structure", "--graph", "dchain5", "--sensors", "2", "--out", str(tmp_path / "cli"), "--quiet")
+    same_folder(tmp_path / "py", tmp_path / "cli", "result.json", figures=False)
+    rows = list(csv.DictReader(io.StringIO((tmp_path / "py" / "result.csv").read_text())))
+    frame = result.to_frame()
+    assert [int(r["in_degree"]) for r in rows] == list(frame["in_degree"])
+    assert [r["sink"] for r in rows] == ["" if s is pd.NA else str(s) for s in frame["sink"]]
 
 
 @pytest.mark.filterwarnings("ignore::netobs.NetobsWarning")  # 40 particles: some Rössler z runs diverge
-def test_benchmarks_equal_cli() -> None:
-    table = netobs.benchmarks(system="rossler", runs=3, particles=40, horizon=50.0, progress=False)
-    document = cli_json("benchmarks", "--system", "rossler", "--runs", "3", "--particles", "40", "--horizon", "50")
+def test_benchmarks_equal_cli(tmp_path) -> None:
+    flags = ["--system", "rossler", "--runs", "3", "--particles", "40", "--horizon", "50"]
+    table = netobs.benchmarks(system="rossler", runs=3, particles=40, horizon=50.0, out=tmp_path / "py",
+                              progress=False)
+    document = cli_json("benchmarks", *flags)
     assert without_timing(json.loads(table.to_json())) == without_timing(document)
     assert list(table.table.index) == [("rossler", "x"), ("rossler", "y"), ("rossler", "z")]
+    cli("benchmarks", *flags, "--out", str(tmp_path / "cli"), "--quiet")
+    same_folder(tmp_path / "py", tmp_path / "cli", "result.json", figures=False)
 
 
 @pytest.mark.filterwarnings("ignore::netobs.NetobsWarning")  # a two-point grid: the proposal is on its edge
-def test_tune_equals_cli() -> None:
+def test_tune_equals_cli(tmp_path) -> None:
     settings = dict(system="rossler", measure="y", runs=2, particles=40, horizon=50.0)
-    tuning = netobs.tune(**settings, process_factors=[0.1, 1.0], measurement_factors=[1.0], progress=False)
-    document = cli_json(
-        "tune", "--system", "rossler", "--measure", "y", "--runs", "2", "--particles", "40", "--horizon", "50",
-        "--process-factors", "0.1,1", "--measurement-factors", "1",
-    )
+    tuning = netobs.tune(**settings, process_factors=[0.1, 1.0], measurement_factors=[1.0], out=tmp_path / "py",
+                         progress=False)
+    flags = ["--system", "rossler", "--measure", "y", "--runs", "2", "--particles", "40", "--horizon", "50",
+             "--process-factors", "0.1,1", "--measurement-factors", "1"]
+    document = cli_json("tune", *flags)
     assert without_timing(json.loads(tuning.to_json())) == without_timing(document)
+    cli("tune", *flags, "--out", str(tmp_path / "cli"), "--quiet")
+    same_folder(tmp_path / "py", tmp_path / "cli", "result.json", figures=False)
+    assert (tmp_path / "py" / "tuned.toml").read_text() == tuning.tuned_config
     assert list(tuning.candidates.index) == [("rossler", "y")] * 2
     (proposal,) = tuning.proposals.values()
     assert f"process_variance = {proposal['process_variance']}" in tuning.tuned_config
 
 
-def test_simulate_equals_cli_csv() -> None:
-    frame = netobs.simulate("ring3", horizon=2.0, seed=5)
+def test_simulate_equals_cli_csv(tmp_path) -> None:
+    frame = netobs.simulate("ring3", horizon=2.0, seed=5, out=tmp_path / "py")
+    cli("simulate", "--graph", "ring3", "--horizon", "2", "--seed", "5", "--out", str(tmp_path / "cli"))
+    same_folder(tmp_path / "py", tmp_path / "cli", "trajectory.json", figures=False)
     text = cli("simulate", "--graph", "ring3", "--horizon", "2", "--seed", "5").stdout
     rows = list(csv.reader(io.StringIO(text)))
     assert rows[0] == ["t", "x1", "x2", "x3"]

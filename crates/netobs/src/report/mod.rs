@@ -1,6 +1,6 @@
 //! A result folder, rendered from its document by the one code path every front
 //! end calls: `NAME.json` (the document), `NAME.csv` (its table), the SVG figures
-//! and report.md. `rank`/`greedy --out DIR`, Python's `out=DIR` and
+//! and report.md. Every command's `--out DIR`, Python's `out=DIR` and
 //! `sensor-search report DIR` (which reads the document back, typed) write it here.
 
 use std::fmt::Write as _;
@@ -19,6 +19,7 @@ mod greedy;
 pub mod plots;
 mod rank;
 mod sweep;
+mod tables;
 
 pub use eval::write_eval;
 pub use greedy::{greedy_parts, write_greedy, write_greedy_parts};
@@ -26,6 +27,7 @@ pub use rank::write_rank;
 pub use sweep::{
     changes, intervention_csv, short_name, sweep_csv, sweep_statistics, vary_name, write_intervention, write_sweep,
 };
+pub use tables::{write_benchmarks, write_deltao, write_simulation, write_structure, write_tune};
 
 /// The format of the result documents this version writes and reads. A document
 /// without `schema` is of format 1.

@@ -757,6 +757,10 @@ class Benchmarks:
         """The result document, as ``sensor-search benchmarks --json`` writes it."""
         return self._json
 
+    def save(self, directory: Any) -> None:
+        """Writes the folder ``sensor-search benchmarks --out DIR`` writes (result.json, result.csv)."""
+        _netobs.save("benchmarks", self._json, os.fspath(directory))
+
     def __repr__(self) -> str:
         return f"Benchmarks({len(self.rows)} rows, systems {sorted(self.rankings)})"
 
@@ -804,6 +808,10 @@ class Tuning:
         """The result document, as ``sensor-search tune --json`` writes it."""
         return self._json
 
+    def save(self, directory: Any) -> None:
+        """Writes the folder ``sensor-search tune --out DIR`` writes (result.json, result.csv, tuned.toml)."""
+        _netobs.save("tune", self._json, os.fspath(directory), self.tuned_config)
+
     def __repr__(self) -> str:
         return f"Tuning({len(self.rows)} rows, {sum(r['passes'] for r in self.rows)} pass)"
 
@@ -843,6 +851,10 @@ class DeltaO:
     def to_json(self) -> str:
         """The result document, as ``sensor-search deltao --json`` writes it."""
         return self._json
+
+    def save(self, directory: Any) -> None:
+        """Writes the folder ``sensor-search deltao --out DIR`` writes (result.json, result.csv)."""
+        _netobs.save("deltao", self._json, os.fspath(directory))
 
     def __repr__(self) -> str:
         return f"DeltaO(delta_o={self.delta_o:.4e}, gramian_lambda_min={self.gramian['lambda_min']:.4e})"
@@ -887,6 +899,10 @@ class Structure:
     def to_json(self) -> str:
         """The result document, byte for byte what ``sensor-search structure --json`` writes."""
         return self._json
+
+    def save(self, directory: Any) -> None:
+        """Writes the folder ``sensor-search structure --out DIR`` writes (result.json, result.csv)."""
+        _netobs.save("structure", self._json, os.fspath(directory))
 
     def __repr__(self) -> str:
         return f"Structure(minimum_sensors={self.minimum_sensors}, minimal_set={self.minimal_set})"
@@ -988,35 +1004,45 @@ def sweep(graph: Any = None, k: Any = None, *, sensors: Any = None, against: Map
     return Sweep(document, warnings_)
 
 
-def deltao(graph: Any = None, sensors: Any = None, **settings: Any) -> DeltaO:
-    """delta_o, the Gramian and the structural check of a sensor set (or of a single ``system=``)."""
+def deltao(graph: Any = None, sensors: Any = None, *, out: Any = None, **settings: Any) -> DeltaO:
+    """delta_o, the Gramian and the structural check of a sensor set (or of a single ``system=``);
+    ``out=DIR`` writes the folder ``sensor-search deltao --out DIR`` writes."""
     g = _graph(graph, settings)
     request = _request("deltao", g, settings)
     request["sensors"] = _sensors(g, sensors)
     document, warnings_ = _netobs.deltao(json.dumps(request))
     _warn(warnings_)
-    return DeltaO(document, g, warnings_)
+    result = DeltaO(document, g, warnings_)
+    if out is not None:
+        result.save(out)
+    return result
 
 
-def structure(graph: Any = None, sensors: Any = None, **settings: Any) -> Structure:
+def structure(graph: Any = None, sensors: Any = None, *, out: Any = None, **settings: Any) -> Structure:
     """The graph's sink components and structural minimum (``sensor-search structure``): the fewest sensor
-    nodes that make it structurally observable, one such set, and the sinks ``sensors`` miss."""
+    nodes that make it structurally observable, one such set, and the sinks ``sensors`` miss;
+    ``out=DIR`` writes the folder ``sensor-search structure --out DIR`` writes."""
     g = _graph(graph, settings)
     request = _request("structure", g, settings)
     request["sensors"] = _sensors(g, sensors)
     document, warnings_ = _netobs.structure(json.dumps(request))
     _warn(warnings_)
-    return Structure(document, g, warnings_)
+    result = Structure(document, g, warnings_)
+    if out is not None:
+        result.save(out)
+    return result
 
 
-def simulate(graph: Any = None, **settings: Any) -> Any:
+def simulate(graph: Any = None, *, out: Any = None, **settings: Any) -> Any:
     """The truth trajectory as a DataFrame: index ``t`` (every dt from 0), one column per state, named
     (node label, variable) on a network and by the variable on a single system; ``.to_numpy()`` is the
-    samples x states matrix, node 1's variables first, as ``sensor-search simulate`` writes it."""
+    samples x states matrix, node 1's variables first, as ``sensor-search simulate`` writes it.
+    ``out=DIR`` writes the folder ``sensor-search simulate --out DIR`` writes."""
     pd = _pandas()
     g = _graph(graph, settings)
     request = _request("simulate", g, settings)
-    times, states, variables, file_labels, warnings_ = _netobs.simulate(json.dumps(request))
+    folder = os.fspath(out) if out is not None else None
+    times, states, variables, file_labels, warnings_ = _netobs.simulate(json.dumps(request), folder)
     _warn(warnings_)
     index = pd.Index(times, name="t")
     if request["graph"] is None:
@@ -1027,10 +1053,11 @@ def simulate(graph: Any = None, **settings: Any) -> Any:
     return pd.DataFrame(states, index=index, columns=columns)
 
 
-def benchmarks(*, threads: int = 0, progress: Progress = True, **settings: Any) -> Benchmarks:
+def benchmarks(*, threads: int = 0, out: Any = None, progress: Progress = True, **settings: Any) -> Benchmarks:
     """The chaotic-benchmark table (``sensor-search benchmarks``): ``config`` (a path; default the
     built-in configs/chaotic-benchmarks.toml), ``particles``, ``runs``, ``horizon``, ``seed``,
-    ``system`` (only its rows) and ``precision`` ("f64" or "f32") override its settings."""
+    ``system`` (only its rows) and ``precision`` ("f64" or "f32") override its settings;
+    ``out=DIR`` writes the folder ``sensor-search benchmarks --out DIR`` writes."""
     request = _request("benchmarks", _Graph(None, None), settings)
     bar = _ProgressBar(progress, "filter runs")
     try:
@@ -1038,14 +1065,18 @@ def benchmarks(*, threads: int = 0, progress: Progress = True, **settings: Any) 
     finally:
         bar.close()
     _warn(warnings_)
-    return Benchmarks(document, warnings_)
+    result = Benchmarks(document, warnings_)
+    if out is not None:
+        result.save(out)
+    return result
 
 
-def tune(*, threads: int = 0, progress: Progress = True, **settings: Any) -> Tuning:
+def tune(*, threads: int = 0, out: Any = None, progress: Progress = True, **settings: Any) -> Tuning:
     """Noise tuning on the chaotic benchmarks (``sensor-search tune``): ``config``, ``system``,
     ``measure`` ("x", "y" or "z"), ``particles``, ``runs``, ``horizon``, ``seed``, ``start``,
     ``process_factors``, ``measurement_factors``, ``lags`` and ``window`` as the CLI's flags;
-    ``.tuned_config`` is the benchmarks config (TOML) with the proposals."""
+    ``.tuned_config`` is the benchmarks config (TOML) with the proposals; ``out=DIR`` writes the
+    folder ``sensor-search tune --out DIR`` writes (with tuned.toml)."""
     request = _request("tune", _Graph(None, None), settings)
     bar = _ProgressBar(progress, "filter runs")
     try:
@@ -1053,7 +1084,10 @@ def tune(*, threads: int = 0, progress: Progress = True, **settings: Any) -> Tun
     finally:
         bar.close()
     _warn(warnings_)
-    return Tuning(document, tuned_config, warnings_)
+    result = Tuning(document, tuned_config, warnings_)
+    if out is not None:
+        result.save(out)
+    return result
 
 
 def __dir__() -> list[str]:
