@@ -24,11 +24,7 @@ fn rossler15() -> Model {
 
 /// Propagation compiled for the same feature levels as the filter step (and
 /// chosen at run time the same way), so the bench measures the code a run uses.
-#[multiversion::multiversion(targets(
-    "x86_64+avx512f+avx512bw+avx512cd+avx512dq+avx512vl",
-    "x86_64+avx2+fma",
-    "x86_64+sse4.1",
-))]
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512bw+avx512cd+avx512dq+avx512vl", "x86_64+avx2+fma",))]
 fn propagate_dispatch<B: Batch>(
     particles: &mut Particles<B>,
     model: &Model,
@@ -64,11 +60,7 @@ fn propagation(c: &mut Criterion) {
 
 /// One step's process noise for kuramoto15 with 500 particles (16 variables'
 /// worth per batch of the 512 padded slots), dispatched like the step.
-#[multiversion::multiversion(targets(
-    "x86_64+avx512f+avx512bw+avx512cd+avx512dq+avx512vl",
-    "x86_64+avx2+fma",
-    "x86_64+sse4.1",
-))]
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512bw+avx512cd+avx512dq+avx512vl", "x86_64+avx2+fma",))]
 fn draw_normals<B: Batch>(normals: &mut B::Normals, out: &mut [B]) {
     for variables in out.chunks_exact_mut(16) {
         normals.fill(variables);
@@ -76,11 +68,7 @@ fn draw_normals<B: Batch>(normals: &mut B::Normals, out: &mut [B]) {
 }
 
 /// One step's f: the model on every batch of 512 particles, dispatched like the step.
-#[multiversion::multiversion(targets(
-    "x86_64+avx512f+avx512bw+avx512cd+avx512dq+avx512vl",
-    "x86_64+avx2+fma",
-    "x86_64+sse4.1",
-))]
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512bw+avx512cd+avx512dq+avx512vl", "x86_64+avx2+fma",))]
 fn eval_batches<B: Batch>(model: &Model, x: &[Vec<B>], dx: &mut [B]) {
     for batch in x {
         model.eval(batch, dx);
@@ -141,11 +129,7 @@ fn filter_step(c: &mut Criterion) {
 /// One step's weight update, dispatched like the step (which inlines it): the
 /// log-likelihood of two measured variables added to zeroed log-weights (as
 /// after a resampling), then the log-sum-exp normalisation and N_eff.
-#[multiversion::multiversion(targets(
-    "x86_64+avx512f+avx512bw+avx512cd+avx512dq+avx512vl",
-    "x86_64+avx2+fma",
-    "x86_64+sse4.1",
-))]
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512bw+avx512cd+avx512dq+avx512vl", "x86_64+avx2+fma",))]
 fn weight_update_dispatch<E: Copy + Into<f64>>(
     measured: [&[E]; 2],
     y: [f64; 2],
@@ -194,11 +178,7 @@ fn weight_update(c: &mut Criterion) {
 }
 
 /// The resampler compiled and dispatched like the filter step (which inlines it).
-#[multiversion::multiversion(targets(
-    "x86_64+avx512f+avx512bw+avx512cd+avx512dq+avx512vl",
-    "x86_64+avx2+fma",
-    "x86_64+sse4.1",
-))]
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512bw+avx512cd+avx512dq+avx512vl", "x86_64+avx2+fma",))]
 fn resample_dispatch(
     scheme: Resampler,
     weights: &[f64],

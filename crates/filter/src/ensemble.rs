@@ -301,13 +301,10 @@ impl<'m, F: VectorField, B: Batch> EnsembleKalman<'m, F, B> {
     }
 }
 
-/// The step compiled for several x86-64 feature levels and chosen at run time;
+/// The step compiled for AVX-512 and AVX2 + FMA beside the x86-64 baseline and
+/// chosen at run time, as the particle filter's;
 /// no float operation is contracted, so every level gives the same bits.
-#[multiversion::multiversion(targets(
-    "x86_64+avx512f+avx512bw+avx512cd+avx512dq+avx512vl",
-    "x86_64+avx2+fma",
-    "x86_64+sse4.1",
-))]
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512bw+avx512cd+avx512dq+avx512vl", "x86_64+avx2+fma",))]
 fn ensemble_step_dispatch<F: VectorField, B: Batch, R: Rng>(
     filter: &mut EnsembleKalman<'_, F, B>,
     y: &[f64],

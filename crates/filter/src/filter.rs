@@ -217,16 +217,13 @@ fn predict<E: Copy + Into<f64>>(x: &[E], prior: Option<&[f64]>, finiteness: &[f6
     }
 }
 
-/// The step compiled for several x86-64 feature levels and chosen at run time
-/// (one binary, every machine). Rust never contracts a·b + c, and the f32
+/// The step compiled for AVX-512 and AVX2 + FMA beside the x86-64 baseline and
+/// chosen at run time (one binary, every machine; a level is one more copy of
+/// the whole step for every model and precision, which the build pays). Rust never contracts a·b + c, and the f32
 /// lanes' `mul_add` is fused on every level (the FMA instruction, or libm's
 /// correctly rounded `fmaf` where there is none), so every level computes
 /// bit-identical results.
-#[multiversion::multiversion(targets(
-    "x86_64+avx512f+avx512bw+avx512cd+avx512dq+avx512vl",
-    "x86_64+avx2+fma",
-    "x86_64+sse4.1",
-))]
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512bw+avx512cd+avx512dq+avx512vl", "x86_64+avx2+fma",))]
 fn step_dispatch<F: VectorField, B: Batch, R: Rng>(
     filter: &mut ParticleFilter<'_, F, B>,
     y: &[f64],

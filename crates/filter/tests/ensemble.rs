@@ -2,7 +2,7 @@
 //! network: a diffusive chain, x' = −a x + κ L x, Euler-discretised with process
 //! noise, two nodes measured.
 
-mod common;
+use crate::common;
 
 use faer::{Mat, linalg::solvers::Solve};
 use netobs_dynamics::stream::seeded;

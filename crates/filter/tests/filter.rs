@@ -1,7 +1,7 @@
 //! The filter against exact answers: a Kalman filter on a linear-Gaussian model,
 //! divergence without NaN, and the Monte Carlo score on a Kuramoto chain.
 
-mod common;
+use crate::common;
 
 use netobs_dynamics::stream::seeded;
 use netobs_dynamics::{KuramotoParams, Model, Scalar, SensorSet, TimeGrid, VarMask, VectorField};
