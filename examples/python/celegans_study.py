@@ -43,7 +43,7 @@ K = 20
 # 100 time units (about two spikes of each neuron) at the model's dt = 0.1, the
 # membrane potential measured; the EnKF with 50 members localised to 2 hops.
 SETTINGS: dict[str, Any] = dict(model=MODEL, measure="v", horizon=100.0, dt=0.1, filter="enkf", particles=50,
-                                localize=2, runs=10)
+                                localize=2, runs=10, precision="f64")
 SHORTLIST = 15
 
 

@@ -45,7 +45,7 @@ K = 10
 # both (about 0.6° and 0.01 rad/s), the model file's σ_w.
 SETTINGS: dict[str, Any] = dict(model=MODEL, measure="theta+omega", horizon=10.0, dt=0.001, sigma_v=0.01, runs=8)
 FILTERS: dict[str, dict[str, Any]] = {
-    "enkf": dict(filter="enkf", particles=100),
+    "enkf": dict(filter="enkf", particles=100, precision="f64"),
     "pf": dict(filter="pf", particles=500),
 }
 

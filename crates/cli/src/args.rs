@@ -185,7 +185,7 @@ pub struct FilterArgs {
     #[arg(long, value_enum)]
     pub normalize: Option<Normalize>,
     /// Precision of the particle states or ensemble members (weights, the EnKF's
-    /// analysis, truth and errors stay f64); `auto` keeps the EnKF in f64.
+    /// analysis, truth and errors stay f64); `auto` is f32 where f32 resolves σ_w.
     #[arg(long, value_enum, default_value_t = FilterSettings::default().precision)]
     pub precision: PrecisionChoice,
     /// EnKF: localise the gain by a Gaspari–Cohn taper over hop distance, half-width

@@ -153,7 +153,7 @@ impl<F: VectorField> Experiment<F> {
                 f32_fits()?;
                 Precision::F32
             }
-            Precision::Auto if filter.kind() == FilterKind::Particle && f32_fits().is_ok() => Precision::F32,
+            Precision::Auto if f32_fits().is_ok() => Precision::F32,
             Precision::Auto => Precision::F64,
         };
         Ok(Experiment {

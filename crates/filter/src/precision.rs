@@ -13,7 +13,7 @@ use rand::Rng;
 use crate::lanes::{LANES, LANES32, Lanes, Lanes32};
 use crate::normal::{NormalLanes, NormalLanes32};
 
-/// Precision of the particle states.
+/// Precision of the particle states or ensemble members.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Precision {
     /// f64 throughout (the library's default).

@@ -271,7 +271,7 @@ fn enkf_eta_is_near_the_particle_filters_where_that_works() {
 /// η of {4,10} on chain15 (Kuramoto, 100 members, 100 s) with f32 members against f64, over the same 16 runs (same truth and
 /// measurement noise): the mean of ln η_r(f32) − ln η_r(f64) lies within 3
 /// standard errors of 0 (measured −0.072, standard error 0.146), and the f32
-/// runs really differ from the f64 ones. And `auto` keeps the EnKF in f64.
+/// runs really differ from the f64 ones. And `auto` picks f32 members where f32 resolves σ_w.
 #[test]
 fn f32_enkf_eta_agrees_with_f64_within_monte_carlo_error() {
     use netobs_dynamics::{KuramotoParams, Model, SensorSet, TimeGrid, VarMask};
@@ -296,7 +296,7 @@ fn f32_enkf_eta_agrees_with_f64_within_monte_carlo_error() {
         let grid = TimeGrid::new(100.0, 0.1).unwrap();
         Experiment::new(model.clone(), layout.clone(), &model.initial_state(0), grid, config, 0).unwrap()
     };
-    assert_eq!(experiment(Precision::Auto).precision(), Precision::F64);
+    assert_eq!(experiment(Precision::Auto).precision(), Precision::F32);
     let runs = 16;
     let eta_runs = |precision| {
         let exp = experiment(precision);

@@ -31,13 +31,13 @@ pub enum Normalize {
     PerVariable,
 }
 
-/// Precision of the particle states.
+/// Precision of the particle states or ensemble members.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum PrecisionChoice {
-    /// The default: for the particle filter f32 wherever f32 rounding stays below 1% of sigma_w
-    /// along the truth, else f64; for the EnKF f64.
+    /// The default: f32 particles or members wherever f32 rounding stays below 1% of sigma_w
+    /// along the truth, else f64.
     #[default]
     Auto,
     /// f64 particles or members.
