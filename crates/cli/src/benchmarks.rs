@@ -71,7 +71,7 @@ pub fn run(args: &BenchmarksArgs) -> Result<()> {
     }
     let json = netobs::to_json(&document)?;
     let csv = output::csv_bytes(&BenchmarksDocument::CSV_COLUMNS, document.csv_rows())?;
-    setup::write_results(&args.output.result, None, "result", json.as_bytes(), &csv)?;
+    setup::write_results(&args.output.result, json.as_bytes(), &csv)?;
     if !args.output.result.prints_table() {
         return Ok(());
     }

@@ -45,7 +45,7 @@ pub fn run(args: &DeltaoArgs) -> Result<()> {
     }
     let json = netobs::to_json(&document)?;
     let csv = output::csv_bytes(&netobs::DeltaoDocument::CSV_COLUMNS, document.csv_rows())?;
-    setup::write_results(&args.output, None, "result", json.as_bytes(), &csv)?;
+    setup::write_results(&args.output, json.as_bytes(), &csv)?;
     if !args.output.prints_table() {
         return Ok(());
     }

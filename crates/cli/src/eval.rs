@@ -29,13 +29,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         netobs::report::write_eval(dir, document)?;
     }
     let csv = output::csv_bytes(&document.csv_columns(), document.csv_rows())?;
-    setup::write_results(
-        &args.output.result,
-        None,
-        "result",
-        netobs::to_json(document)?.as_bytes(),
-        &csv,
-    )?;
+    setup::write_results(&args.output.result, netobs::to_json(document)?.as_bytes(), &csv)?;
     if !args.output.result.prints_table() {
         return Ok(());
     }

@@ -75,7 +75,7 @@ pub fn run(args: &GreedyArgs) -> Result<()> {
     }
     let json = netobs::to_json(document)?;
     let csv = output::csv_bytes(&document.csv_columns(), document.csv_rows())?;
-    setup::write_results(&args.output.result, None, "greedy", json.as_bytes(), &csv)?;
+    setup::write_results(&args.output.result, json.as_bytes(), &csv)?;
     if args.output.result.prints_table() {
         let mut t = table(document, &model.graph);
         if let Some(c) = &document.convergence {

@@ -38,7 +38,7 @@ pub fn execute(
     }
     let json = netobs::to_json(document)?;
     let csv = output::csv_bytes(&document.csv_columns(), document.csv_rows())?;
-    setup::write_results(&output_args.result, None, "result", json.as_bytes(), &csv)?;
+    setup::write_results(&output_args.result, json.as_bytes(), &csv)?;
     if output_args.result.prints_table() {
         let mut t = table(ranking, layout, &model.graph, document);
         if let Some(c) = &document.convergence {

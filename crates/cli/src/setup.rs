@@ -87,20 +87,9 @@ pub fn plain_session() -> Session<'static> {
     }
 }
 
-/// Writes the JSON and CSV results where `--json`, `--csv` and the results
-/// directory `dir` (`--out` or `--resume`) ask (DIR/STEM.json, DIR/STEM.csv).
-pub fn write_results(
-    args: &crate::args::ResultArgs,
-    dir: Option<&Path>,
-    stem: &str,
-    json: &[u8],
-    csv: &[u8],
-) -> Result<()> {
-    if let Some(dir) = dir {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create directory `{}`", dir.display()))?;
-        crate::output::write_to(&dir.join(format!("{stem}.json")), json)?;
-        crate::output::write_to(&dir.join(format!("{stem}.csv")), csv)?;
-    }
+/// Writes the JSON and CSV results where `--json` and `--csv` ask (the results
+/// folder of `--out` is `netobs::report`'s).
+pub fn write_results(args: &crate::args::ResultArgs, json: &[u8], csv: &[u8]) -> Result<()> {
     if let Some(path) = &args.json {
         crate::output::write_to(path, json)?;
     }

@@ -18,5 +18,5 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         netobs::report::write_simulation(dir, &simulation)?;
     }
     let json = netobs::to_json(&simulation)?;
-    setup::write_results(out, None, "trajectory", json.as_bytes(), &csv)
+    setup::write_results(out, json.as_bytes(), &csv)
 }

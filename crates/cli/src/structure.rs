@@ -34,7 +34,7 @@ pub fn run(args: &StructureArgs) -> Result<()> {
     }
     let json = netobs::to_json(&document)?;
     let csv = output::csv_bytes(&netobs::StructureDocument::CSV_COLUMNS, document.csv_rows())?;
-    setup::write_results(&args.output, None, "result", json.as_bytes(), &csv)?;
+    setup::write_results(&args.output, json.as_bytes(), &csv)?;
     let s = &document.structure;
     if !args.output.prints_table() {
         return Ok(());

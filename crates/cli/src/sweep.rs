@@ -116,7 +116,7 @@ pub fn run(args: &SweepArgs) -> Result<()> {
             ));
         }
     };
-    setup::write_results(&args.output.result, None, "sweep", json.as_bytes(), &csv)?;
+    setup::write_results(&args.output.result, json.as_bytes(), &csv)?;
     if args.output.result.prints_table() {
         output::print(&table)?;
     }

@@ -83,7 +83,7 @@ pub fn run(args: &TuneArgs) -> Result<()> {
     }
     let json = netobs::to_json(&outcome.document)?;
     let csv = output::csv_bytes(&TuneDocument::CSV_COLUMNS, outcome.document.csv_rows())?;
-    setup::write_results(&args.output.result, None, "result", json.as_bytes(), &csv)?;
+    setup::write_results(&args.output.result, json.as_bytes(), &csv)?;
     if !args.output.result.prints_table() {
         return Ok(());
     }

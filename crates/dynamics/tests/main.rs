@@ -1,5 +1,6 @@
 //! The dynamics' integration tests, one binary: the built-in models, model files
-//! against them, and proptest fuzzing of the graph specs and model-file parser.
+//! against them, and proptest fuzzing of the sensor and flag parsers and of the
+//! model-file parser.
 
 mod fuzz;
 mod fuzz_model_files;

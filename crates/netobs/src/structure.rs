@@ -47,7 +47,7 @@ pub struct StructureDocument {
 }
 
 impl StructureDocument {
-    /// result.csv's header: one row per node.
+    /// result.csv's header (its rows are one per node).
     pub const CSV_COLUMNS: [&'static str; 5] = ["node", "label", "in_degree", "out_degree", "sink"];
 
     /// result.csv's rows, node 1 first: its number, its graph file's label (or

@@ -231,7 +231,10 @@ fn save(kind: &str, document_json: &str, dir: PathBuf, tuned_config: Option<&str
         "rank" => netobs::report::write_rank(&dir, &read(document_json)?, false),
         "greedy" => netobs::report::write_greedy(&dir, &read(document_json)?),
         "benchmarks" => netobs::report::write_benchmarks(&dir, &read(document_json)?),
-        "tune" => netobs::report::write_tune(&dir, &read(document_json)?, tuned_config.unwrap_or_default()),
+        "tune" => {
+            let tuned = tuned_config.ok_or_else(|| PyValueError::new_err("a tune folder needs its tuned_config"))?;
+            netobs::report::write_tune(&dir, &read(document_json)?, tuned)
+        }
         "deltao" => netobs::report::write_deltao(&dir, &read(document_json)?),
         "structure" => netobs::report::write_structure(&dir, &read(document_json)?),
         other => return Err(PyValueError::new_err(format!("no folder for {other} results"))),
