@@ -9,14 +9,17 @@ use crate::setup::{self, cli_error};
 
 pub fn run(args: &SimulateArgs) -> Result<()> {
     let simulation = netobs::simulate(&args.model.settings()?, &setup::plain_session()).map_err(cli_error)?;
-    let csv = output::csv_bytes(&simulation.csv_columns(), simulation.csv_rows())?;
+    // The trajectory's CSV is n × K numbers: built only where it is written.
+    let csv = || output::csv_bytes(&simulation.csv_columns(), simulation.csv_rows());
     let out = &args.output;
     if out.json.is_none() && out.csv.is_none() && out.out.is_none() {
-        return output::write_to(std::path::Path::new("-"), &csv);
+        return output::write_to(std::path::Path::new("-"), &csv()?);
     }
     if let Some(dir) = out.out.as_deref() {
         netobs::report::write_simulation(dir, &simulation)?;
     }
-    let json = netobs::to_json(&simulation)?;
-    setup::write_results(out, json.as_bytes(), &csv)
+    if out.json.is_none() && out.csv.is_none() {
+        return Ok(());
+    }
+    setup::write_results(out, netobs::to_json(&simulation)?.as_bytes(), &csv()?)
 }
