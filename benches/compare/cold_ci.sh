@@ -5,7 +5,7 @@
 # again. Usage: benches/compare/cold_ci.sh [directory to clone into]
 set -euo pipefail
 dir=${1:-$(mktemp -d)/netobs}
-git clone -q "$(git rev-parse --show-toplevel)" "$dir"
+git clone -q "$(git -C "$(dirname "$0")" rev-parse --show-toplevel)" "$dir"
 cd "$dir"
 echo "clone of $(git rev-parse --short HEAD) in $dir"
 start=$(date +%s)
