@@ -3,22 +3,24 @@
 # NumPy filter on the same work (Kuramoto chain15, N_p 500, sensors {1,15},
 # horizon 500 s), in interleaved rounds so that both sides of every ratio see the
 # same host load. Each round runs NumPy float64 and float32 (2 runs each), then
-# sensor-search in f64 and f32 on both cores (20 runs each).
-# Usage: benches/compare/numpy_ratio.sh [rounds] [path/to/sensor-search]
+# sensor-search in f64 and f32 on both cores (RUNS runs each, 20 unless set).
+# Usage: [RUNS=N] [PYTHON=python-with-numpy] benches/compare/numpy_ratio.sh [rounds] [path/to/sensor-search]
 # Prints one line per round and the medians, in node-steps per second
 # (nodes × particles × time steps × runs).
 set -euo pipefail
 rounds=${1:-5}
 bin=${2:-target/release/sensor-search}
 here=$(dirname "$0")
+runs=${RUNS:-20}
+py=${PYTHON:-python3}
 
 numpy() { # dtype → node-steps/s
-  python3 "$here/numpy_pf.py" --runs 2 --dtype "$1" |
-    python3 -c 'import json,sys; print(json.load(sys.stdin)["node_steps_per_second"])'
+  "$py" "$here/numpy_pf.py" --runs 2 --dtype "$1" |
+    "$py" -c 'import json,sys; print(json.load(sys.stdin)["node_steps_per_second"])'
 }
 ours() { # precision → node-steps/s
-  "$bin" eval --graph chain15 --sensors 1,15 --runs 20 --horizon 500 --precision "$1" --quiet --json - |
-    python3 -c 'import json,sys; d=json.load(sys.stdin); print(15 * 500 * 5000 * d["runs"] / d["timing"]["wall_seconds"])'
+  "$bin" eval --graph chain15 --sensors 1,15 --runs "$runs" --horizon 500 --precision "$1" --quiet --json - |
+    "$py" -c 'import json,sys; d=json.load(sys.stdin); print(15 * 500 * 5000 * d["runs"] / d["timing"]["wall_seconds"])'
 }
 
 rows=()
