@@ -12,14 +12,15 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     // The trajectory's CSV is n × K numbers: built only where it is written.
     let csv = || output::csv_bytes(&simulation.csv_columns(), simulation.csv_rows());
     let out = &args.output;
-    if out.json.is_none() && out.csv.is_none() && out.out.is_none() {
+    let to_files = out.json.is_some() || out.csv.is_some();
+    if !to_files && out.out.is_none() {
         return output::write_to(std::path::Path::new("-"), &csv()?);
     }
     if let Some(dir) = out.out.as_deref() {
         netobs::report::write_simulation(dir, &simulation)?;
     }
-    if out.json.is_none() && out.csv.is_none() {
-        return Ok(());
+    if to_files {
+        setup::write_results(out, netobs::to_json(&simulation)?.as_bytes(), &csv()?)?;
     }
-    setup::write_results(out, netobs::to_json(&simulation)?.as_bytes(), &csv()?)
+    Ok(())
 }
