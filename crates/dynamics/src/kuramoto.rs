@@ -207,33 +207,28 @@ impl VectorField for Kuramoto {
     /// much as the sines). An unweighted graph multiplies by no weight.
     #[inline(always)]
     fn eval<S: Scalar>(&self, x: &[S], dx: &mut [S]) {
-        let (zero, coupling) = (S::constant(0.0), self.coupling);
-        let finish = |d: S, omega: f64| S::constant(omega) + d.scale(coupling);
+        let coupling = self.coupling;
         for &i in &self.isolated {
-            dx[i] = finish(zero, self.omega[i]);
+            dx[i] = EdgeEnd::finish(S::constant(0.0), self.omega[i], coupling);
         }
-        let mut pull = |[a, b]: &[EdgeEnd; 2], s: S| {
-            let sum = if a.first { zero } else { dx[a.node] } + s;
-            dx[a.node] = if a.last { finish(sum, a.omega) } else { sum };
-            let sum = if b.first { zero } else { dx[b.node] } - s;
-            dx[b.node] = if b.last { finish(sum, b.omega) } else { sum };
-        };
         match &self.weights {
             None => {
-                for ends @ [a, b] in &self.ends {
-                    pull(ends, (x[b.node] - x[a.node]).sin());
+                for [a, b] in &self.ends {
+                    let s = (x[b.node] - x[a.node]).sin();
+                    a.add(dx, s, coupling);
+                    b.add(dx, -s, coupling);
                 }
             }
             Some(weights) => {
-                for (ends @ [a, b], &w) in self.ends.iter().zip(weights) {
-                    pull(ends, (x[b.node] - x[a.node]).sin().scale(w));
+                for ([a, b], &w) in self.ends.iter().zip(weights) {
+                    let s = (x[b.node] - x[a.node]).sin().scale(w);
+                    a.add(dx, s, coupling);
+                    b.add(dx, -s, coupling);
                 }
             }
         }
         for LoneArc { end, source, weight } in &self.arcs {
-            let s = (x[*source] - x[end.node]).sin().scale(*weight);
-            let sum = if end.first { zero } else { dx[end.node] } + s;
-            dx[end.node] = if end.last { finish(sum, end.omega) } else { sum };
+            end.add(dx, (x[*source] - x[end.node]).sin().scale(*weight), coupling);
         }
     }
 }
@@ -254,6 +249,28 @@ struct EdgeEnd {
     first: bool,
     last: bool,
     omega: f64,
+}
+
+impl EdgeEnd {
+    /// Adds the edge's contribution `s` to the node's running sum in `dx` (which
+    /// it starts at the node's first edge) and forms ẋ = ω + ρ Σ at its last.
+    /// A function, not a closure of `eval`: an outlined closure is compiled for
+    /// the baseline CPU, outside the filter step's AVX-512 or AVX2 version.
+    #[inline(always)]
+    fn add<S: Scalar>(&self, dx: &mut [S], s: S, coupling: f64) {
+        let sum = if self.first { S::constant(0.0) } else { dx[self.node] } + s;
+        dx[self.node] = if self.last {
+            Self::finish(sum, self.omega, coupling)
+        } else {
+            sum
+        };
+    }
+
+    /// ẋ = ω + ρ Σ.
+    #[inline(always)]
+    fn finish<S: Scalar>(sum: S, omega: f64, coupling: f64) -> S {
+        S::constant(omega) + sum.scale(coupling)
+    }
 }
 
 #[cfg(test)]
