@@ -17,6 +17,7 @@ use netobs_dynamics::VectorField;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 
+use crate::dots;
 use crate::lanes::{self, Lanes};
 use crate::precision::{Batch, NormalPairs};
 use crate::{FilterConfig, FilterKind, Particles};
@@ -142,6 +143,8 @@ pub struct EnsembleKalman<'m, F, B: Batch = Lanes> {
     innovation_cov: Vec<f64>,
     /// One state's anomalies A_v.
     anomaly: Vec<f64>,
+    /// A_v · (H A)_j for the rows j of one state's taper.
+    gain_dots: Vec<f64>,
     solve_memory: MemBuffer,
     estimate: Vec<f64>,
     variance: f64,
@@ -195,6 +198,7 @@ impl<'m, F: VectorField, B: Batch> EnsembleKalman<'m, F, B> {
             innovations: vec![0.0; m * n],
             innovation_cov: vec![0.0; m * m],
             anomaly: vec![0.0; n],
+            gain_dots: vec![0.0; m],
             solve_memory: MemBuffer::new(llt_scratch.or(solve_scratch)),
             estimate: x0.to_vec(),
             variance: 0.0,
@@ -282,9 +286,13 @@ impl<'m, F: VectorField, B: Batch> EnsembleKalman<'m, F, B> {
             for (a, &x) in self.anomaly.iter_mut().zip(self.members.variable(v)) {
                 *a = x.into() - mean;
             }
+            let entries = self.taper.of_state(v);
+            let dots = &mut self.gain_dots[..entries.len()];
+            let measured = &self.measured_anomalies;
+            dots::dot_each(&self.anomaly, |i| &measured[entries[i].0 * n..][..n], dots);
             let member = self.members.variable_mut(v);
-            for &(j, rho) in self.taper.of_state(v) {
-                let gain = lanes::dot(&self.anomaly, &self.measured_anomalies[j * n..(j + 1) * n]) * inv_dof * rho;
+            for (&(j, rho), &dot) in entries.iter().zip(&*dots) {
+                let gain = dot * inv_dof * rho;
                 for (x, &z) in member.iter_mut().zip(&self.innovations[j * n..(j + 1) * n]) {
                     *x = B::elem((*x).into() + gain * z);
                 }

@@ -13,6 +13,7 @@
 
 mod aligned;
 mod config;
+mod dots;
 mod ensemble;
 mod error;
 mod experiment;
