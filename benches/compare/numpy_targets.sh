@@ -6,11 +6,14 @@
 #   - the first command at full defaults (`sensor-search --graph chain15 --k 2`)
 #     between two NumPy float64 measurements: NumPy s/run (their mean) × 10500 runs
 #     (the fixed design's 105 sets × 100 runs) / the ranking's wall time.
-# Usage: benches/compare/numpy_targets.sh [rounds] [path/to/sensor-search] [python with NumPy]
+# With a committed ranking of the first command (results/chain15-k2-f32) as the fourth
+# argument, the script also checks that the ranking it timed has the same result.csv.
+# Usage: benches/compare/numpy_targets.sh [rounds] [path/to/sensor-search] [python with NumPy] [results dir]
 set -euo pipefail
 rounds=${1:-3}
 bin=${2:-target/release/sensor-search}
 py=${3:-python3}
+committed=${4:-}
 here=$(dirname "$0")
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
@@ -22,10 +25,18 @@ per_run() { # NumPy float64 s per run
 }
 before=$(per_run)
 start=$(date +%s.%N)
-"$bin" --graph chain15 --k 2 --quiet --json "$out/first.json"
+"$bin" --graph chain15 --k 2 --quiet --out "$out/first"
 wall=$("$py" -c "import time; print($(date +%s.%N) - $start)")
 after=$(per_run)
 "$py" -c "
 per_run = ($before + $after) / 2
 print(f'first command: {$wall:.1f} s; numpy {$before:.3f} and {$after:.3f} s per run; '
       f'{per_run * 10500 / $wall:.1f}x numpy fixed design')"
+if [ -n "$committed" ]; then
+  if cmp -s "$out/first/result.csv" "$committed/result.csv"; then
+    echo "the ranking's result.csv equals $committed/result.csv"
+  else
+    echo "the ranking's result.csv differs from $committed/result.csv"
+    exit 1
+  fi
+fi

@@ -5,7 +5,8 @@
 Samples `BINARY eval` (default `target/release/sensor-search`, built with the release profile's line
 tables) with `perf record`, maps every sample of the filter's worker thread through its inlining chain
 (`addr2line -i`) and attributes it to the innermost part of the step it lies in: the Gaussian draw
-(normal.rs), the model's sines (`sine`/`sin_cos` inside kuramoto.rs), the rest of f (kuramoto.rs),
+(normal.rs), the model's sines (`sine`/`sin_cos` inside kuramoto.rs, or a model file's program.rs), the
+rest of f (kuramoto.rs; a model file's interpreted operations, program.rs, and its loads and sums, file_model.rs),
 the ancestor gather (gather.rs), resampling (resample.rs), the weight update (weights.rs), the Euler
 update with its loads and stores (particles.rs), the estimate's dot products (filter.rs). Needs perf and
 binutils' addr2line.
@@ -23,8 +24,10 @@ DEFAULT_EVAL = ["--graph", "chain15", "--sensors", "1,15", "--runs", "3", "--thr
 # functions is too).
 PARTS = [
     ("Gaussian draw", ["normal.rs"], None),
-    ("f: sines", ["kuramoto.rs"], ["sine", "sin_cos"]),
+    ("f: sines", ["kuramoto.rs", "program.rs"], ["sine", "sin_cos"]),
     ("f: differences, sums, ω", ["kuramoto.rs"], None),
+    ("f: model file, interpreted operations", ["program.rs"], None),
+    ("f: model file, loads and sums", ["file_model.rs"], None),
     ("ancestor gather", ["gather.rs"], None),
     ("resampling", ["resample.rs"], None),
     ("likelihood, exp, normalise", ["weights.rs"], None),
@@ -58,8 +61,12 @@ def main() -> None:
     estimate_lines = {str(n) for n, text in enumerate(Path("crates/filter/src/filter.rs").read_text().splitlines(), 1)
                       if "lanes::dot(&self.weights" in text}
     counts: collections.Counter[str] = collections.Counter()
+    outlined = 0
     for sample in chains.split("0x")[1:]:
         lines = sample.splitlines()[1:]
+        # The chain's last name is the function the sample's code was compiled in: the multiversioned step,
+        # a gather.rs kernel with its own target features, or code outlined at the baseline CPU.
+        dispatched = "step_dispatch" in lines[-2] or Path(lines[-1].rsplit(":", 1)[0]).name == "gather.rs"
         functions = {re.sub(r"<.*", "", name).rsplit("::", 1)[-1] for name in lines[0::2]}
         frames = [line.rsplit(":", 1) for line in lines[1::2]]
         names = {Path(file).name for file, _ in frames}
@@ -70,12 +77,16 @@ def main() -> None:
             estimate = any(Path(f).name == "filter.rs" and line in estimate_lines for f, line in frames)
             part = "estimate x̂ (dot products)" if estimate else "rest of the step" if in_step else "outside the step"
         counts[part] += 1
+        outlined += part != "outside the step" and not dispatched
     total = sum(counts.values())
     print(f"{binary} eval {' '.join(eval_args)}: {total} samples of the filter thread")
     print("| part | samples | share |")
     print("|---|---|---|")
     for part, n in counts.most_common():
         print(f"| {part} | {n} | {100 * n / total:.1f} % |")
+    # Code of the step that is not inlined into its multiversioned dispatch function runs at the baseline
+    # ISA (SSE2) whatever the CPU.
+    print(f"step samples outside the dispatched step function (baseline ISA): {outlined}")
 
 
 if __name__ == "__main__":
