@@ -7,7 +7,8 @@
 #     between two NumPy float64 measurements: NumPy s/run (their mean) × 10500 runs
 #     (the fixed design's 105 sets × 100 runs) / the ranking's wall time.
 # With a committed ranking of the first command (results/chain15-k2-f32) as the fourth
-# argument, the script also checks that the ranking it timed has the same result.csv.
+# argument, the script also checks that the ranking it timed has the same values in
+# every column of that result.csv.
 # Usage: benches/compare/numpy_targets.sh [rounds] [path/to/sensor-search] [python with NumPy] [results dir]
 set -euo pipefail
 rounds=${1:-3}
@@ -33,10 +34,14 @@ per_run = ($before + $after) / 2
 print(f'first command: {$wall:.1f} s; numpy {$before:.3f} and {$after:.3f} s per run; '
       f'{per_run * 10500 / $wall:.1f}x numpy fixed design')"
 if [ -n "$committed" ]; then
-  if cmp -s "$out/first/result.csv" "$committed/result.csv"; then
-    echo "the ranking's result.csv equals $committed/result.csv"
-  else
-    echo "the ranking's result.csv differs from $committed/result.csv"
-    exit 1
-  fi
+  # The committed ranking's columns (a newer build may add columns after them).
+  "$py" - "$out/first/result.csv" "$committed/result.csv" <<'PY'
+import csv, sys
+timed, committed = (list(csv.DictReader(open(path))) for path in sys.argv[1:])
+columns = list(committed[0]) if committed else []
+same = len(timed) == len(committed) and all(t[c] == k[c] for t, k in zip(timed, committed) for c in columns)
+print(f"the ranking's {', '.join(columns[:5])}, … ({len(columns)} columns) "
+      f"{'equal' if same else 'differ from'} {sys.argv[2]}")
+sys.exit(0 if same else 1)
+PY
 fi
