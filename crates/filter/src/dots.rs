@@ -4,10 +4,10 @@
 //! single product waits for each addition in turn (the ensemble Kalman filter's
 //! gains, A_v · (H A)_j for every measured row j of state v).
 //!
-//! The pass is written with AVX-512 or AVX2 intrinsics, detected at run time:
+//! The pass is written with AVX-512 or AVX intrinsics, detected at run time:
 //! the same loops over four accumulator arrays in plain Rust are vectorised
 //! across the four products instead of along the lanes, slower than one product
-//! at a time. Without either, each product is [`lanes::dot`].
+//! at a time. Without either, each product's partial sums are [`lanes::dot`]'s.
 
 use crate::lanes::{self, LANES};
 
@@ -15,53 +15,61 @@ use crate::lanes::{self, LANES};
 /// Panics unless every `b(k)` has `a`'s length.
 #[inline(always)]
 pub fn dot_each<'b>(a: &[f64], b: impl Fn(usize) -> &'b [f64], out: &mut [f64]) {
+    let kernel = Kernel::detect();
     for (g, group) in out.chunks_mut(4).enumerate() {
         let first = 4 * g;
         // A group of fewer than four repeats its last vector; the repeats'
         // products are dropped.
         let bs: [&[f64]; 4] = std::array::from_fn(|i| b(first + i.min(group.len() - 1)));
         assert!(bs.iter().all(|b| b.len() == a.len()), "dot products of equal lengths");
-        let Some(partial) = partial_sums(a, bs) else {
-            for (k, d) in group.iter_mut().enumerate() {
-                *d = lanes::dot(a, bs[k]);
-            }
-            continue;
-        };
-        for ((d, sums), b) in group.iter_mut().zip(partial).zip(bs) {
-            *d = finish(a, b, sums);
+        for ((d, sums), b) in group.iter_mut().zip(kernel.partial_sums(a, bs)).zip(bs) {
+            *d = lanes::dot_finish(a, b, sums);
         }
     }
 }
 
-/// The end of [`lanes::dot`]: its partial sums in lane order, then the tail past
-/// the whole chunks.
-#[inline(always)]
-fn finish(a: &[f64], b: &[f64], partial_sums: [f64; LANES]) -> f64 {
-    let whole = a.len() - a.len() % LANES;
-    let tail: f64 = a[whole..].iter().zip(&b[whole..]).map(|(&x, &y)| x * y).sum();
-    partial_sums.iter().sum::<f64>() + tail
-}
-
-/// The `LANES` partial sums of `a · b` over the whole chunks of `LANES`, for each
-/// of the four `bs` (of `a`'s length), when this CPU has a kernel for them.
-#[inline(always)]
-fn partial_sums(a: &[f64], bs: [&[f64]; 4]) -> Option<[[f64; LANES]; 4]> {
+/// The widest kernel this CPU runs.
+#[derive(Debug, Clone, Copy)]
+enum Kernel {
     #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the kernel's only requirement beyond its safe signature is
-            // AVX-512F, detected on this CPU just now.
-            #[allow(unsafe_code)]
-            return Some(unsafe { x86::partial_sums_avx512(a, bs) });
+    Avx512,
+    #[cfg(target_arch = "x86_64")]
+    Avx,
+    Plain,
+}
+
+impl Kernel {
+    #[inline(always)]
+    fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                return Kernel::Avx512;
+            }
+            if std::arch::is_x86_feature_detected!("avx") {
+                return Kernel::Avx;
+            }
         }
-        if std::arch::is_x86_feature_detected!("avx") {
-            // SAFETY: as above, for AVX.
+        Kernel::Plain
+    }
+
+    /// The `LANES` partial sums of `a · b` over the whole chunks of `LANES`
+    /// ([`lanes::dot_partial_sums`]), for each of the four `bs` (of `a`'s length).
+    #[inline(always)]
+    fn partial_sums(self, a: &[f64], bs: [&[f64]; 4]) -> [[f64; LANES]; 4] {
+        match self {
+            // SAFETY: the kernel's only requirement beyond its safe signature is
+            // AVX-512F, which `detect` found on this CPU.
+            #[cfg(target_arch = "x86_64")]
             #[allow(unsafe_code)]
-            return Some(unsafe { x86::partial_sums_avx(a, bs) });
+            Kernel::Avx512 => unsafe { x86::partial_sums_avx512(a, bs) },
+            // SAFETY: as above, for AVX.
+            #[cfg(target_arch = "x86_64")]
+            #[allow(unsafe_code)]
+            Kernel::Avx => unsafe { x86::partial_sums_avx(a, bs) },
+            Kernel::Plain => bs.map(|b| lanes::dot_partial_sums(a, b)),
         }
     }
-    let _ = (a, bs);
-    None
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -140,30 +148,24 @@ mod tests {
         }
     }
 
-    /// Both kernels this CPU has, not only the one `dot_each` picks.
+    /// Every kernel this CPU has, not only the one `dot_each` picks.
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn every_kernel_gives_lanes_dot() {
-        type Kernel = fn(&[f64], [&[f64]; 4]) -> [[f64; LANES]; 4];
-        // SAFETY (both): called only where the feature is detected.
-        #[allow(unsafe_code)]
-        let kernels: [(&str, Kernel); 2] = [
-            ("avx512f", |a, bs| unsafe { x86::partial_sums_avx512(a, bs) }),
-            ("avx", |a, bs| unsafe { x86::partial_sums_avx(a, bs) }),
+        let kernels = [
+            (Kernel::Avx512, std::arch::is_x86_feature_detected!("avx512f")),
+            (Kernel::Avx, std::arch::is_x86_feature_detected!("avx")),
+            (Kernel::Plain, true),
         ];
-        let detected = [
-            std::arch::is_x86_feature_detected!("avx512f"),
-            std::arch::is_x86_feature_detected!("avx"),
-        ];
-        for ((name, kernel), _) in kernels.iter().zip(detected).filter(|(_, d)| *d) {
+        for (kernel, _) in kernels.into_iter().filter(|&(_, detected)| detected) {
             for len in [5, 64, 501] {
                 let (a, bs) = vectors(len);
                 let four = [&bs[0][..], &bs[3], &bs[5], &bs[8]];
-                for (sums, b) in kernel(&a, four).into_iter().zip(four) {
+                for (sums, b) in kernel.partial_sums(&a, four).into_iter().zip(four) {
                     assert_eq!(
-                        finish(&a, b, sums).to_bits(),
+                        lanes::dot_finish(&a, b, sums).to_bits(),
                         lanes::dot(&a, b).to_bits(),
-                        "{name}, len {len}"
+                        "{kernel:?}, len {len}"
                     );
                 }
             }

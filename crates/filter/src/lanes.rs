@@ -308,7 +308,26 @@ const FACTORIALS: [f64; 13] = [
 /// `b` may be f32 (the particles at `--precision f32`); its values are widened.
 #[inline(always)]
 pub fn dot<E: Copy + Into<f64>>(a: &[f64], b: &[E]) -> f64 {
+    dot_finish(a, b, dot_partial_sums(a, b))
+}
+
+/// [`dot`]'s `LANES` partial sums: lane l sums aᵢ bᵢ over the whole chunks'
+/// i ≡ l (mod `LANES`), in chunk order.
+#[inline(always)]
+pub(crate) fn dot_partial_sums<E: Copy + Into<f64>>(a: &[f64], b: &[E]) -> [f64; LANES] {
     let mut acc = [0.0; LANES];
+    for (xa, xb) in a.chunks_exact(LANES).zip(b.chunks_exact(LANES)) {
+        for l in 0..LANES {
+            acc[l] += xa[l] * xb[l].into();
+        }
+    }
+    acc
+}
+
+/// The end of [`dot`]: its partial sums in lane order, then the tail past the
+/// whole chunks.
+#[inline(always)]
+pub(crate) fn dot_finish<E: Copy + Into<f64>>(a: &[f64], b: &[E], partial_sums: [f64; LANES]) -> f64 {
     let (ca, cb) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
     let tail: f64 = ca
         .remainder()
@@ -316,12 +335,7 @@ pub fn dot<E: Copy + Into<f64>>(a: &[f64], b: &[E]) -> f64 {
         .zip(cb.remainder())
         .map(|(&x, &y)| x * y.into())
         .sum();
-    for (xa, xb) in ca.zip(cb) {
-        for l in 0..LANES {
-            acc[l] += xa[l] * xb[l].into();
-        }
-    }
-    acc.iter().sum::<f64>() + tail
+    partial_sums.iter().sum::<f64>() + tail
 }
 
 /// Σ aᵢ, in the same fixed interleaved order as [`dot`].
