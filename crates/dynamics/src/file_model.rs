@@ -18,8 +18,8 @@ use netobs_topology::Graph;
 use rand_distr::{Distribution, Normal, Uniform};
 
 use crate::error::shown;
-use crate::modelfile::{Aggregate, Arrange, Initial, ModelSpec, Symmetry, Values};
-use crate::program::{BLOCK, Loader, Side, Source};
+use crate::modelfile::{Arrange, Initial, ModelSpec, Symmetry, Values};
+use crate::program::{BLOCK, Loader, Program, Side, Source, SplitEdge};
 use crate::stream::{Purpose, stream};
 use crate::{DynamicsError, Scalar, StateLayout, VectorField};
 
@@ -41,6 +41,8 @@ pub struct FileModel {
     /// `arc_values[k · arcs + a]`.
     arc_values: Vec<f64>,
     arcs: usize,
+    /// Some arc's weight is not 1 (else the aggregates' unweighted programs run).
+    weighted: bool,
     /// Registers of the largest program.
     registers: usize,
     /// Outputs of the largest node-side program.
@@ -68,17 +70,19 @@ impl ModelSpec {
             }
             parameters.extend(values);
         }
+        let weighted = graph.is_weighted();
         let registers = self
             .aggregates
             .iter()
-            .flat_map(|a| [a.program.registers(), a.ends.registers()])
+            .map(|a| a.programs(weighted))
+            .flat_map(|p| [p.edge.registers(), p.ends.registers()])
             .chain([self.node_program.registers()])
             .max()
             .unwrap_or(0);
         let end_values = self
             .aggregates
             .iter()
-            .map(|a| a.ends.outputs().len())
+            .map(|a| a.programs(weighted).ends.outputs().len())
             .max()
             .unwrap_or(0);
         let arcs = graph.arc_count();
@@ -103,6 +107,7 @@ impl ModelSpec {
             lone_arcs: graph.lone_arcs().to_vec(),
             arc_values,
             arcs,
+            weighted,
             registers,
             end_values,
         })
@@ -271,6 +276,15 @@ impl<S: Scalar> Loader<S> for EdgeBlock<'_, S> {
                     *o = self.x[end(e, side) * vars + v];
                 }
             }
+            Source::Difference {
+                minuend,
+                subtrahend,
+                side,
+            } => {
+                for (o, e) in out.iter_mut().zip(self.edges) {
+                    *o = self.x[end(e, side) * vars + minuend] - self.x[end(e, side.other()) * vars + subtrahend];
+                }
+            }
             Source::Param(p, side) => {
                 let values = self.model.parameter(p);
                 for (o, e) in out.iter_mut().zip(self.edges) {
@@ -315,21 +329,27 @@ impl<S: Scalar> Loader<S> for NodeBlock<'_, S> {
             Source::Param(p, _) => {
                 let values = &self.model.parameter(p)[start..];
                 for (o, &value) in out.iter_mut().zip(values) {
-                    *o = S::constant(value);
+                    // One broadcast per node: without the hint LLVM vectorises this
+                    // loop across nodes for f64 batches into eight scatters per
+                    // eight nodes (the model file's Kuramoto f64 run 1.1× slower).
+                    *o = S::constant(std::hint::black_box(value));
                 }
             }
             Source::Aggregate(a) => out.copy_from_slice(&self.sums[a * n + start..a * n + start + out.len()]),
-            Source::Edge(_) | Source::End(..) => unreachable!("node programs read no arc quantities"),
+            Source::Edge(_) | Source::End(..) | Source::Difference { .. } => {
+                unreachable!("node programs read no arc quantities")
+            }
         }
     }
 }
 
 impl FileModel {
-    /// `aggregate`'s node-side values at every node into `ends` (value k of node
-    /// i at `ends[k · N + i]`); nothing when its edge program has none.
+    /// The node-side values of `program` (an aggregate's) at every node into
+    /// `ends` (value k of node i at `ends[k · N + i]`); nothing when its edge
+    /// program has none.
     #[inline(always)]
-    fn node_side_values<S: Scalar>(&self, aggregate: &Aggregate, x: &[S], regs: &mut [[S; BLOCK]], ends: &mut [S]) {
-        let (program, n) = (&aggregate.ends, self.nodes);
+    fn node_side_values<S: Scalar>(&self, program: &Program, x: &[S], regs: &mut [[S; BLOCK]], ends: &mut [S]) {
+        let n = self.nodes;
         if program.outputs().is_empty() {
             return;
         }
@@ -372,10 +392,14 @@ impl VectorField for FileModel {
         let (sums, ends) = rest.split_at_mut(self.spec.aggregates.len() * n);
         sums.fill(S::constant(0.0));
         for (a, aggregate) in self.spec.aggregates.iter().enumerate() {
-            self.node_side_values(aggregate, x, regs, ends);
+            let SplitEdge {
+                edge: program,
+                ends: end_program,
+            } = aggregate.programs(self.weighted);
+            self.node_side_values(end_program, x, regs, ends);
             let ends = &*ends;
             let sum = &mut sums[a * n..(a + 1) * n];
-            let out = aggregate.program.outputs()[0];
+            let out = program.outputs()[0];
             for (block, arcs) in self.pairs.chunks(BLOCK).zip(self.pair_arcs.chunks(BLOCK)) {
                 let loader = |flip| EdgeBlock {
                     x,
@@ -385,7 +409,7 @@ impl VectorField for FileModel {
                     flip,
                     model: self,
                 };
-                aggregate.program.run(regs, block.len(), &loader(false));
+                program.run(regs, block.len(), &loader(false));
                 let g = &regs[out];
                 match aggregate.symmetry {
                     Symmetry::Antisymmetric => {
@@ -404,7 +428,7 @@ impl VectorField for FileModel {
                         for (&(i, _), &g) in block.iter().zip(g) {
                             sum[i] += g;
                         }
-                        aggregate.program.run(regs, block.len(), &loader(true));
+                        program.run(regs, block.len(), &loader(true));
                         for (&(_, j), &g) in block.iter().zip(&regs[out]) {
                             sum[j] += g;
                         }
@@ -420,7 +444,7 @@ impl VectorField for FileModel {
                     flip: false,
                     model: self,
                 };
-                aggregate.program.run(regs, block.len(), &loader);
+                program.run(regs, block.len(), &loader);
                 for (&(i, _), &g) in block.iter().zip(&regs[out]) {
                     sum[i] += g;
                 }

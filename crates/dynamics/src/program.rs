@@ -27,6 +27,16 @@ pub enum Side {
     Neighbour,
 }
 
+impl Side {
+    /// The edge's other end.
+    pub fn other(self) -> Side {
+        match self {
+            Side::Own => Side::Neighbour,
+            Side::Neighbour => Side::Own,
+        }
+    }
+}
+
 /// Where a loaded value comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Source {
@@ -42,6 +52,13 @@ pub enum Source {
     /// Value `k` of the aggregate's node-side program at one end (edge programs
     /// split by [`Builder::split_ends`] only).
     End(usize, Side),
+    /// Variable `minuend` at end `side` minus variable `subtrahend` at the other
+    /// end (edge programs only): `x_j − x_i` read in one load.
+    Difference {
+        minuend: usize,
+        subtrahend: usize,
+        side: Side,
+    },
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -240,6 +257,10 @@ impl Builder {
         Ok(self.push(Node::Unary(op, a)))
     }
 
+    /// `a op b`, folded: constants computed, a constant operand as [`WithConst`],
+    /// a product with 1 or a quotient by 1 as the other operand (exact), and the
+    /// difference of variables at opposite ends of an edge as one
+    /// [`Source::Difference`] load.
     pub fn binary(&mut self, op: Binary, a: Id, b: Id, span: &Span) -> Result<Id, FoldError> {
         let (ca, cb) = (self.constant_of(a), self.constant_of(b));
         if op == Binary::Div && cb == Some(0.0) {
@@ -247,6 +268,22 @@ impl Builder {
                 span: span.clone(),
                 message: "division by zero".into(),
             });
+        }
+        match (op, ca, cb) {
+            (Binary::Mul | Binary::Div, None, Some(1.0)) => return Ok(a),
+            (Binary::Mul, Some(1.0), None) => return Ok(b),
+            _ => {}
+        }
+        if op == Binary::Sub
+            && let (Node::Load(Source::Var(minuend, side)), Node::Load(Source::Var(subtrahend, other))) =
+                (self.nodes[a], self.nodes[b])
+            && side != other
+        {
+            return Ok(self.push(Node::Load(Source::Difference {
+                minuend,
+                subtrahend,
+                side,
+            })));
         }
         Ok(match (ca, cb) {
             (Some(x), Some(y)) => return self.folded(op.apply(x, y), span, "this operation"),
@@ -732,6 +769,16 @@ mod tests {
                 Source::Edge(0) => self.weight,
                 Source::End(k, Side::Own) => self.ends[0][k],
                 Source::End(k, Side::Neighbour) => self.ends[1][k],
+                Source::Difference {
+                    minuend,
+                    subtrahend,
+                    side: Side::Own,
+                } => self.own[minuend] - self.neighbour[subtrahend],
+                Source::Difference {
+                    minuend,
+                    subtrahend,
+                    side: Side::Neighbour,
+                } => self.neighbour[minuend] - self.own[subtrahend],
                 _ => panic!("not in this test"),
             });
         }
@@ -772,7 +819,13 @@ mod tests {
         let split = b.split_ends(g);
         // 1 + exp(−10 v) and tanh(v · w), once per node each.
         assert_eq!(split.ends.outputs().len(), 2);
-        assert!(!split.edge.instructions.iter().any(|i| matches!(i, Instr::Unary { .. })));
+        assert!(!split.edge.instructions.iter().any(|i| matches!(
+            i,
+            Instr::Unary {
+                op: Unary::Exp | Unary::Tanh,
+                ..
+            }
+        )));
         let mut rng = crate::stream::seeded(7);
         for _ in 0..100 {
             let mut draw = || rand::RngExt::random_range(&mut rng, -3.0..3.0);
@@ -795,6 +848,70 @@ mod tests {
                 regs[p.outputs()[0]][0]
             };
             assert_eq!(value(&whole).to_bits(), value(&split.edge).to_bits());
+        }
+    }
+
+    /// x · 1, 1 · x and x / 1 are x itself; x_j − x_i (any variables at
+    /// opposite ends) is one difference load with the bits of the subtraction,
+    /// and its sine the bits of sin(x_j − x_i); a difference at one end stays a
+    /// subtraction.
+    #[test]
+    fn unit_factors_fold_and_end_differences_are_one_load() {
+        let mut b = Builder::default();
+        let one = b.constant(1.0);
+        let x = b.load(Source::Var(0, Side::Own));
+        assert_eq!(b.binary(Binary::Mul, x, one, &S).unwrap(), x);
+        assert_eq!(b.binary(Binary::Mul, one, x, &S).unwrap(), x);
+        assert_eq!(b.binary(Binary::Div, x, one, &S).unwrap(), x);
+        assert_ne!(b.binary(Binary::Div, one, x, &S).unwrap(), x);
+
+        let (vi, wi) = (b.load(Source::Var(0, Side::Own)), b.load(Source::Var(1, Side::Own)));
+        let (vj, wj) = (
+            b.load(Source::Var(0, Side::Neighbour)),
+            b.load(Source::Var(1, Side::Neighbour)),
+        );
+        let d = b.binary(Binary::Sub, vj, vi, &S).unwrap();
+        let cross = b.binary(Binary::Sub, wi, vj, &S).unwrap();
+        let one_end = b.binary(Binary::Sub, wj, vj, &S).unwrap();
+        let sine = b.unary(Unary::Sin, d, &S).unwrap();
+        assert_eq!(
+            b.nodes[d],
+            Node::Load(Source::Difference {
+                minuend: 0,
+                subtrahend: 0,
+                side: Side::Neighbour
+            })
+        );
+        assert_eq!(
+            b.nodes[cross],
+            Node::Load(Source::Difference {
+                minuend: 1,
+                subtrahend: 0,
+                side: Side::Own
+            })
+        );
+        assert_eq!(b.nodes[one_end], Node::Binary(Binary::Sub, wj, vj));
+
+        let program = b.finish(&[d, cross, sine]);
+        let mut rng = crate::stream::seeded(11);
+        for _ in 0..100 {
+            let mut draw = || rand::RngExt::random_range(&mut rng, -4.0..4.0);
+            let values = EdgeValues {
+                own: [draw(), draw()],
+                neighbour: [draw(), draw()],
+                weight: 1.0,
+                ends: [vec![], vec![]],
+            };
+            let mut regs = vec![[0.0; BLOCK]; program.registers()];
+            program.run(&mut regs, 1, &values);
+            let got: Vec<u64> = program.outputs().iter().map(|&r| regs[r][0].to_bits()).collect();
+            let (own, neighbour) = (values.own, values.neighbour);
+            let want = [
+                neighbour[0] - own[0],
+                own[1] - neighbour[0],
+                (neighbour[0] - own[0]).sin(),
+            ];
+            assert_eq!(got, want.map(f64::to_bits));
         }
     }
 

@@ -319,6 +319,43 @@ fn aggregate_symmetries_sum_the_same_terms() {
     }
 }
 
+/// A sum is compiled a second time with `weight` = 1 for unweighted graphs:
+/// `weight * g` then compiles to exactly g's programs (no load, no product),
+/// while the weighted form keeps both; a sum that folds to an error at weight 1
+/// keeps its general form there, and runs.
+#[test]
+fn unweighted_graphs_compile_the_weight_away() {
+    let text = |sum: &str| {
+        format!(
+            "variables = [\"x\"]\n[aggregates]\nc = {{ sum = \"{sum}\", symmetry = \"antisymmetric\" }}\n[equations]\nx = \"c\"\n"
+        )
+    };
+    let aggregate = |sum: &str| model(&text(sum)).unwrap().aggregates()[0].clone();
+    let (weighted, bare) = (aggregate("weight * sin(x_j - x_i)"), aggregate("sin(x_j - x_i)"));
+    assert_eq!(weighted.unweighted, bare.unweighted);
+    assert_eq!(aggregate("sin(x_j - x_i) / weight").unweighted, bare.unweighted);
+    assert_ne!(weighted.weighted, bare.weighted);
+    assert_eq!(bare.weighted, bare.unweighted);
+
+    let poles = aggregate("sin(x_j - x_i) / (weight - 1)");
+    assert_eq!(poles.unweighted, poles.weighted);
+    let g = Graph::from_edge_list("halves", "1 2 0.5\n2 3 0.5\n").unwrap();
+    let x = [0.3f64, -0.4, 1.1];
+    let m = model(&text("sin(x_j - x_i) / (weight - 1)"))
+        .unwrap()
+        .bind(&g, 0)
+        .unwrap();
+    let want = [
+        (x[1] - x[0]).sin() / -0.5,
+        ((x[2] - x[1]).sin() - (x[1] - x[0]).sin()) / -0.5,
+    ];
+    let got = m.eval_alloc(&x);
+    assert!(
+        (got[0] - want[0]).abs() < 1e-12 && (got[1] - want[1]).abs() < 1e-12,
+        "{got:?}"
+    );
+}
+
 /// Parameter forms: scalars and constant expressions fold, linspace spreads,
 /// lists are per node and arrangements reorder.
 #[test]

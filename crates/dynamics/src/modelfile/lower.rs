@@ -94,6 +94,8 @@ impl Doc<'_> {
 pub(super) struct Scope<'a> {
     /// An edge expression (ends `_i`, `_j`) rather than a node equation.
     pub(super) edge: bool,
+    /// `weight` is the constant 1 (an edge expression compiled for unweighted graphs).
+    pub(super) unit_weight: bool,
     pub(super) variables: &'a [String],
     pub(super) parameters: &'a [String],
     pub(super) edge_parameters: &'a [String],
@@ -119,6 +121,7 @@ impl Scope<'_> {
     pub(super) fn constants() -> Scope<'static> {
         Scope {
             edge: false,
+            unit_weight: false,
             variables: &[],
             parameters: &[],
             edge_parameters: &[],
@@ -151,6 +154,9 @@ impl Scope<'_> {
             self.edge_parameters.iter().position(|e| e == name).map(|k| k + 1)
         };
         if self.edge {
+            if edge_quantity == Some(0) && self.unit_weight {
+                return Ok(Resolved::Constant(1.0));
+            }
             if let Some(k) = edge_quantity {
                 return Ok(Resolved::Load(Source::Edge(k)));
             }

@@ -21,7 +21,7 @@ use toml::de::DeTable;
 
 use crate::DynamicsError;
 use crate::error::shown;
-use crate::program::{Program, Source};
+use crate::program::{Program, Source, SplitEdge};
 use doc::Doc;
 
 /// Most variables a node may have (a sensor's variable mask is one byte).
@@ -48,14 +48,23 @@ impl Symmetry {
     }
 }
 
-/// A named edge aggregate, compiled: `program` runs per edge, loading the
-/// values `ends` computes once per node ([`Builder::split_ends`]).
+/// A named edge aggregate, compiled twice: for graphs with arc weights, and
+/// with `weight` = 1 folded in (no load, no product: what a compiled model does
+/// on an unweighted graph, with the same bits). Each is an edge program run per
+/// edge and the node-side program whose values it loads ([`Builder::split_ends`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Aggregate {
     pub name: String,
     pub symmetry: Symmetry,
-    pub program: Program,
-    pub ends: Program,
+    pub weighted: SplitEdge,
+    pub unweighted: SplitEdge,
+}
+
+impl Aggregate {
+    /// The programs for a graph that is weighted or not.
+    pub fn programs(&self, weighted: bool) -> &SplitEdge {
+        if weighted { &self.weighted } else { &self.unweighted }
+    }
 }
 
 /// How a per-node parameter gets its N values.
@@ -198,7 +207,7 @@ impl ModelSpec {
     }
     /// Whether some aggregate reads the arcs' weight.
     pub fn reads_weight(&self) -> bool {
-        self.aggregates.iter().any(|a| a.program.loads(Source::Edge(0)))
+        self.aggregates.iter().any(|a| a.weighted.edge.loads(Source::Edge(0)))
     }
     pub fn aggregates(&self) -> &[Aggregate] {
         &self.aggregates

@@ -56,6 +56,7 @@ impl Doc<'_> {
         let parameter_names: Vec<String> = parameters.iter().map(|p| p.name.clone()).collect();
         let scope = Scope {
             edge: false,
+            unit_weight: false,
             variables: &variables,
             parameters: &parameter_names,
             edge_parameters: &edge_names,
@@ -289,12 +290,23 @@ impl Doc<'_> {
             edge_parameters,
         )
         .map_err(|reason| self.error(base, format!("aggregate `{aname}`: {reason}")))?;
-        let split = b.split_ends(id);
+        let weighted = b.split_ends(id);
+        // The same sum with `weight` = 1 folded in, for unweighted graphs; a sum
+        // that folds to an error there (1 / (weight − 1)) keeps its general form.
+        let mut unit = Builder::default();
+        let unit_scope = Scope {
+            unit_weight: true,
+            ..*scope
+        };
+        let unweighted = match self.lower(&mut unit, &e, &unit_scope, base) {
+            Ok(unit_id) => unit.split_ends(unit_id),
+            Err(_) => weighted.clone(),
+        };
         Ok(Aggregate {
             name: aname.to_string(),
             symmetry,
-            program: split.edge,
-            ends: split.ends,
+            weighted,
+            unweighted,
         })
     }
 

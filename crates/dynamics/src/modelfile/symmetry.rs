@@ -19,9 +19,17 @@ struct PairLoader<'a> {
 
 impl Loader<f64> for PairLoader<'_> {
     fn load(&self, source: Source, out: &mut [f64]) {
+        let var = |v: usize, side: Side| match side {
+            Side::Own => self.own[v],
+            Side::Neighbour => self.neighbour[v],
+        };
         let v = match source {
-            Source::Var(v, Side::Own) => self.own[v],
-            Source::Var(v, Side::Neighbour) => self.neighbour[v],
+            Source::Var(v, side) => var(v, side),
+            Source::Difference {
+                minuend,
+                subtrahend,
+                side,
+            } => var(minuend, side) - var(subtrahend, side.other()),
             Source::Param(p, Side::Own) => self.own_params[p],
             Source::Param(p, Side::Neighbour) => self.neighbour_params[p],
             Source::Edge(k) => self.edge[k],
