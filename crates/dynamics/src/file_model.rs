@@ -31,11 +31,12 @@ pub struct FileModel {
     /// Per-node parameter p of node i at `parameters[p · N + i]`.
     parameters: Vec<f64>,
     /// Pairs of opposite arcs with one weight and data, (a, b) with a < b, in the
-    /// graph's order, and the index of one of their arcs.
-    pairs: Vec<(usize, usize)>,
+    /// graph's order: every a, every b, and the index of one of their arcs.
+    pair_ends: [Vec<usize>; 2],
     pair_arcs: Vec<usize>,
-    /// Lone arcs as (target, source), in the graph's order, and their indices.
-    lone: Vec<(usize, usize)>,
+    /// Lone arcs j → i, in the graph's order: every target i, every source j,
+    /// and their indices.
+    lone_ends: [Vec<usize>; 2],
     lone_arcs: Vec<usize>,
     /// Quantity k of arc a (0: weight, k ≥ 1: edge parameter k − 1) at
     /// `arc_values[k · arcs + a]`.
@@ -92,18 +93,19 @@ impl ModelSpec {
                 .map_err(|reason| self.error_at(e.at, format!("edge parameter `{}`: {reason}", e.name)))?;
             arc_values.extend(values);
         }
-        let lone: Vec<(usize, usize)> = graph
-            .lone_arcs()
-            .iter()
-            .map(|&a| (graph.arcs()[a].target, graph.arcs()[a].source))
-            .collect();
         Ok(FileModel {
             spec: Arc::clone(self),
             nodes: n,
             parameters,
-            pairs: graph.pairs().iter().map(|p| (p.a, p.b)).collect(),
+            pair_ends: [
+                graph.pairs().iter().map(|p| p.a).collect(),
+                graph.pairs().iter().map(|p| p.b).collect(),
+            ],
             pair_arcs: graph.pairs().iter().map(|p| p.arc).collect(),
-            lone,
+            lone_ends: [
+                graph.lone_arcs().iter().map(|&a| graph.arcs()[a].target).collect(),
+                graph.lone_arcs().iter().map(|&a| graph.arcs()[a].source).collect(),
+            ],
             lone_arcs: graph.lone_arcs().to_vec(),
             arc_values,
             arcs,
@@ -250,30 +252,37 @@ impl FileModel {
     }
 }
 
-/// Loads for a block of edges (own end, other end) and their arcs' indices;
-/// `flip` swaps which end is `_i`. Node-side value k of node i is at
-/// `ends[k · N + i]`.
+/// Loads for a block of edges, given by the nodes at their `_i` ends (`own`)
+/// and `_j` ends (`neighbour`), and their arcs' indices. Node-side value k of
+/// node i is at `ends[k · N + i]`.
 struct EdgeBlock<'a, S> {
     x: &'a [S],
     ends: &'a [S],
-    edges: &'a [(usize, usize)],
+    own: &'a [usize],
+    neighbour: &'a [usize],
     arcs: &'a [usize],
-    flip: bool,
     model: &'a FileModel,
+}
+
+impl<'a, S> EdgeBlock<'a, S> {
+    /// The block's nodes at one end.
+    #[inline(always)]
+    fn nodes(&self, side: Side) -> &'a [usize] {
+        match side {
+            Side::Own => self.own,
+            Side::Neighbour => self.neighbour,
+        }
+    }
 }
 
 impl<S: Scalar> Loader<S> for EdgeBlock<'_, S> {
     #[inline(always)]
     fn load(&self, source: Source, out: &mut [S]) {
         let vars = self.model.spec.variables.len();
-        let end = |&(i, j): &(usize, usize), side: Side| match (side == Side::Own) != self.flip {
-            true => i,
-            false => j,
-        };
         match source {
             Source::Var(v, side) => {
-                for (o, e) in out.iter_mut().zip(self.edges) {
-                    *o = self.x[end(e, side) * vars + v];
+                for (o, &i) in out.iter_mut().zip(self.nodes(side)) {
+                    *o = self.x[i * vars + v];
                 }
             }
             Source::Difference {
@@ -281,14 +290,15 @@ impl<S: Scalar> Loader<S> for EdgeBlock<'_, S> {
                 subtrahend,
                 side,
             } => {
-                for (o, e) in out.iter_mut().zip(self.edges) {
-                    *o = self.x[end(e, side) * vars + minuend] - self.x[end(e, side.other()) * vars + subtrahend];
+                let ends = self.nodes(side).iter().zip(self.nodes(side.other()));
+                for (o, (&i, &j)) in out.iter_mut().zip(ends) {
+                    *o = self.x[i * vars + minuend] - self.x[j * vars + subtrahend];
                 }
             }
             Source::Param(p, side) => {
                 let values = self.model.parameter(p);
-                for (o, e) in out.iter_mut().zip(self.edges) {
-                    *o = S::constant(values[end(e, side)]);
+                for (o, &i) in out.iter_mut().zip(self.nodes(side)) {
+                    *o = S::constant(values[i]);
                 }
             }
             Source::Edge(k) => {
@@ -299,8 +309,8 @@ impl<S: Scalar> Loader<S> for EdgeBlock<'_, S> {
             }
             Source::End(k, side) => {
                 let values = &self.ends[k * self.model.nodes..(k + 1) * self.model.nodes];
-                for (o, e) in out.iter_mut().zip(self.edges) {
-                    *o = values[end(e, side)];
+                for (o, &i) in out.iter_mut().zip(self.nodes(side)) {
+                    *o = values[i];
                 }
             }
             Source::Aggregate(_) => unreachable!("edge programs read no aggregates"),
@@ -400,52 +410,57 @@ impl VectorField for FileModel {
             let ends = &*ends;
             let sum = &mut sums[a * n..(a + 1) * n];
             let out = program.outputs()[0];
-            for (block, arcs) in self.pairs.chunks(BLOCK).zip(self.pair_arcs.chunks(BLOCK)) {
-                let loader = |flip| EdgeBlock {
+            let [a_ends, b_ends] = &self.pair_ends;
+            let pair_blocks = a_ends.chunks(BLOCK).zip(b_ends.chunks(BLOCK));
+            for ((a_block, b_block), arcs) in pair_blocks.zip(self.pair_arcs.chunks(BLOCK)) {
+                let loader = |own, neighbour| EdgeBlock {
                     x,
                     ends,
-                    edges: block,
+                    own,
+                    neighbour,
                     arcs,
-                    flip,
                     model: self,
                 };
-                program.run(regs, block.len(), &loader(false));
+                let (count, ends_of) = (a_block.len(), || a_block.iter().zip(b_block));
+                program.run(regs, count, &loader(a_block, b_block));
                 let g = &regs[out];
                 match aggregate.symmetry {
                     Symmetry::Antisymmetric => {
-                        for (&(i, j), &g) in block.iter().zip(g) {
+                        for ((&i, &j), &g) in ends_of().zip(g) {
                             sum[i] += g;
                             sum[j] -= g;
                         }
                     }
                     Symmetry::Symmetric => {
-                        for (&(i, j), &g) in block.iter().zip(g) {
+                        for ((&i, &j), &g) in ends_of().zip(g) {
                             sum[i] += g;
                             sum[j] += g;
                         }
                     }
                     Symmetry::General => {
-                        for (&(i, _), &g) in block.iter().zip(g) {
+                        for (&i, &g) in a_block.iter().zip(g) {
                             sum[i] += g;
                         }
-                        program.run(regs, block.len(), &loader(true));
-                        for (&(_, j), &g) in block.iter().zip(&regs[out]) {
+                        program.run(regs, count, &loader(b_block, a_block));
+                        for (&j, &g) in b_block.iter().zip(&regs[out]) {
                             sum[j] += g;
                         }
                     }
                 }
             }
-            for (block, arcs) in self.lone.chunks(BLOCK).zip(self.lone_arcs.chunks(BLOCK)) {
+            let [targets, sources] = &self.lone_ends;
+            let lone_blocks = targets.chunks(BLOCK).zip(sources.chunks(BLOCK));
+            for ((own, neighbour), arcs) in lone_blocks.zip(self.lone_arcs.chunks(BLOCK)) {
                 let loader = EdgeBlock {
                     x,
                     ends,
-                    edges: block,
+                    own,
+                    neighbour,
                     arcs,
-                    flip: false,
                     model: self,
                 };
-                program.run(regs, block.len(), &loader);
-                for (&(i, _), &g) in block.iter().zip(&regs[out]) {
+                program.run(regs, own.len(), &loader);
+                for (&i, &g) in own.iter().zip(&regs[out]) {
                     sum[i] += g;
                 }
             }
