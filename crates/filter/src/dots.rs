@@ -2,8 +2,7 @@
 //! with the bits of [`lanes::dot`]: every product keeps its own `LANES` partial
 //! sums in one register, so four independent chains of additions overlap where a
 //! single product waits for each addition in turn (the ensemble Kalman filter's
-//! gains, A_v · (H A)_j for every measured row j of state v; the particle
-//! filter's estimate, x̂_v = W̄ · x_v for every state v, f32 particles widened).
+//! gains, A_v · (H A)_j for every measured row j of state v).
 //!
 //! The pass is written with AVX-512 or AVX intrinsics, detected at run time:
 //! the same loops over four accumulator arrays in plain Rust are vectorised
@@ -15,13 +14,13 @@ use crate::lanes::{self, LANES};
 /// `out[k]` = [`lanes::dot`]`(a, b(k))` for every k < `out.len()`, bit for bit.
 /// Panics unless every `b(k)` has `a`'s length.
 #[inline(always)]
-pub fn dot_each<'b, E: Copy + Into<f64> + 'b>(a: &[f64], b: impl Fn(usize) -> &'b [E], out: &mut [f64]) {
+pub fn dot_each<'b>(a: &[f64], b: impl Fn(usize) -> &'b [f64], out: &mut [f64]) {
     let kernel = Kernel::detect();
     for (g, group) in out.chunks_mut(4).enumerate() {
         let first = 4 * g;
         // A group of fewer than four repeats its last vector; the repeats'
         // products are dropped.
-        let bs: [&[E]; 4] = std::array::from_fn(|i| b(first + i.min(group.len() - 1)));
+        let bs: [&[f64]; 4] = std::array::from_fn(|i| b(first + i.min(group.len() - 1)));
         assert!(bs.iter().all(|b| b.len() == a.len()), "dot products of equal lengths");
         for ((d, sums), b) in group.iter_mut().zip(kernel.partial_sums(a, bs)).zip(bs) {
             *d = lanes::dot_finish(a, b, sums);
@@ -57,7 +56,7 @@ impl Kernel {
     /// The `LANES` partial sums of `a · b` over the whole chunks of `LANES`
     /// ([`lanes::dot_partial_sums`]), for each of the four `bs` (of `a`'s length).
     #[inline(always)]
-    fn partial_sums<E: Copy + Into<f64>>(self, a: &[f64], bs: [&[E]; 4]) -> [[f64; LANES]; 4] {
+    fn partial_sums(self, a: &[f64], bs: [&[f64]; 4]) -> [[f64; LANES]; 4] {
         match self {
             // SAFETY: the kernel's only requirement beyond its safe signature is
             // AVX-512F, which `detect` found on this CPU.
@@ -84,23 +83,17 @@ mod x86 {
 
     use crate::lanes::LANES;
 
-    /// Chunk c of `b`, widened to f64 (exact; one `vcvtps2pd` for f32).
-    #[inline(always)]
-    fn widened<E: Copy + Into<f64>>(b: &[E], c: usize) -> [f64; LANES] {
-        let chunk = &b[c * LANES..(c + 1) * LANES];
-        std::array::from_fn(|l| chunk[l].into())
-    }
-
     /// Lane l of product k: Σ over the chunks c of a[c·8 + l] · b_k[c·8 + l], in
     /// chunk order, one 8-lane register per product (`vmulpd`, then `vaddpd`:
     /// the scalar loop's two roundings).
     #[target_feature(enable = "avx512f")]
-    pub(super) fn partial_sums_avx512<E: Copy + Into<f64>>(a: &[f64], bs: [&[E]; 4]) -> [[f64; LANES]; 4] {
+    pub(super) fn partial_sums_avx512(a: &[f64], bs: [&[f64]; 4]) -> [[f64; LANES]; 4] {
         let mut acc = [_mm512_setzero_pd(); 4];
         for (c, xa) in a.chunks_exact(LANES).enumerate() {
             let xa: __m512d = cast(<[f64; LANES]>::try_from(xa).expect("a whole chunk"));
             for (acc, b) in acc.iter_mut().zip(bs) {
-                *acc = _mm512_add_pd(*acc, _mm512_mul_pd(xa, cast(widened(b, c))));
+                let xb: [f64; LANES] = b[c * LANES..(c + 1) * LANES].try_into().expect("a whole chunk");
+                *acc = _mm512_add_pd(*acc, _mm512_mul_pd(xa, cast(xb)));
             }
         }
         acc.map(cast)
@@ -108,12 +101,13 @@ mod x86 {
 
     /// The same with AVX: each product's 8 lanes as two 4-lane registers.
     #[target_feature(enable = "avx")]
-    pub(super) fn partial_sums_avx<E: Copy + Into<f64>>(a: &[f64], bs: [&[E]; 4]) -> [[f64; LANES]; 4] {
+    pub(super) fn partial_sums_avx(a: &[f64], bs: [&[f64]; 4]) -> [[f64; LANES]; 4] {
         let mut acc = [[_mm256_setzero_pd(); 2]; 4];
         for (c, xa) in a.chunks_exact(LANES).enumerate() {
             let xa: [__m256d; 2] = cast(<[f64; LANES]>::try_from(xa).expect("a whole chunk"));
             for (acc, b) in acc.iter_mut().zip(bs) {
-                let xb: [__m256d; 2] = cast(widened(b, c));
+                let xb: [f64; LANES] = b[c * LANES..(c + 1) * LANES].try_into().expect("a whole chunk");
+                let xb: [__m256d; 2] = cast(xb);
                 for h in 0..2 {
                     acc[h] = _mm256_add_pd(acc[h], _mm256_mul_pd(xa[h], xb[h]));
                 }
@@ -135,33 +129,19 @@ mod tests {
         (a, bs)
     }
 
-    /// The vectors as f32 (the particles at `--precision f32`).
-    fn narrowed(bs: &[Vec<f64>]) -> Vec<Vec<f32>> {
-        bs.iter().map(|b| b.iter().map(|&x| x as f32).collect()).collect()
-    }
-
-    /// Every product, in groups of four and the remainder, has `lanes::dot`'s
-    /// bits, of f64 vectors and of f32 ones widened.
+    /// Every product, in groups of four and the remainder, has `lanes::dot`'s bits.
     #[test]
     fn each_product_is_lanes_dot_bit_for_bit() {
         for len in [0, 3, 8, 37, 500] {
             let (a, bs) = vectors(len);
-            let bs32 = narrowed(&bs);
             for count in 0..=bs.len() {
                 let mut out = vec![f64::NAN; count];
                 dot_each(&a, |k| &bs[k], &mut out);
-                let mut out32 = vec![f64::NAN; count];
-                dot_each(&a, |k| &bs32[k], &mut out32);
-                for k in 0..count {
+                for (k, d) in out.iter().enumerate() {
                     assert_eq!(
-                        out[k].to_bits(),
+                        d.to_bits(),
                         lanes::dot(&a, &bs[k]).to_bits(),
                         "len {len}, {k} of {count}"
-                    );
-                    assert_eq!(
-                        out32[k].to_bits(),
-                        lanes::dot(&a, &bs32[k]).to_bits(),
-                        "f32, len {len}, {k} of {count}"
                     );
                 }
             }
@@ -186,15 +166,6 @@ mod tests {
                         lanes::dot_finish(&a, b, sums).to_bits(),
                         lanes::dot(&a, b).to_bits(),
                         "{kernel:?}, len {len}"
-                    );
-                }
-                let bs32 = narrowed(&bs);
-                let four = [&bs32[1][..], &bs32[2], &bs32[4], &bs32[7]];
-                for (sums, b) in kernel.partial_sums(&a, four).into_iter().zip(four) {
-                    assert_eq!(
-                        lanes::dot_finish(&a, b, sums).to_bits(),
-                        lanes::dot(&a, b).to_bits(),
-                        "{kernel:?}, f32, len {len}"
                     );
                 }
             }

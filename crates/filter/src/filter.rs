@@ -7,7 +7,7 @@ use crate::aligned::{Aligned, aligned};
 use crate::lanes::{self, Lanes};
 use crate::precision::{Batch, NormalPairs};
 use crate::weights::{self, Normalised};
-use crate::{FilterConfig, Particles, dots};
+use crate::{FilterConfig, Particles};
 
 /// What one filter step did.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -165,8 +165,9 @@ impl<'m, F: VectorField, B: Batch> ParticleFilter<'m, F, B> {
             return StepOutcome::Diverged;
         };
 
-        let particles = &self.particles;
-        dots::dot_each(&self.weights, |v| particles.variable(v), &mut self.estimate);
+        for (v, est) in self.estimate.iter_mut().enumerate() {
+            *est = lanes::dot(&self.weights, self.particles.variable(v));
+        }
 
         let resampled = ess < cfg.threshold() * n as f64;
         if resampled {
