@@ -1,8 +1,9 @@
 //! Expressions compiled once into a register program that runs on every [`Scalar`].
 //!
 //! [`Builder`] turns resolved expressions into a DAG with common subexpressions
-//! shared (hash-consing), constants folded in f64, integer powers as products and
-//! `sin(a − b)` fused; [`Program`] is its instruction list with registers reused
+//! shared (hash-consing), constants folded in f64, products with 1 and quotients
+//! by 1 dropped (exact), integer powers as products, `sin(a − b)` fused and a
+//! difference of the two ends of an edge loaded at once; [`Program`] is its instruction list with registers reused
 //! once a value is dead. [`Program::run`] executes each instruction over a whole
 //! block of up to [`BLOCK`] edges or nodes before the next, so the dispatch is paid
 //! once per block, not per element; the registers are the caller's scratch.
