@@ -6,7 +6,7 @@ Samples `BINARY eval` (default `target/release/sensor-search`, built with the re
 tables) with `perf record`, maps every sample of the filter's worker thread through its inlining chain
 (`addr2line -i`) and attributes it to the innermost part of the step it lies in: the Gaussian draw
 (normal.rs), the model's sines (`sine`/`sin_cos` inside kuramoto.rs, or a model file's program.rs), the
-rest of f (kuramoto.rs; a model file's interpreted operations, program.rs, and its loads and sums, file_model.rs),
+rest of f (kuramoto.rs; rossler.rs and its coupling, network.rs; a model file's interpreted operations, program.rs, and its loads and sums, file_model.rs),
 the ancestor gather (gather.rs), resampling (resample.rs), the weight update (weights.rs), the Euler
 update with its loads and stores (particles.rs), the estimate's dot products (filter.rs). Needs perf and
 binutils' addr2line.
@@ -26,6 +26,7 @@ PARTS = [
     ("Gaussian draw", ["normal.rs"], None),
     ("f: sines", ["kuramoto.rs", "program.rs"], ["sine", "sin_cos"]),
     ("f: differences, sums, ω", ["kuramoto.rs"], None),
+    ("f: Rössler", ["rossler.rs", "network.rs"], None),
     ("f: model file, interpreted operations", ["program.rs"], None),
     ("f: model file, loads and sums", ["file_model.rs"], None),
     ("ancestor gather", ["gather.rs"], None),
