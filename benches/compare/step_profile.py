@@ -6,8 +6,8 @@ Samples `BINARY eval` (default `target/release/sensor-search`, built with the re
 tables) with `perf record`, maps every sample of the filter's worker thread through its inlining chain
 (`addr2line -i`) and attributes it to the innermost part of the step it lies in: the Gaussian draw
 (normal.rs), the model's sines (`sine`/`sin_cos` inside kuramoto.rs, or a model file's program.rs), the
-rest of f (kuramoto.rs; rossler.rs and its coupling, network.rs; a model file's interpreted operations, program.rs, and its loads and sums, file_model.rs),
-the ancestor gather (gather.rs), resampling (resample.rs), the weight update (weights.rs), the Euler
+rest of f (kuramoto.rs; rossler.rs with its coupling, network.rs; a model file's interpreted operations,
+program.rs, and its loads and sums, file_model.rs), the ancestor gather (gather.rs), resampling (resample.rs), the weight update (weights.rs), the Euler
 update with its loads and stores (particles.rs), the estimate's dot products (filter.rs). Needs perf and
 binutils' addr2line.
 """

@@ -421,18 +421,18 @@ impl VectorField for FileModel {
                     arcs,
                     model: self,
                 };
-                let (count, ends_of) = (a_block.len(), || a_block.iter().zip(b_block));
+                let count = a_block.len();
                 program.run(regs, count, &loader(a_block, b_block));
                 let g = &regs[out];
                 match aggregate.symmetry {
                     Symmetry::Antisymmetric => {
-                        for ((&i, &j), &g) in ends_of().zip(g) {
+                        for ((&i, &j), &g) in a_block.iter().zip(b_block).zip(g) {
                             sum[i] += g;
                             sum[j] -= g;
                         }
                     }
                     Symmetry::Symmetric => {
-                        for ((&i, &j), &g) in ends_of().zip(g) {
+                        for ((&i, &j), &g) in a_block.iter().zip(b_block).zip(g) {
                             sum[i] += g;
                             sum[j] += g;
                         }

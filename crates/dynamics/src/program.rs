@@ -3,8 +3,8 @@
 //! [`Builder`] turns resolved expressions into a DAG with common subexpressions
 //! shared (hash-consing), constants folded in f64, products with 1 and quotients
 //! by 1 dropped (exact), integer powers as products, `sin(a − b)` fused and a
-//! difference of the two ends of an edge loaded at once; [`Program`] is its instruction list with registers reused
-//! once a value is dead. [`Program::run`] executes each instruction over a whole
+//! difference of the two ends of an edge loaded at once; [`Program`] is its
+//! instruction list with registers reused once a value is dead. [`Program::run`] executes each instruction over a whole
 //! block of up to [`BLOCK`] edges or nodes before the next, so the dispatch is paid
 //! once per block, not per element; the registers are the caller's scratch.
 //!
@@ -764,22 +764,20 @@ mod tests {
 
     impl Loader<f64> for EdgeValues {
         fn load(&self, source: Source, out: &mut [f64]) {
+            let var = |v: usize, side: Side| match side {
+                Side::Own => self.own[v],
+                Side::Neighbour => self.neighbour[v],
+            };
             out.fill(match source {
-                Source::Var(v, Side::Own) => self.own[v],
-                Source::Var(v, Side::Neighbour) => self.neighbour[v],
+                Source::Var(v, side) => var(v, side),
+                Source::Difference {
+                    minuend,
+                    subtrahend,
+                    side,
+                } => var(minuend, side) - var(subtrahend, side.other()),
                 Source::Edge(0) => self.weight,
                 Source::End(k, Side::Own) => self.ends[0][k],
                 Source::End(k, Side::Neighbour) => self.ends[1][k],
-                Source::Difference {
-                    minuend,
-                    subtrahend,
-                    side: Side::Own,
-                } => self.own[minuend] - self.neighbour[subtrahend],
-                Source::Difference {
-                    minuend,
-                    subtrahend,
-                    side: Side::Neighbour,
-                } => self.neighbour[minuend] - self.own[subtrahend],
                 _ => panic!("not in this test"),
             });
         }
