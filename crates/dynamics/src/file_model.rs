@@ -268,10 +268,7 @@ impl<'a, S> EdgeBlock<'a, S> {
     /// The block's nodes at one end.
     #[inline(always)]
     fn nodes(&self, side: Side) -> &'a [usize] {
-        match side {
-            Side::Own => self.own,
-            Side::Neighbour => self.neighbour,
-        }
+        side.pick(self.own, self.neighbour)
     }
 }
 

@@ -36,6 +36,15 @@ impl Side {
             Side::Neighbour => Side::Own,
         }
     }
+
+    /// `own` or `neighbour`, whichever this end is.
+    #[inline(always)]
+    pub fn pick<T>(self, own: T, neighbour: T) -> T {
+        match self {
+            Side::Own => own,
+            Side::Neighbour => neighbour,
+        }
+    }
 }
 
 /// Where a loaded value comes from.
@@ -60,6 +69,24 @@ pub enum Source {
         subtrahend: usize,
         side: Side,
     },
+}
+
+impl Source {
+    /// The value of a [`Source::Var`] or [`Source::Difference`] load at one edge
+    /// whose ends' variables are `own` and `neighbour` (the scalar loaders of the
+    /// load-time checks); panics for any other source.
+    pub fn at_edge(self, own: &[f64], neighbour: &[f64]) -> f64 {
+        let var = |v: usize, side: Side| side.pick(own, neighbour)[v];
+        match self {
+            Source::Var(v, side) => var(v, side),
+            Source::Difference {
+                minuend,
+                subtrahend,
+                side,
+            } => var(minuend, side) - var(subtrahend, side.other()),
+            _ => panic!("{self:?} is not a variable of an edge's ends"),
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -764,17 +791,8 @@ mod tests {
 
     impl Loader<f64> for EdgeValues {
         fn load(&self, source: Source, out: &mut [f64]) {
-            let var = |v: usize, side: Side| match side {
-                Side::Own => self.own[v],
-                Side::Neighbour => self.neighbour[v],
-            };
             out.fill(match source {
-                Source::Var(v, side) => var(v, side),
-                Source::Difference {
-                    minuend,
-                    subtrahend,
-                    side,
-                } => var(minuend, side) - var(subtrahend, side.other()),
+                Source::Var(..) | Source::Difference { .. } => source.at_edge(&self.own, &self.neighbour),
                 Source::Edge(0) => self.weight,
                 Source::End(k, Side::Own) => self.ends[0][k],
                 Source::End(k, Side::Neighbour) => self.ends[1][k],

@@ -4,7 +4,7 @@ use rand::RngExt;
 use rand_distr::{Distribution, Normal, Uniform};
 
 use super::{EdgeParameterSpec, NodeParameterSpec, Symmetry, Values};
-use crate::program::{BLOCK, Loader, Program, Side, Source};
+use crate::program::{BLOCK, Loader, Program, Source};
 use crate::stream::seeded;
 
 /// One edge's values for the load-time checks: both ends' variables and
@@ -19,19 +19,9 @@ struct PairLoader<'a> {
 
 impl Loader<f64> for PairLoader<'_> {
     fn load(&self, source: Source, out: &mut [f64]) {
-        let var = |v: usize, side: Side| match side {
-            Side::Own => self.own[v],
-            Side::Neighbour => self.neighbour[v],
-        };
         let v = match source {
-            Source::Var(v, side) => var(v, side),
-            Source::Difference {
-                minuend,
-                subtrahend,
-                side,
-            } => var(minuend, side) - var(subtrahend, side.other()),
-            Source::Param(p, Side::Own) => self.own_params[p],
-            Source::Param(p, Side::Neighbour) => self.neighbour_params[p],
+            Source::Var(..) | Source::Difference { .. } => source.at_edge(self.own, self.neighbour),
+            Source::Param(p, side) => side.pick(self.own_params, self.neighbour_params)[p],
             Source::Edge(k) => self.edge[k],
             Source::Aggregate(_) => unreachable!("edge programs read no aggregates"),
             Source::End(..) => unreachable!("checked before the split"),
