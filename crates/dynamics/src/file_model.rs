@@ -329,9 +329,8 @@ impl<S: Scalar> Loader<S> for NodeBlock<'_, S> {
         let (vars, n, start) = (self.model.spec.variables.len(), self.model.nodes, self.start);
         match source {
             Source::Var(v, _) => {
-                let rows = self.x[start * vars..(start + out.len()) * vars].chunks_exact(vars);
-                for (o, row) in out.iter_mut().zip(rows) {
-                    *o = row[v];
+                for (t, o) in out.iter_mut().enumerate() {
+                    *o = self.x[(start + t) * vars + v];
                 }
             }
             Source::Param(p, _) => {
@@ -474,10 +473,9 @@ impl VectorField for FileModel {
                 model: self,
             };
             program.run(regs, count, &loader);
-            let rows = &mut dx[start * vars..(start + count) * vars];
             for (v, &r) in program.outputs().iter().enumerate() {
-                for (row, &rate) in rows.chunks_exact_mut(vars).zip(&regs[r][..count]) {
-                    row[v] = rate;
+                for (t, &rate) in regs[r][..count].iter().enumerate() {
+                    dx[(start + t) * vars + v] = rate;
                 }
             }
         }
