@@ -1,4 +1,4 @@
-//! Criterion benches of the filter's hot parts: `cargo bench -p netobs-filter`.
+//! Criterion benches of the filter's hot parts: `cargo bench --workspace`.
 //! Throughput is reported in node-steps (particles × nodes per propagation), or in
 //! particles for the weight update and the resamplers.
 

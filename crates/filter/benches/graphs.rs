@@ -1,5 +1,5 @@
 //! Filter run time on weighted and directed graphs against the unweighted graph
-//! of the same topology: `cargo bench -p netobs-filter --bench graphs`. The three
+//! of the same topology: `cargo bench --workspace --bench graphs`. The three
 //! graphs are timed alternately, run for run, and the table gives the median
 //! seconds per run of each and the ratios (docs/PERFORMANCE.md):
 //! - unweighted: the graph as its spec builds it;

@@ -1,5 +1,5 @@
 //! This machine's limit for the particle filter's step, and how near the step
-//! comes to it: `cargo bench -p netobs-filter --bench limit` (docs/PERFORMANCE.md).
+//! comes to it: `cargo bench --workspace --bench limit` (docs/PERFORMANCE.md).
 //!
 //! 1. Peak vector arithmetic per core: independent chains of fused
 //!    multiply-adds (FMA alone, and FMA beside adds, the step's mix) at every

@@ -1,5 +1,5 @@
 //! Filter run time of model files against the compiled models they restate
-//! (chain15, N_p 500, both precisions): `cargo bench -p netobs-filter --bench
+//! (chain15, N_p 500, both precisions): `cargo bench --workspace --bench
 //! model_files`. The two are timed alternately, run for run, and the table gives
 //! the median seconds per run of each and their ratio (docs/PERFORMANCE.md).
 #![allow(clippy::print_stdout)]
