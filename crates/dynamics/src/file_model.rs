@@ -6,9 +6,10 @@
 //! blocks of the graph's pairs of opposite arcs with one weight and data (one
 //! evaluation per pair a < b, with `_i` = a and `_j` = b; two for a general
 //! aggregate), then over blocks of its lone arcs j → i (one evaluation each,
-//! `_i` = i, into i's sum only), and its values are added into the sums in that
-//! order (the graph's summing order, as every built-in model's). Then the node program runs over
-//! blocks of nodes and writes every variable's rate. Per-node parameters and the
+//! `_i` = i, into i's sum only), its last operation adding each value into the
+//! sums as it computes it, in that order (the graph's summing order, as every
+//! built-in model's). Then the node program runs over blocks of nodes and
+//! writes every variable's rate. Per-node parameters and the
 //! arcs' quantities (weight, edge parameters) are bound here; scalars were folded
 //! at compile time.
 
@@ -19,7 +20,7 @@ use rand_distr::{Distribution, Normal, Uniform};
 
 use crate::error::shown;
 use crate::modelfile::{Arrange, Initial, ModelSpec, Symmetry, Values};
-use crate::program::{BLOCK, Loader, Program, Side, Source, SplitEdge};
+use crate::program::{BLOCK, Loader, Program, Side, Sink, Source, SplitEdge};
 use crate::stream::{Purpose, stream};
 use crate::{DynamicsError, Scalar, StateLayout, VectorField};
 
@@ -38,6 +39,8 @@ pub struct FileModel {
     /// and their indices.
     lone_ends: [Vec<usize>; 2],
     lone_arcs: Vec<usize>,
+    /// A block of the index N: the spare slot after every aggregate's N sums.
+    spare: Vec<usize>,
     /// Quantity k of arc a (0: weight, k ≥ 1: edge parameter k − 1) at
     /// `arc_values[k · arcs + a]`.
     arc_values: Vec<f64>,
@@ -107,6 +110,7 @@ impl ModelSpec {
                 graph.lone_arcs().iter().map(|&a| graph.arcs()[a].source).collect(),
             ],
             lone_arcs: graph.lone_arcs().to_vec(),
+            spare: vec![n; BLOCK],
             arc_values,
             arcs,
             weighted,
@@ -248,7 +252,7 @@ impl FileModel {
     }
 
     fn scratch_len(&self) -> usize {
-        self.registers * BLOCK + (self.spec.aggregates.len() + self.end_values) * self.nodes
+        self.registers * BLOCK + self.spec.aggregates.len() * (self.nodes + 1) + self.end_values * self.nodes
     }
 }
 
@@ -342,11 +346,34 @@ impl<S: Scalar> Loader<S> for NodeBlock<'_, S> {
                     *o = S::constant(std::hint::black_box(value));
                 }
             }
-            Source::Aggregate(a) => out.copy_from_slice(&self.sums[a * n + start..a * n + start + out.len()]),
+            Source::Aggregate(a) => {
+                let at = a * (n + 1) + start;
+                out.copy_from_slice(&self.sums[at..at + out.len()]);
+            }
             Source::Edge(_) | Source::End(..) | Source::Difference { .. } => {
                 unreachable!("node programs read no arc quantities")
             }
         }
+    }
+}
+
+/// Adds an edge block's value g at element t into the sum of node `own[t]`
+/// and `sign` · g into the sum at `fed[t]`: the neighbour's, with −1 for an
+/// antisymmetric aggregate's pair and +1 for a symmetric one's (exact: the bits
+/// of subtracting or adding g), or the aggregate's spare slot for an
+/// evaluation that feeds its own end only.
+struct EdgeSums<'a, S> {
+    sum: &'a mut [S],
+    own: &'a [usize],
+    fed: &'a [usize],
+    sign: f64,
+}
+
+impl<S: Scalar> Sink<S> for EdgeSums<'_, S> {
+    #[inline(always)]
+    fn put(&mut self, t: usize, g: S) {
+        self.sum[self.own[t]] += g;
+        self.sum[self.fed[t]] += g.scale(self.sign);
     }
 }
 
@@ -385,7 +412,8 @@ impl VectorField for FileModel {
         self.eval_with(x, dx, &mut Vec::new());
     }
 
-    /// `scratch` holds the registers and the aggregates' sums; it is sized on
+    /// `scratch` holds the registers and the aggregates' sums (N and a spare
+    /// slot each); it is sized on
     /// first use and reused, never cleared (only the sums are zeroed per call).
     #[inline(always)]
     fn eval_with<S: Scalar>(&self, x: &[S], dx: &mut [S], scratch: &mut Vec<S>) {
@@ -396,7 +424,7 @@ impl VectorField for FileModel {
         let n = self.nodes;
         let (registers, rest) = scratch.split_at_mut(self.registers * BLOCK);
         let (regs, _) = registers.as_chunks_mut::<BLOCK>();
-        let (sums, ends) = rest.split_at_mut(self.spec.aggregates.len() * n);
+        let (sums, ends) = rest.split_at_mut(self.spec.aggregates.len() * (n + 1));
         sums.fill(S::constant(0.0));
         for (a, aggregate) in self.spec.aggregates.iter().enumerate() {
             let SplitEdge {
@@ -405,49 +433,35 @@ impl VectorField for FileModel {
             } = aggregate.programs(self.weighted);
             self.node_side_values(end_program, x, regs, ends);
             let ends = &*ends;
-            let sum = &mut sums[a * n..(a + 1) * n];
-            let out = program.outputs()[0];
+            let sum = &mut sums[a * (n + 1)..(a + 1) * (n + 1)];
+            // Every evaluation in summing order, as (`_i` ends, `_j` ends, arcs,
+            // the sums fed beside the `_i` ends', sign): each block of pairs
+            // (a, b) once, or for a general aggregate once from each end, then
+            // each block of lone arcs.
+            let spare = &self.spare[..];
             let [a_ends, b_ends] = &self.pair_ends;
-            let pair_blocks = a_ends.chunks(BLOCK).zip(b_ends.chunks(BLOCK));
-            for ((a_block, b_block), arcs) in pair_blocks.zip(self.pair_arcs.chunks(BLOCK)) {
-                let loader = |own, neighbour| EdgeBlock {
-                    x,
-                    ends,
-                    own,
-                    neighbour,
-                    arcs,
-                    model: self,
+            let pairs = a_ends
+                .chunks(BLOCK)
+                .zip(b_ends.chunks(BLOCK))
+                .zip(self.pair_arcs.chunks(BLOCK));
+            let pair_evaluations = pairs.flat_map(|((a_block, b_block), arcs)| {
+                let (first, second) = match aggregate.symmetry {
+                    Symmetry::Antisymmetric => ((a_block, b_block, arcs, b_block, -1.0), None),
+                    Symmetry::Symmetric => ((a_block, b_block, arcs, b_block, 1.0), None),
+                    Symmetry::General => (
+                        (a_block, b_block, arcs, spare, 1.0),
+                        Some((b_block, a_block, arcs, spare, 1.0)),
+                    ),
                 };
-                let count = a_block.len();
-                program.run(regs, count, &loader(a_block, b_block));
-                let g = &regs[out];
-                match aggregate.symmetry {
-                    Symmetry::Antisymmetric => {
-                        for ((&i, &j), &g) in a_block.iter().zip(b_block).zip(g) {
-                            sum[i] += g;
-                            sum[j] -= g;
-                        }
-                    }
-                    Symmetry::Symmetric => {
-                        for ((&i, &j), &g) in a_block.iter().zip(b_block).zip(g) {
-                            sum[i] += g;
-                            sum[j] += g;
-                        }
-                    }
-                    Symmetry::General => {
-                        for (&i, &g) in a_block.iter().zip(g) {
-                            sum[i] += g;
-                        }
-                        program.run(regs, count, &loader(b_block, a_block));
-                        for (&j, &g) in b_block.iter().zip(&regs[out]) {
-                            sum[j] += g;
-                        }
-                    }
-                }
-            }
+                std::iter::once(first).chain(second)
+            });
             let [targets, sources] = &self.lone_ends;
-            let lone_blocks = targets.chunks(BLOCK).zip(sources.chunks(BLOCK));
-            for ((own, neighbour), arcs) in lone_blocks.zip(self.lone_arcs.chunks(BLOCK)) {
+            let lone = targets
+                .chunks(BLOCK)
+                .zip(sources.chunks(BLOCK))
+                .zip(self.lone_arcs.chunks(BLOCK));
+            let lone_evaluations = lone.map(|((own, neighbour), arcs)| (own, neighbour, arcs, spare, 1.0));
+            for (own, neighbour, arcs, fed, sign) in pair_evaluations.chain(lone_evaluations) {
                 let loader = EdgeBlock {
                     x,
                     ends,
@@ -456,10 +470,8 @@ impl VectorField for FileModel {
                     arcs,
                     model: self,
                 };
-                program.run(regs, own.len(), &loader);
-                for (&i, &g) in own.iter().zip(&regs[out]) {
-                    sum[i] += g;
-                }
+                let mut sums = EdgeSums { sum, own, fed, sign };
+                program.run_into(regs, own.len(), &loader, &mut sums);
             }
         }
         let vars = self.spec.variables.len();

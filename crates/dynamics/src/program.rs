@@ -659,50 +659,170 @@ impl Program {
     #[inline(always)]
     pub fn run<S: Scalar>(&self, regs: &mut [[S; BLOCK]], n: usize, loader: &impl Loader<S>) {
         for instr in &self.instructions {
-            match *instr {
-                Instr::Const { dst, value } => regs[dst][..n].fill(S::constant(value)),
-                Instr::Load { dst, source } => loader.load(source, &mut regs[dst][..n]),
-                Instr::Unary { op, dst, a } => {
-                    let [d, x] = two(regs, dst, a);
-                    let (d, x) = (&mut d[..n], &x[..n]);
-                    match op {
-                        Unary::Neg => each!(d, x, |v| -v),
-                        Unary::Sin => each!(d, x, |v| v.sin()),
-                        Unary::Cos => each!(d, x, |v| v.cos()),
-                        Unary::Tan => each!(d, x, |v| v.tan()),
-                        Unary::Exp => each!(d, x, |v| v.exp()),
-                        Unary::Ln => each!(d, x, |v| v.ln()),
-                        Unary::Sqrt => each!(d, x, |v| v.sqrt()),
-                        Unary::Tanh => each!(d, x, |v| v.tanh()),
-                        Unary::Abs => each!(d, x, |v| v.abs()),
-                        Unary::Square => each!(d, x, |v| v.square()),
-                    }
+            execute(instr, regs, n, loader);
+        }
+    }
+
+    /// [`Program::run`] for a program of one output, whose last instruction
+    /// hands element t's value to `sink` as it is computed instead of storing it
+    /// (an aggregate's edge program adds it into the sums in the same loop).
+    #[inline(always)]
+    pub fn run_into<S: Scalar>(
+        &self,
+        regs: &mut [[S; BLOCK]],
+        n: usize,
+        loader: &impl Loader<S>,
+        sink: &mut impl Sink<S>,
+    ) {
+        let (last, body) = self.instructions.split_last().expect("a program computes its output");
+        for instr in body {
+            execute(instr, regs, n, loader);
+        }
+        match *last {
+            Instr::Const { dst, .. } | Instr::Load { dst, .. } => {
+                execute(last, regs, n, loader);
+                for (t, &value) in regs[dst][..n].iter().enumerate() {
+                    sink.put(t, value);
                 }
-                Instr::WithConst { op, dst, a, c } => {
-                    let [d, x] = two(regs, dst, a);
-                    let (d, x) = (&mut d[..n], &x[..n]);
-                    let k = S::constant(c);
-                    match op {
-                        WithConst::Add => each!(d, x, |v| v + k),
-                        WithConst::Sub => each!(d, x, |v| v - k),
-                        WithConst::SubFrom => each!(d, x, |v| k - v),
-                        WithConst::Scale => each!(d, x, |v| v.scale(c)),
-                        WithConst::Div => each!(d, x, |v| v / k),
-                        WithConst::DivInto => each!(d, x, |v| k / v),
-                        WithConst::Pow => each!(d, x, |v| v.powf(c)),
-                    }
+            }
+            Instr::Unary { op, a, .. } => {
+                let x = &regs[a][..n];
+                macro_rules! emit {
+                    (|$v:ident| $body:expr) => {
+                        for (t, &$v) in x.iter().enumerate() {
+                            sink.put(t, $body);
+                        }
+                    };
                 }
-                Instr::Binary { op, dst, a, b } => match op {
-                    Binary::Add => pairs!(regs, dst, a, b, n, |u, v| u + v),
-                    Binary::Sub => pairs!(regs, dst, a, b, n, |u, v| u - v),
-                    Binary::Mul => pairs!(regs, dst, a, b, n, |u, v| u * v),
-                    Binary::Div => pairs!(regs, dst, a, b, n, |u, v| u / v),
-                    Binary::Min => pairs!(regs, dst, a, b, n, |u, v| u.min(v)),
-                    Binary::Max => pairs!(regs, dst, a, b, n, |u, v| u.max(v)),
-                },
-                Instr::SinSub { dst, a, b } => pairs!(regs, dst, a, b, n, |u, v| (u - v).sin()),
+                unary_arms!(op, emit)
+            }
+            Instr::WithConst { op, a, c, .. } => {
+                let x = &regs[a][..n];
+                let k = S::constant(c);
+                macro_rules! emit {
+                    (|$v:ident| $body:expr) => {
+                        for (t, &$v) in x.iter().enumerate() {
+                            sink.put(t, $body);
+                        }
+                    };
+                }
+                with_const_arms!(op, k, c, emit)
+            }
+            Instr::Binary { op, a, b, .. } => {
+                let (x, y) = (&regs[a][..n], &regs[b][..n]);
+                macro_rules! emit {
+                    (|$u:ident, $v:ident| $body:expr) => {
+                        for (t, (&$u, &$v)) in x.iter().zip(y).enumerate() {
+                            sink.put(t, $body);
+                        }
+                    };
+                }
+                binary_arms!(op, emit)
+            }
+            Instr::SinSub { a, b, .. } => {
+                let (x, y) = (&regs[a][..n], &regs[b][..n]);
+                for (t, (&u, &v)) in x.iter().zip(y).enumerate() {
+                    sink.put(t, (u - v).sin());
+                }
             }
         }
+    }
+}
+
+/// Receives the values of a block's elements, element t's as `put(t, value)`,
+/// in the order t = 0, 1, …
+pub trait Sink<S> {
+    fn put(&mut self, t: usize, value: S);
+}
+
+/// `$emit!(|v| f(v))` for the unary operation `op`: the match is outside the
+/// loop `$emit` writes.
+macro_rules! unary_arms {
+    ($op:expr, $emit:ident) => {
+        match $op {
+            Unary::Neg => $emit!(|v| -v),
+            Unary::Sin => $emit!(|v| v.sin()),
+            Unary::Cos => $emit!(|v| v.cos()),
+            Unary::Tan => $emit!(|v| v.tan()),
+            Unary::Exp => $emit!(|v| v.exp()),
+            Unary::Ln => $emit!(|v| v.ln()),
+            Unary::Sqrt => $emit!(|v| v.sqrt()),
+            Unary::Tanh => $emit!(|v| v.tanh()),
+            Unary::Abs => $emit!(|v| v.abs()),
+            Unary::Square => $emit!(|v| v.square()),
+        }
+    };
+}
+use unary_arms;
+
+/// `$emit!(|v| f(v))` for the operation `op` with the constant `c` (`k` is
+/// `S::constant(c)`).
+macro_rules! with_const_arms {
+    ($op:expr, $k:ident, $c:ident, $emit:ident) => {
+        match $op {
+            WithConst::Add => $emit!(|v| v + $k),
+            WithConst::Sub => $emit!(|v| v - $k),
+            WithConst::SubFrom => $emit!(|v| $k - v),
+            WithConst::Scale => $emit!(|v| v.scale($c)),
+            WithConst::Div => $emit!(|v| v / $k),
+            WithConst::DivInto => $emit!(|v| $k / v),
+            WithConst::Pow => $emit!(|v| v.powf($c)),
+        }
+    };
+}
+use with_const_arms;
+
+/// `$emit!(|u, v| f(u, v))` for the binary operation `op`.
+macro_rules! binary_arms {
+    ($op:expr, $emit:ident) => {
+        match $op {
+            Binary::Add => $emit!(|u, v| u + v),
+            Binary::Sub => $emit!(|u, v| u - v),
+            Binary::Mul => $emit!(|u, v| u * v),
+            Binary::Div => $emit!(|u, v| u / v),
+            Binary::Min => $emit!(|u, v| u.min(v)),
+            Binary::Max => $emit!(|u, v| u.max(v)),
+        }
+    };
+}
+use binary_arms;
+
+/// One instruction over elements 0..n of the block, into its register.
+#[inline(always)]
+fn execute<S: Scalar>(instr: &Instr, regs: &mut [[S; BLOCK]], n: usize, loader: &impl Loader<S>) {
+    match *instr {
+        Instr::Const { dst, value } => regs[dst][..n].fill(S::constant(value)),
+        Instr::Load { dst, source } => loader.load(source, &mut regs[dst][..n]),
+        Instr::Unary { op, dst, a } => {
+            let [d, x] = two(regs, dst, a);
+            let (d, x) = (&mut d[..n], &x[..n]);
+            macro_rules! emit {
+                (|$v:ident| $body:expr) => {
+                    each!(d, x, |$v| $body)
+                };
+            }
+            unary_arms!(op, emit)
+        }
+        Instr::WithConst { op, dst, a, c } => {
+            let [d, x] = two(regs, dst, a);
+            let (d, x) = (&mut d[..n], &x[..n]);
+            let k = S::constant(c);
+            macro_rules! emit {
+                (|$v:ident| $body:expr) => {
+                    each!(d, x, |$v| $body)
+                };
+            }
+            with_const_arms!(op, k, c, emit)
+        }
+        Instr::Binary { op, dst, a, b } => {
+            macro_rules! emit {
+                (|$u:ident, $v:ident| $body:expr) => {
+                    pairs!(regs, dst, a, b, n, |$u, $v| $body)
+                };
+            }
+            binary_arms!(op, emit)
+        }
+        Instr::SinSub { dst, a, b } => pairs!(regs, dst, a, b, n, |u, v| (u - v).sin()),
     }
 }
 
@@ -929,6 +1049,56 @@ mod tests {
                 (neighbour[0] - own[0]).sin(),
             ];
             assert_eq!(got, want.map(f64::to_bits));
+        }
+    }
+
+    /// `run_into` hands the sink, element by element and in order, the bits
+    /// `run` leaves in the output register, whatever the last instruction is.
+    #[test]
+    fn run_into_hands_the_sink_what_run_stores() {
+        struct Record(Vec<(usize, u64)>);
+        impl Sink<f64> for Record {
+            fn put(&mut self, t: usize, value: f64) {
+                self.0.push((t, value.to_bits()));
+            }
+        }
+        struct Ramp;
+        impl Loader<f64> for Ramp {
+            fn load(&self, source: Source, out: &mut [f64]) {
+                let Source::Var(v, _) = source else { panic!("vars only") };
+                for (t, o) in out.iter_mut().enumerate() {
+                    *o = 0.37 * t as f64 - 1.1 + v as f64;
+                }
+            }
+        }
+        let mut b = Builder::default();
+        let x = b.load(Source::Var(0, Side::Own));
+        let y = b.load(Source::Var(1, Side::Own));
+        let three = b.constant(3.0);
+        let tanh = b.unary(Unary::Tanh, x, &S).unwrap();
+        let d = b.binary(Binary::Sub, x, y, &S).unwrap();
+        let lasts = [
+            b.constant(2.5),
+            x,
+            tanh,
+            b.binary(Binary::Sub, x, three, &S).unwrap(),
+            b.binary(Binary::Div, x, y, &S).unwrap(),
+            b.binary(Binary::Mul, tanh, y, &S).unwrap(),
+            b.unary(Unary::Sin, d, &S).unwrap(),
+        ];
+        for output in lasts {
+            let program = b.finish(&[output]);
+            let mut regs = vec![[0.0; BLOCK]; program.registers()];
+            program.run(&mut regs, 7, &Ramp);
+            let want: Vec<(usize, u64)> = regs[program.outputs()[0]][..7]
+                .iter()
+                .enumerate()
+                .map(|(t, v)| (t, v.to_bits()))
+                .collect();
+            let mut got = Record(Vec::new());
+            let mut regs = vec![[0.0; BLOCK]; program.registers()];
+            program.run_into(&mut regs, 7, &Ramp, &mut got);
+            assert_eq!(got.0, want, "{:?}", program.instructions.last());
         }
     }
 
