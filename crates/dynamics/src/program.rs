@@ -2,8 +2,8 @@
 //!
 //! [`Builder`] turns resolved expressions into a DAG with common subexpressions
 //! shared (hash-consing), constants folded in f64, products with 1 and quotients
-//! by 1 dropped (exact), integer powers as products, `sin(a − b)` fused and a
-//! difference of the two ends of an edge loaded at once; [`Program`] is its
+//! by 1 dropped (exact), integer powers as products, `sin(a − b)` and `a + c·b`
+//! fused and a difference of the two ends of an edge loaded at once; [`Program`] is its
 //! instruction list with registers reused once a value is dead. [`Program::run`] executes each instruction over a whole
 //! block of up to [`BLOCK`] edges or nodes before the next, so the dispatch is paid
 //! once per block, not per element; the registers are the caller's scratch.
@@ -175,6 +175,8 @@ enum Node {
     Binary(Binary, Id, Id),
     WithConst(WithConst, Id, f64),
     SinSub(Id, Id),
+    /// a + c · b
+    AddScaled(Id, Id, f64),
 }
 
 /// A node with its constants as bits, for hash-consing.
@@ -186,6 +188,7 @@ enum Key {
     Binary(Binary, Id, Id),
     WithConst(WithConst, Id, u64),
     SinSub(Id, Id),
+    AddScaled(Id, Id, u64),
 }
 
 impl Node {
@@ -203,6 +206,10 @@ impl Node {
                 let a = f(a);
                 Node::SinSub(a, f(b))
             }
+            Node::AddScaled(a, b, c) => {
+                let a = f(a);
+                Node::AddScaled(a, f(b), c)
+            }
         }
     }
 
@@ -214,6 +221,7 @@ impl Node {
             Node::Binary(op, a, b) => Key::Binary(op, a, b),
             Node::WithConst(op, a, c) => Key::WithConst(op, a, c.to_bits()),
             Node::SinSub(a, b) => Key::SinSub(a, b),
+            Node::AddScaled(a, b, c) => Key::AddScaled(a, b, c.to_bits()),
         }
     }
 }
@@ -286,9 +294,10 @@ impl Builder {
     }
 
     /// `a op b`, folded: constants computed, a constant operand as [`WithConst`],
-    /// a product with 1 or a quotient by 1 as the other operand (exact), and the
+    /// a product with 1 or a quotient by 1 as the other operand (exact), the
     /// difference of variables at opposite ends of an edge as one
-    /// [`Source::Difference`] load.
+    /// [`Source::Difference`] load, and a sum with a scaled value (`a + c·b`) as
+    /// one operation (the product, then the sum: the same two roundings).
     pub fn binary(&mut self, op: Binary, a: Id, b: Id, span: &Span) -> Result<Id, FoldError> {
         let (ca, cb) = (self.constant_of(a), self.constant_of(b));
         if op == Binary::Div && cb == Some(0.0) {
@@ -330,7 +339,11 @@ impl Builder {
                 Binary::Div => self.push(Node::WithConst(WithConst::DivInto, b, c)),
                 Binary::Min | Binary::Max => self.push(Node::Binary(op, a, b)),
             },
-            (None, None) => self.push(Node::Binary(op, a, b)),
+            (None, None) => match (op, self.nodes[a], self.nodes[b]) {
+                (Binary::Add, _, Node::WithConst(WithConst::Scale, x, c)) => self.push(Node::AddScaled(a, x, c)),
+                (Binary::Add, Node::WithConst(WithConst::Scale, x, c), _) => self.push(Node::AddScaled(b, x, c)),
+                _ => self.push(Node::Binary(op, a, b)),
+            },
         })
     }
 
@@ -411,6 +424,12 @@ impl Builder {
                 },
                 Node::WithConst(op, a, c) => Instr::WithConst { op, dst, a: r(a), c },
                 Node::SinSub(a, b) => Instr::SinSub { dst, a: r(a), b: r(b) },
+                Node::AddScaled(a, b, c) => Instr::AddScaled {
+                    dst,
+                    a: r(a),
+                    b: r(b),
+                    c,
+                },
             });
             let mut operands = children(self.nodes[id]);
             operands.dedup();
@@ -514,7 +533,10 @@ impl Splitter<'_> {
         }
         let node = self.source.nodes[id];
         let c = match (self.ends_of[id], node) {
-            (Ends::One(side), Node::Unary(..) | Node::Binary(..) | Node::WithConst(..) | Node::SinSub(..)) => {
+            (
+                Ends::One(side),
+                Node::Unary(..) | Node::Binary(..) | Node::WithConst(..) | Node::SinSub(..) | Node::AddScaled(..),
+            ) => {
                 let value = self.end_copy(id);
                 let k = self.end_outputs.iter().position(|&o| o == value).unwrap_or_else(|| {
                     self.end_outputs.push(value);
@@ -551,7 +573,7 @@ fn children(node: Node) -> Vec<Id> {
     match node {
         Node::Const(_) | Node::Load(_) => vec![],
         Node::Unary(_, a) | Node::WithConst(_, a, _) => vec![a],
-        Node::Binary(_, a, b) | Node::SinSub(a, b) => vec![a, b],
+        Node::Binary(_, a, b) | Node::SinSub(a, b) | Node::AddScaled(a, b, _) => vec![a, b],
     }
 }
 
@@ -586,6 +608,13 @@ enum Instr {
         dst: usize,
         a: usize,
         b: usize,
+    },
+    /// a + c · b
+    AddScaled {
+        dst: usize,
+        a: usize,
+        b: usize,
+        c: f64,
     },
 }
 
@@ -725,6 +754,12 @@ impl Program {
                     sink.put(t, (u - v).sin());
                 }
             }
+            Instr::AddScaled { a, b, c, .. } => {
+                let (x, y) = (&regs[a][..n], &regs[b][..n]);
+                for (t, (&u, &v)) in x.iter().zip(y).enumerate() {
+                    sink.put(t, u + v.scale(c));
+                }
+            }
         }
     }
 }
@@ -823,6 +858,7 @@ fn execute<S: Scalar>(instr: &Instr, regs: &mut [[S; BLOCK]], n: usize, loader: 
             binary_arms!(op, emit)
         }
         Instr::SinSub { dst, a, b } => pairs!(regs, dst, a, b, n, |u, v| (u - v).sin()),
+        Instr::AddScaled { dst, a, b, c } => pairs!(regs, dst, a, b, n, |u, v| u + v.scale(c)),
     }
 }
 
@@ -1099,6 +1135,36 @@ mod tests {
             let mut regs = vec![[0.0; BLOCK]; program.registers()];
             program.run_into(&mut regs, 7, &Ramp, &mut got);
             assert_eq!(got.0, want, "{:?}", program.instructions.last());
+        }
+    }
+
+    /// `a + c·b` and `c·b + a` are one operation with the bits of the product
+    /// and the sum computed apart; a scaled value read elsewhere too keeps its
+    /// own instruction.
+    #[test]
+    fn sums_with_a_scaled_value_are_one_operation() {
+        let mut b = Builder::default();
+        let x = b.load(Source::Var(0, Side::Own));
+        let y = b.load(Source::Var(1, Side::Own));
+        let c = b.constant(0.1);
+        let cy = b.binary(Binary::Mul, c, y, &S).unwrap();
+        let right = b.binary(Binary::Add, x, cy, &S).unwrap();
+        let left = b.binary(Binary::Add, cy, x, &S).unwrap();
+        assert_eq!(b.nodes[right], Node::AddScaled(x, y, 0.1));
+        assert_eq!(right, left, "one node either way round");
+        let program = b.finish(&[right]);
+        assert_eq!(program.instructions.len(), 3, "two loads and the fused sum");
+        let shared = b.binary(Binary::Mul, cy, x, &S).unwrap();
+        let mut rng = crate::stream::seeded(5);
+        for _ in 0..100 {
+            let (xv, yv): (f64, f64) = (
+                rand::RngExt::random_range(&mut rng, -4.0..4.0),
+                rand::RngExt::random_range(&mut rng, -4.0..4.0),
+            );
+            let got = run(&b, &[right, shared], &[xv, yv]);
+            let want = [xv + 0.1 * yv, (0.1 * yv) * xv];
+            let bits = |v: &[f64]| v.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&got), bits(&want));
         }
     }
 
