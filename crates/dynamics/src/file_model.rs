@@ -357,6 +357,16 @@ impl<S: Scalar> Loader<S> for NodeBlock<'_, S> {
     }
 }
 
+/// One evaluation of an edge program over a block: the nodes at its `_i` ends
+/// and `_j` ends, its arcs, and where its values go ([`EdgeSums`]).
+struct EdgeEvaluation<'a> {
+    own: &'a [usize],
+    neighbour: &'a [usize],
+    arcs: &'a [usize],
+    fed: &'a [usize],
+    sign: f64,
+}
+
 /// Adds an edge block's value g at element t into the sum of node `own[t]`
 /// and `sign` · g into the sum at `fed[t]`: the neighbour's, with −1 for an
 /// antisymmetric aggregate's pair and +1 for a symmetric one's (exact: the bits
@@ -413,8 +423,8 @@ impl VectorField for FileModel {
     }
 
     /// `scratch` holds the registers and the aggregates' sums (N and a spare
-    /// slot each); it is sized on
-    /// first use and reused, never cleared (only the sums are zeroed per call).
+    /// slot each); it is sized on first use and reused, never cleared (only the
+    /// sums are zeroed per call).
     #[inline(always)]
     fn eval_with<S: Scalar>(&self, x: &[S], dx: &mut [S], scratch: &mut Vec<S>) {
         let len = self.scratch_len();
@@ -434,10 +444,9 @@ impl VectorField for FileModel {
             self.node_side_values(end_program, x, regs, ends);
             let ends = &*ends;
             let sum = &mut sums[a * (n + 1)..(a + 1) * (n + 1)];
-            // Every evaluation in summing order, as (`_i` ends, `_j` ends, arcs,
-            // the sums fed beside the `_i` ends', sign): each block of pairs
-            // (a, b) once, or for a general aggregate once from each end, then
-            // each block of lone arcs.
+            // Every evaluation in summing order: each block of pairs (a, b) once,
+            // or for a general aggregate once from each end, then each block of
+            // lone arcs.
             let spare = &self.spare[..];
             let [a_ends, b_ends] = &self.pair_ends;
             let pairs = a_ends
@@ -445,13 +454,24 @@ impl VectorField for FileModel {
                 .zip(b_ends.chunks(BLOCK))
                 .zip(self.pair_arcs.chunks(BLOCK));
             let pair_evaluations = pairs.flat_map(|((a_block, b_block), arcs)| {
+                let both_ends = |sign| EdgeEvaluation {
+                    own: a_block,
+                    neighbour: b_block,
+                    arcs,
+                    fed: b_block,
+                    sign,
+                };
+                let own_end = |own, neighbour| EdgeEvaluation {
+                    own,
+                    neighbour,
+                    arcs,
+                    fed: spare,
+                    sign: 1.0,
+                };
                 let (first, second) = match aggregate.symmetry {
-                    Symmetry::Antisymmetric => ((a_block, b_block, arcs, b_block, -1.0), None),
-                    Symmetry::Symmetric => ((a_block, b_block, arcs, b_block, 1.0), None),
-                    Symmetry::General => (
-                        (a_block, b_block, arcs, spare, 1.0),
-                        Some((b_block, a_block, arcs, spare, 1.0)),
-                    ),
+                    Symmetry::Antisymmetric => (both_ends(-1.0), None),
+                    Symmetry::Symmetric => (both_ends(1.0), None),
+                    Symmetry::General => (own_end(a_block, b_block), Some(own_end(b_block, a_block))),
                 };
                 std::iter::once(first).chain(second)
             });
@@ -460,18 +480,29 @@ impl VectorField for FileModel {
                 .chunks(BLOCK)
                 .zip(sources.chunks(BLOCK))
                 .zip(self.lone_arcs.chunks(BLOCK));
-            let lone_evaluations = lone.map(|((own, neighbour), arcs)| (own, neighbour, arcs, spare, 1.0));
-            for (own, neighbour, arcs, fed, sign) in pair_evaluations.chain(lone_evaluations) {
+            let lone_evaluations = lone.map(|((own, neighbour), arcs)| EdgeEvaluation {
+                own,
+                neighbour,
+                arcs,
+                fed: spare,
+                sign: 1.0,
+            });
+            for e in pair_evaluations.chain(lone_evaluations) {
                 let loader = EdgeBlock {
                     x,
                     ends,
-                    own,
-                    neighbour,
-                    arcs,
+                    own: e.own,
+                    neighbour: e.neighbour,
+                    arcs: e.arcs,
                     model: self,
                 };
-                let mut sums = EdgeSums { sum, own, fed, sign };
-                program.run_into(regs, own.len(), &loader, &mut sums);
+                let mut sums = EdgeSums {
+                    sum,
+                    own: e.own,
+                    fed: e.fed,
+                    sign: e.sign,
+                };
+                program.run_into(regs, e.own.len(), &loader, &mut sums);
             }
         }
         let vars = self.spec.variables.len();

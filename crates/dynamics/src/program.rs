@@ -714,7 +714,7 @@ impl Program {
                     sink.put(t, value);
                 }
             }
-            Instr::Unary { op, a, .. } => {
+            Instr::Unary { a, .. } | Instr::WithConst { a, .. } => {
                 let x = &regs[a][..n];
                 macro_rules! emit {
                     (|$v:ident| $body:expr) => {
@@ -723,21 +723,9 @@ impl Program {
                         }
                     };
                 }
-                unary_arms!(op, emit)
+                one_operand_arms!(*last, emit)
             }
-            Instr::WithConst { op, a, c, .. } => {
-                let x = &regs[a][..n];
-                let k = S::constant(c);
-                macro_rules! emit {
-                    (|$v:ident| $body:expr) => {
-                        for (t, &$v) in x.iter().enumerate() {
-                            sink.put(t, $body);
-                        }
-                    };
-                }
-                with_const_arms!(op, k, c, emit)
-            }
-            Instr::Binary { op, a, b, .. } => {
+            Instr::Binary { a, b, .. } | Instr::SinSub { a, b, .. } | Instr::AddScaled { a, b, .. } => {
                 let (x, y) = (&regs[a][..n], &regs[b][..n]);
                 macro_rules! emit {
                     (|$u:ident, $v:ident| $body:expr) => {
@@ -746,19 +734,7 @@ impl Program {
                         }
                     };
                 }
-                binary_arms!(op, emit)
-            }
-            Instr::SinSub { a, b, .. } => {
-                let (x, y) = (&regs[a][..n], &regs[b][..n]);
-                for (t, (&u, &v)) in x.iter().zip(y).enumerate() {
-                    sink.put(t, (u - v).sin());
-                }
-            }
-            Instr::AddScaled { a, b, c, .. } => {
-                let (x, y) = (&regs[a][..n], &regs[b][..n]);
-                for (t, (&u, &v)) in x.iter().zip(y).enumerate() {
-                    sink.put(t, u + v.scale(c));
-                }
+                two_operand_arms!(*last, emit)
             }
         }
     }
@@ -770,57 +746,61 @@ pub trait Sink<S> {
     fn put(&mut self, t: usize, value: S);
 }
 
-/// `$emit!(|v| f(v))` for the unary operation `op`: the match is outside the
-/// loop `$emit` writes.
-macro_rules! unary_arms {
-    ($op:expr, $emit:ident) => {
-        match $op {
-            Unary::Neg => $emit!(|v| -v),
-            Unary::Sin => $emit!(|v| v.sin()),
-            Unary::Cos => $emit!(|v| v.cos()),
-            Unary::Tan => $emit!(|v| v.tan()),
-            Unary::Exp => $emit!(|v| v.exp()),
-            Unary::Ln => $emit!(|v| v.ln()),
-            Unary::Sqrt => $emit!(|v| v.sqrt()),
-            Unary::Tanh => $emit!(|v| v.tanh()),
-            Unary::Abs => $emit!(|v| v.abs()),
-            Unary::Square => $emit!(|v| v.square()),
+/// `$emit!(|v| f(v))` for the operation of `instr`, a [`Instr::Unary`] or
+/// [`Instr::WithConst`]: the match is outside the loop `$emit` writes.
+macro_rules! one_operand_arms {
+    ($instr:expr, $emit:ident) => {
+        match $instr {
+            Instr::Unary { op, .. } => match op {
+                Unary::Neg => $emit!(|v| -v),
+                Unary::Sin => $emit!(|v| v.sin()),
+                Unary::Cos => $emit!(|v| v.cos()),
+                Unary::Tan => $emit!(|v| v.tan()),
+                Unary::Exp => $emit!(|v| v.exp()),
+                Unary::Ln => $emit!(|v| v.ln()),
+                Unary::Sqrt => $emit!(|v| v.sqrt()),
+                Unary::Tanh => $emit!(|v| v.tanh()),
+                Unary::Abs => $emit!(|v| v.abs()),
+                Unary::Square => $emit!(|v| v.square()),
+            },
+            Instr::WithConst { op, c, .. } => {
+                let k = S::constant(c);
+                match op {
+                    WithConst::Add => $emit!(|v| v + k),
+                    WithConst::Sub => $emit!(|v| v - k),
+                    WithConst::SubFrom => $emit!(|v| k - v),
+                    WithConst::Scale => $emit!(|v| v.scale(c)),
+                    WithConst::Div => $emit!(|v| v / k),
+                    WithConst::DivInto => $emit!(|v| k / v),
+                    WithConst::Pow => $emit!(|v| v.powf(c)),
+                }
+            }
+            _ => unreachable!("an operation of one register"),
         }
     };
 }
-use unary_arms;
+use one_operand_arms;
 
-/// `$emit!(|v| f(v))` for the operation `op` with the constant `c` (`k` is
-/// `S::constant(c)`).
-macro_rules! with_const_arms {
-    ($op:expr, $k:ident, $c:ident, $emit:ident) => {
-        match $op {
-            WithConst::Add => $emit!(|v| v + $k),
-            WithConst::Sub => $emit!(|v| v - $k),
-            WithConst::SubFrom => $emit!(|v| $k - v),
-            WithConst::Scale => $emit!(|v| v.scale($c)),
-            WithConst::Div => $emit!(|v| v / $k),
-            WithConst::DivInto => $emit!(|v| $k / v),
-            WithConst::Pow => $emit!(|v| v.powf($c)),
+/// `$emit!(|u, v| f(u, v))` for the operation of `instr`, a [`Instr::Binary`],
+/// [`Instr::SinSub`] or [`Instr::AddScaled`].
+macro_rules! two_operand_arms {
+    ($instr:expr, $emit:ident) => {
+        match $instr {
+            Instr::Binary { op, .. } => match op {
+                Binary::Add => $emit!(|u, v| u + v),
+                Binary::Sub => $emit!(|u, v| u - v),
+                Binary::Mul => $emit!(|u, v| u * v),
+                Binary::Div => $emit!(|u, v| u / v),
+                Binary::Min => $emit!(|u, v| u.min(v)),
+                Binary::Max => $emit!(|u, v| u.max(v)),
+            },
+            Instr::SinSub { .. } => $emit!(|u, v| (u - v).sin()),
+            Instr::AddScaled { c, .. } => $emit!(|u, v| u + v.scale(c)),
+            _ => unreachable!("an operation of two registers"),
         }
     };
 }
-use with_const_arms;
-
-/// `$emit!(|u, v| f(u, v))` for the binary operation `op`.
-macro_rules! binary_arms {
-    ($op:expr, $emit:ident) => {
-        match $op {
-            Binary::Add => $emit!(|u, v| u + v),
-            Binary::Sub => $emit!(|u, v| u - v),
-            Binary::Mul => $emit!(|u, v| u * v),
-            Binary::Div => $emit!(|u, v| u / v),
-            Binary::Min => $emit!(|u, v| u.min(v)),
-            Binary::Max => $emit!(|u, v| u.max(v)),
-        }
-    };
-}
-use binary_arms;
+use two_operand_arms;
 
 /// One instruction over elements 0..n of the block, into its register.
 #[inline(always)]
@@ -828,7 +808,7 @@ fn execute<S: Scalar>(instr: &Instr, regs: &mut [[S; BLOCK]], n: usize, loader: 
     match *instr {
         Instr::Const { dst, value } => regs[dst][..n].fill(S::constant(value)),
         Instr::Load { dst, source } => loader.load(source, &mut regs[dst][..n]),
-        Instr::Unary { op, dst, a } => {
+        Instr::Unary { dst, a, .. } | Instr::WithConst { dst, a, .. } => {
             let [d, x] = two(regs, dst, a);
             let (d, x) = (&mut d[..n], &x[..n]);
             macro_rules! emit {
@@ -836,29 +816,16 @@ fn execute<S: Scalar>(instr: &Instr, regs: &mut [[S; BLOCK]], n: usize, loader: 
                     each!(d, x, |$v| $body)
                 };
             }
-            unary_arms!(op, emit)
+            one_operand_arms!(*instr, emit)
         }
-        Instr::WithConst { op, dst, a, c } => {
-            let [d, x] = two(regs, dst, a);
-            let (d, x) = (&mut d[..n], &x[..n]);
-            let k = S::constant(c);
-            macro_rules! emit {
-                (|$v:ident| $body:expr) => {
-                    each!(d, x, |$v| $body)
-                };
-            }
-            with_const_arms!(op, k, c, emit)
-        }
-        Instr::Binary { op, dst, a, b } => {
+        Instr::Binary { dst, a, b, .. } | Instr::SinSub { dst, a, b } | Instr::AddScaled { dst, a, b, .. } => {
             macro_rules! emit {
                 (|$u:ident, $v:ident| $body:expr) => {
                     pairs!(regs, dst, a, b, n, |$u, $v| $body)
                 };
             }
-            binary_arms!(op, emit)
+            two_operand_arms!(*instr, emit)
         }
-        Instr::SinSub { dst, a, b } => pairs!(regs, dst, a, b, n, |u, v| (u - v).sin()),
-        Instr::AddScaled { dst, a, b, c } => pairs!(regs, dst, a, b, n, |u, v| u + v.scale(c)),
     }
 }
 
